@@ -1,0 +1,34 @@
+# Every third-party dependency is found here, once; scripts/install-deps.sh installs them all.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(octomap REQUIRED)
+# VTK 9 (pulled in by PCL's io component) names MPI::MPI_C in its targets without finding MPI.
+find_package(MPI QUIET COMPONENTS C)
+find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree search sample_consensus segmentation)
+find_package(nlohmann_json 3 REQUIRED)
+# Debian's cpp-httplib is a compiled library found through pkg-config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+find_package(Threads REQUIRED)
+
+# OctoMap 1.9 exports variables, not targets; wrap them so that targets link it like the rest.
+if(NOT TARGET semmap_octomap)
+  add_library(semmap_octomap INTERFACE)
+  target_include_directories(semmap_octomap SYSTEM INTERFACE ${OCTOMAP_INCLUDE_DIRS})
+  target_link_libraries(semmap_octomap INTERFACE ${OCTOMAP_LIBRARIES})
+endif()
+
+# PCL's config sets include directories and definitions globally; keep them on one target.
+if(NOT TARGET semmap_pcl)
+  add_library(semmap_pcl INTERFACE)
+  target_include_directories(semmap_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(semmap_pcl INTERFACE ${PCL_LIBRARIES})
+  target_compile_definitions(semmap_pcl INTERFACE ${PCL_DEFINITIONS})
+endif()
+
+if(SEMMAP_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(SEMMAP_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()

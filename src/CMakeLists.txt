@@ -1,0 +1,35 @@
+# One library per module; each links only the modules before it:
+# core -> geometry -> segmentation -> sim, dataset.
+
+add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp)
+target_include_directories(semmap_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(semmap_core PUBLIC Eigen3::Eigen PRIVATE semmap_options)
+
+add_library(semmap_geometry geometry/camera.cpp geometry/transform.cpp)
+target_link_libraries(semmap_geometry PUBLIC semmap_core PRIVATE semmap_options)
+
+add_library(semmap_segmentation
+  segmentation/frame.cpp
+  segmentation/decode.cpp
+  segmentation/pcd_reader.cpp
+  segmentation/segmenter.cpp
+  segmentation/erosion.cpp
+  segmentation/expansion.cpp
+  segmentation/expansion_reference.cpp
+  segmentation/support_plane.cpp
+  segmentation/octree_export.cpp)
+target_include_directories(semmap_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(semmap_segmentation
+  PUBLIC semmap_geometry
+  PRIVATE semmap_options opencv_core opencv_imgproc opencv_imgcodecs semmap_pcl semmap_octomap
+          nlohmann_json::nlohmann_json)
+
+add_library(semmap_sim sim/scene.cpp sim/sequence_writer.cpp)
+target_link_libraries(semmap_sim
+  PUBLIC semmap_segmentation
+  PRIVATE semmap_options opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
+
+add_library(semmap_dataset dataset/tum_sequence.cpp dataset/ground_truth.cpp)
+target_link_libraries(semmap_dataset
+  PUBLIC semmap_segmentation
+  PRIVATE semmap_options nlohmann_json::nlohmann_json)

@@ -1,0 +1,39 @@
+#include "semmap/geometry/transform.h"
+
+#include <cmath>
+
+namespace semmap {
+
+Result<Eigen::Isometry3d> makeTransform(const Eigen::Vector3d& translation_m, double qx, double qy,
+                                        double qz, double qw) {
+  if (!translation_m.allFinite() || !std::isfinite(qx) || !std::isfinite(qy) ||
+      !std::isfinite(qz) || !std::isfinite(qw)) {
+    return makeError(ErrorCode::kInvalidArgument, "transform has a NaN or infinite component");
+  }
+  Eigen::Quaterniond q(qw, qx, qy, qz);
+  const double norm = q.norm();
+  // Recorded poses are written with 4 decimals, so allow that much slack before normalizing.
+  if (std::fabs(norm - 1.0) > 1e-2) {
+    return makeError(ErrorCode::kInvalidArgument, "quaternion is not of unit norm");
+  }
+  q.normalize();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = q.toRotationMatrix();
+  T.translation() = translation_m;
+  return T;
+}
+
+Plane Plane::transformed(const Eigen::Isometry3d& T_target_source) const {
+  Plane out;
+  out.normal = T_target_source.linear() * normal;
+  // A point on the plane: -d * n (source); it maps to T * (-d n) in target.
+  const Eigen::Vector3d on_plane = T_target_source * (-d * normal);
+  out.d = -out.normal.dot(on_plane);
+  return out;
+}
+
+Plane floorPlaneInCamera(const Eigen::Isometry3d& T_world_camera) {
+  return Plane{Eigen::Vector3d::UnitZ(), 0.0}.transformed(T_world_camera.inverse());
+}
+
+}  // namespace semmap

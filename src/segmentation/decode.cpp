@@ -1,0 +1,463 @@
+#include "semmap/segmentation/decode.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <unordered_set>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "semmap/core/class_registry.h"
+
+namespace semmap {
+
+namespace {
+
+using nlohmann::json;
+
+// Images larger than this are refused before decoding (a 16k x 16k frame is not an RGB-D frame).
+constexpr int kMaxImageSide = 16384;
+
+Result<cv::Mat> decodeAny(std::string_view bytes, int flags, const char* what) {
+  if (bytes.empty()) return makeError(ErrorCode::kInvalidArgument, std::string(what) + " is empty");
+  cv::Mat img;
+  try {
+    const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8UC1,
+                      const_cast<char*>(bytes.data()));  // imdecode only reads it
+    img = cv::imdecode(buf, flags);
+  } catch (const cv::Exception& e) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     std::string(what) + " could not be decoded: " + e.what());
+  }
+  if (img.empty()) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     std::string(what) + " is not a readable PNG, JPEG or TIFF image");
+  }
+  if (img.cols > kMaxImageSide || img.rows > kMaxImageSide) {
+    return makeError(ErrorCode::kOutOfRange, std::string(what) + " is larger than 16384 pixels");
+  }
+  return img;
+}
+
+std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+}  // namespace
+
+Result<ColourImage> decodeColourImage(std::string_view bytes) {
+  auto img = decodeAny(bytes, cv::IMREAD_COLOR, "colour image");
+  if (!img) return img.error();
+  const cv::Mat& bgr = *img;
+  if (bgr.depth() != CV_8U || bgr.channels() != 3) {
+    return makeError(ErrorCode::kInvalidArgument, "colour image must be 8-bit");
+  }
+  ColourImage out;
+  out.width = bgr.cols;
+  out.height = bgr.rows;
+  out.pixels.resize(static_cast<std::size_t>(bgr.cols) * static_cast<std::size_t>(bgr.rows));
+  for (int v = 0; v < bgr.rows; ++v) {
+    const auto* row = bgr.ptr<cv::Vec3b>(v);
+    for (int u = 0; u < bgr.cols; ++u) {
+      out.pixels[static_cast<std::size_t>(v) * static_cast<std::size_t>(bgr.cols) + u] =
+          Rgb{row[u][2], row[u][1], row[u][0]};
+    }
+  }
+  return out;
+}
+
+Result<DepthImage> decodeDepthImage(std::string_view bytes, double depth_scale) {
+  if (!(std::isfinite(depth_scale) && depth_scale > 0.0)) {
+    return makeError(ErrorCode::kInvalidArgument, "depth scale must be finite and > 0");
+  }
+  auto img = decodeAny(bytes, cv::IMREAD_UNCHANGED, "depth image");
+  if (!img) return img.error();
+  const cv::Mat& m = *img;
+  if (m.channels() != 1) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "depth image must have one channel, got " + std::to_string(m.channels()));
+  }
+  DepthImage out;
+  out.width = m.cols;
+  out.height = m.rows;
+  out.depth_m.resize(static_cast<std::size_t>(m.cols) * static_cast<std::size_t>(m.rows));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  if (m.depth() == CV_16U) {
+    const float inv_scale = static_cast<float>(1.0 / depth_scale);
+    for (int v = 0; v < m.rows; ++v) {
+      const auto* row = m.ptr<std::uint16_t>(v);
+      for (int u = 0; u < m.cols; ++u) {
+        out.depth_m[static_cast<std::size_t>(v) * m.cols + u] =
+            row[u] == 0 ? nan : static_cast<float>(row[u]) * inv_scale;
+      }
+    }
+  } else if (m.depth() == CV_32F) {
+    for (int v = 0; v < m.rows; ++v) {
+      const auto* row = m.ptr<float>(v);
+      for (int u = 0; u < m.cols; ++u) {
+        const float z = row[u];
+        out.depth_m[static_cast<std::size_t>(v) * m.cols + u] =
+            (std::isfinite(z) && z > 0.0f) ? z : nan;
+      }
+    }
+  } else {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "depth image must be 16-bit unsigned or 32-bit float");
+  }
+  return out;
+}
+
+Result<DepthImage> depthFromFloat32(std::string_view bytes, int width, int height) {
+  if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide) {
+    return makeError(ErrorCode::kInvalidArgument, "float depth: size " + sizeText(width, height) +
+                                                      " is out of range");
+  }
+  const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  if (bytes.size() != n * sizeof(float)) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "float depth: expected " + std::to_string(n * sizeof(float)) +
+                         " bytes for " + sizeText(width, height) + ", got " +
+                         std::to_string(bytes.size()));
+  }
+  DepthImage out{width, height, std::vector<float>(n)};
+  std::memcpy(out.depth_m.data(), bytes.data(), bytes.size());
+  for (float& z : out.depth_m) {
+    if (!(std::isfinite(z) && z > 0.0f)) z = std::numeric_limits<float>::quiet_NaN();
+  }
+  return out;
+}
+
+Result<OrganizedCloud> makeOrganizedCloud(const DepthImage& depth, const ColourImage* colour,
+                                          const PinholeIntrinsics& intrinsics) {
+  if (Status s = intrinsics.validate(); !s) return s.error();
+  if (depth.width != intrinsics.width || depth.height != intrinsics.height) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "depth image is " + sizeText(depth.width, depth.height) +
+                         " but the intrinsics say " + sizeText(intrinsics.width, intrinsics.height));
+  }
+  if (colour != nullptr && (colour->width != depth.width || colour->height != depth.height)) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "colour image is " + sizeText(colour->width, colour->height) +
+                         " but the depth image is " + sizeText(depth.width, depth.height));
+  }
+  OrganizedCloud cloud;
+  cloud.width = depth.width;
+  cloud.height = depth.height;
+  cloud.points_C.resize(depth.depth_m.size());
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  // Per-column and per-row ray slopes once, instead of a division per pixel.
+  std::vector<float> sx(static_cast<std::size_t>(depth.width));
+  std::vector<float> sy(static_cast<std::size_t>(depth.height));
+  for (int u = 0; u < depth.width; ++u) sx[u] = static_cast<float>((u - intrinsics.cx) / intrinsics.fx);
+  for (int v = 0; v < depth.height; ++v) sy[v] = static_cast<float>((v - intrinsics.cy) / intrinsics.fy);
+  for (int v = 0; v < depth.height; ++v) {
+    for (int u = 0; u < depth.width; ++u) {
+      const std::size_t i = static_cast<std::size_t>(v) * depth.width + u;
+      const float z = depth.depth_m[i];
+      cloud.points_C[i] = std::isfinite(z) ? Eigen::Vector3f(sx[u] * z, sy[v] * z, z)
+                                           : Eigen::Vector3f(nan, nan, nan);
+    }
+  }
+  if (colour != nullptr) cloud.colours = colour->pixels;
+  return cloud;
+}
+
+namespace {
+
+Result<InstanceInfo> parseOneInstance(const json& j, std::size_t index) {
+  const std::string where = "instances[" + std::to_string(index) + "]";
+  if (!j.is_object()) return makeError(ErrorCode::kInvalidArgument, where + " is not an object");
+  InstanceInfo info;
+  const auto id = j.find("id");
+  if (id == j.end() || !id->is_number_integer()) {
+    return makeError(ErrorCode::kInvalidArgument, where + ".id must be an integer");
+  }
+  const auto id_value = id->get<std::int64_t>();
+  if (id_value < 1 || id_value > 65535) {
+    return makeError(ErrorCode::kOutOfRange, where + ".id must be in [1, 65535]");
+  }
+  info.id = static_cast<std::uint32_t>(id_value);
+  auto cls = j.find("class");
+  if (cls == j.end()) cls = j.find("class_name");
+  if (cls == j.end() || !cls->is_string() || normalizeClassName(cls->get<std::string>()).empty()) {
+    return makeError(ErrorCode::kInvalidArgument, where + ".class must be a non-empty string");
+  }
+  info.class_name = normalizeClassName(cls->get<std::string>());
+  const auto score = j.find("score");
+  if (score != j.end()) {
+    if (!score->is_number()) {
+      return makeError(ErrorCode::kInvalidArgument, where + ".score must be a number");
+    }
+    const double s = score->get<double>();
+    if (!(s >= 0.0 && s <= 1.0)) {
+      return makeError(ErrorCode::kOutOfRange, where + ".score must be in [0, 1]");
+    }
+    info.score = static_cast<float>(s);
+  }
+  return info;
+}
+
+Result<std::vector<InstanceInfo>> parseInstanceArray(const json& arr) {
+  if (!arr.is_array()) {
+    return makeError(ErrorCode::kInvalidArgument, "instances must be a JSON array");
+  }
+  std::vector<InstanceInfo> out;
+  std::unordered_set<std::uint32_t> seen;
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    auto info = parseOneInstance(arr[i], i);
+    if (!info) return info.error();
+    if (!seen.insert(info->id).second) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "instance id " + std::to_string(info->id) + " is listed twice");
+    }
+    out.push_back(std::move(*info));
+  }
+  return out;
+}
+
+Result<json> parseJson(std::string_view text, const char* what) {
+  json j = json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) {
+    return makeError(ErrorCode::kInvalidArgument, std::string(what) + " is not valid JSON");
+  }
+  return j;
+}
+
+}  // namespace
+
+Result<std::vector<InstanceInfo>> parseInstanceList(std::string_view text) {
+  auto j = parseJson(text, "instance list");
+  if (!j) return j.error();
+  if (j->is_object()) {
+    const auto it = j->find("instances");
+    if (it == j->end()) {
+      return makeError(ErrorCode::kInvalidArgument, "instance list object has no \"instances\"");
+    }
+    return parseInstanceArray(*it);
+  }
+  return parseInstanceArray(*j);
+}
+
+Result<InstanceMask> decodeInstanceMask(std::string_view png_bytes,
+                                        std::vector<InstanceInfo> instances, int expected_width,
+                                        int expected_height) {
+  auto img = decodeAny(png_bytes, cv::IMREAD_UNCHANGED, "instance mask");
+  if (!img) return img.error();
+  const cv::Mat& m = *img;
+  if (m.channels() != 1 || (m.depth() != CV_8U && m.depth() != CV_16U)) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "instance mask must be a one-channel 8-bit or 16-bit image");
+  }
+  if (m.cols != expected_width || m.rows != expected_height) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "instance mask is " + sizeText(m.cols, m.rows) + " but the frame is " +
+                         sizeText(expected_width, expected_height));
+  }
+  std::vector<bool> listed(65536, false);
+  for (const auto& inst : instances) {
+    if (inst.id == 0 || inst.id > 65535) {
+      return makeError(ErrorCode::kOutOfRange, "instance ids must be in [1, 65535]");
+    }
+    if (m.depth() == CV_8U && inst.id > 255) {
+      return makeError(ErrorCode::kOutOfRange, "instance id " + std::to_string(inst.id) +
+                                                   " cannot occur in an 8-bit mask");
+    }
+    listed[inst.id] = true;
+  }
+  InstanceMask out;
+  out.width = m.cols;
+  out.height = m.rows;
+  out.ids.resize(static_cast<std::size_t>(m.cols) * static_cast<std::size_t>(m.rows));
+  for (int v = 0; v < m.rows; ++v) {
+    for (int u = 0; u < m.cols; ++u) {
+      const std::uint32_t id = m.depth() == CV_8U ? m.at<std::uint8_t>(v, u)
+                                                  : m.at<std::uint16_t>(v, u);
+      if (id != 0 && !listed[id]) {
+        return makeError(ErrorCode::kOutOfRange, "instance mask has id " + std::to_string(id) +
+                                                     " at pixel (" + std::to_string(u) + ", " +
+                                                     std::to_string(v) +
+                                                     ") that the instance list does not name");
+      }
+      out.ids[static_cast<std::size_t>(v) * m.cols + u] = id;
+    }
+  }
+  out.instances = std::move(instances);
+  return out;
+}
+
+namespace {
+
+// COCO's compressed counts: LEB128-like 5-bit groups offset by 48, with the sign in bit 4 of
+// the last group, and each count from the third on stored as a difference to the one two back.
+Result<std::vector<std::uint64_t>> decodeCocoCounts(const std::string& s) {
+  std::vector<std::int64_t> counts;
+  std::size_t p = 0;
+  while (p < s.size()) {
+    std::int64_t x = 0;
+    int k = 0;
+    bool more = true;
+    while (more) {
+      if (p >= s.size()) {
+        return makeError(ErrorCode::kInvalidArgument, "RLE counts string ends inside a number");
+      }
+      const int c = static_cast<int>(static_cast<unsigned char>(s[p])) - 48;
+      if (c < 0 || c > 63) {
+        return makeError(ErrorCode::kInvalidArgument, "RLE counts string has an invalid character");
+      }
+      if (k > 55) return makeError(ErrorCode::kOutOfRange, "RLE count does not fit 64 bits");
+      x |= static_cast<std::int64_t>(c & 0x1f) << k;
+      more = (c & 0x20) != 0;
+      ++p;
+      k += 5;
+      if (!more && (c & 0x10) != 0) x |= -(std::int64_t{1} << k);
+    }
+    if (counts.size() > 2) x += counts[counts.size() - 2];
+    counts.push_back(x);
+  }
+  std::vector<std::uint64_t> out;
+  out.reserve(counts.size());
+  for (std::int64_t c : counts) {
+    if (c < 0) return makeError(ErrorCode::kInvalidArgument, "RLE has a negative run length");
+    out.push_back(static_cast<std::uint64_t>(c));
+  }
+  return out;
+}
+
+}  // namespace
+
+static Result<std::vector<std::uint8_t>> decodeCocoRleJson(const json& j, int expected_width,
+                                                           int expected_height) {
+  if (!j.is_object()) return makeError(ErrorCode::kInvalidArgument, "RLE must be a JSON object");
+  const auto size = j.find("size");
+  if (size == j.end() || !size->is_array() || size->size() != 2 || !(*size)[0].is_number_integer() ||
+      !(*size)[1].is_number_integer()) {
+    return makeError(ErrorCode::kInvalidArgument, "RLE size must be [height, width]");
+  }
+  const auto h = (*size)[0].get<std::int64_t>();
+  const auto w = (*size)[1].get<std::int64_t>();
+  if (h != expected_height || w != expected_width) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "RLE size is " + std::to_string(w) + "x" + std::to_string(h) +
+                         " but the frame is " + sizeText(expected_width, expected_height));
+  }
+  const auto counts_it = j.find("counts");
+  if (counts_it == j.end()) return makeError(ErrorCode::kInvalidArgument, "RLE has no counts");
+  std::vector<std::uint64_t> counts;
+  if (counts_it->is_string()) {
+    auto c = decodeCocoCounts(counts_it->get<std::string>());
+    if (!c) return c.error();
+    counts = std::move(*c);
+  } else if (counts_it->is_array()) {
+    for (const auto& c : *counts_it) {
+      if (!c.is_number_integer() || c.get<std::int64_t>() < 0) {
+        return makeError(ErrorCode::kInvalidArgument, "RLE counts must be non-negative integers");
+      }
+      counts.push_back(c.get<std::uint64_t>());
+    }
+  } else {
+    return makeError(ErrorCode::kInvalidArgument, "RLE counts must be a string or an array");
+  }
+  const std::uint64_t n = static_cast<std::uint64_t>(w) * static_cast<std::uint64_t>(h);
+  std::uint64_t total = 0;
+  for (std::uint64_t c : counts) {
+    total += c;
+    if (total > n) break;
+  }
+  if (total != n) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "RLE run lengths add up to " + std::to_string(total) + ", not " +
+                         std::to_string(n) + " pixels");
+  }
+  // Runs alternate 0/1 starting with 0, in column-major (Fortran) order.
+  std::vector<std::uint8_t> mask(n, 0);
+  std::uint64_t pos = 0;
+  for (std::size_t r = 0; r < counts.size(); ++r) {
+    if (r % 2 == 1) {
+      for (std::uint64_t k = pos; k < pos + counts[r]; ++k) {
+        const std::uint64_t col = k / static_cast<std::uint64_t>(h);
+        const std::uint64_t row = k % static_cast<std::uint64_t>(h);
+        mask[row * static_cast<std::uint64_t>(w) + col] = 1;
+      }
+    }
+    pos += counts[r];
+  }
+  return mask;
+}
+
+Result<std::vector<std::uint8_t>> decodeCocoRle(std::string_view text, int expected_width,
+                                                int expected_height) {
+  auto j = parseJson(text, "RLE");
+  if (!j) return j.error();
+  return decodeCocoRleJson(*j, expected_width, expected_height);
+}
+
+std::string encodeCocoRle(const std::vector<std::uint8_t>& mask, int width, int height) {
+  std::vector<std::int64_t> counts;
+  std::uint8_t current = 0;
+  std::int64_t run = 0;
+  for (int u = 0; u < width; ++u) {
+    for (int v = 0; v < height; ++v) {
+      const std::uint8_t m = mask[static_cast<std::size_t>(v) * width + u] != 0 ? 1 : 0;
+      if (m != current) {
+        counts.push_back(run);
+        run = 0;
+        current = m;
+      }
+      ++run;
+    }
+  }
+  counts.push_back(run);
+  std::string s;
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    std::int64_t x = counts[i];
+    if (i > 2) x -= counts[i - 2];
+    bool more = true;
+    while (more) {
+      int c = static_cast<int>(x & 0x1f);
+      x >>= 5;
+      more = (c & 0x10) ? x != -1 : x != 0;
+      if (more) c |= 0x20;
+      s.push_back(static_cast<char>(c + 48));
+    }
+  }
+  json j = {{"size", {height, width}}, {"counts", s}};
+  return j.dump();
+}
+
+Result<InstanceMask> decodeRleInstances(std::string_view text, int expected_width,
+                                        int expected_height) {
+  if (expected_width <= 0 || expected_height <= 0 || expected_width > kMaxImageSide ||
+      expected_height > kMaxImageSide) {
+    return makeError(ErrorCode::kInvalidArgument, "RLE instances: frame size is out of range");
+  }
+  auto j = parseJson(text, "RLE instance list");
+  if (!j) return j.error();
+  const json* arr = &*j;
+  if (j->is_object() && j->contains("instances")) arr = &(*j)["instances"];
+  auto infos = parseInstanceArray(*arr);
+  if (!infos) return infos.error();
+  InstanceMask out;
+  out.width = expected_width;
+  out.height = expected_height;
+  out.ids.assign(static_cast<std::size_t>(expected_width) * expected_height, 0);
+  for (std::size_t i = 0; i < infos->size(); ++i) {
+    const auto rle = (*arr)[i].find("rle");
+    if (rle == (*arr)[i].end()) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "instances[" + std::to_string(i) + "] has no \"rle\"");
+    }
+    auto mask = decodeCocoRleJson(*rle, expected_width, expected_height);
+    if (!mask) {
+      return makeError(mask.error().code,
+                       "instances[" + std::to_string(i) + "].rle: " + mask.error().message);
+    }
+    const std::uint32_t id = (*infos)[i].id;
+    for (std::size_t k = 0; k < mask->size(); ++k) {
+      if ((*mask)[k]) out.ids[k] = id;
+    }
+  }
+  out.instances = std::move(*infos);
+  return out;
+}
+
+}  // namespace semmap

@@ -1,0 +1,34 @@
+#include "semmap/segmentation/frame.h"
+
+#include <algorithm>
+#include <unordered_map>
+
+namespace semmap {
+
+std::vector<Detection2D> splitDetections(const InstanceMask& mask) {
+  std::vector<Detection2D> out(mask.instances.size());
+  std::unordered_map<std::uint32_t, std::size_t> slot;
+  for (std::size_t i = 0; i < mask.instances.size(); ++i) {
+    out[i].instance = mask.instances[i];
+    slot[mask.instances[i].id] = i;
+  }
+  const std::size_t n = mask.ids.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t id = mask.ids[i];
+    if (id == 0) continue;
+    const auto it = slot.find(id);
+    if (it == slot.end()) continue;
+    Detection2D& d = out[it->second];
+    const int u = static_cast<int>(i % static_cast<std::size_t>(mask.width));
+    const int v = static_cast<int>(i / static_cast<std::size_t>(mask.width));
+    if (d.pixels.empty()) d.box = PixelBox{u, v, u, v};
+    d.box.u_min = std::min(d.box.u_min, u);
+    d.box.u_max = std::max(d.box.u_max, u);
+    d.box.v_min = std::min(d.box.v_min, v);
+    d.box.v_max = std::max(d.box.v_max, v);
+    d.pixels.push_back(static_cast<std::int32_t>(i));
+  }
+  return out;
+}
+
+}  // namespace semmap
