@@ -33,3 +33,8 @@ add_library(semmap_dataset dataset/tum_sequence.cpp dataset/ground_truth.cpp)
 target_link_libraries(semmap_dataset
   PUBLIC semmap_segmentation
   PRIVATE semmap_options nlohmann_json::nlohmann_json)
+
+add_library(semmap_eval eval/exp1.cpp)
+target_link_libraries(semmap_eval
+  PUBLIC semmap_dataset
+  PRIVATE semmap_options nlohmann_json::nlohmann_json)

@@ -31,24 +31,29 @@ class ExpansionSegmenter final : public Segmenter {
     std::vector<std::uint64_t> point_key;
     pixels.reserve(det.pixels.size());
     point_key.reserve(det.pixels.size());
+    std::vector<std::uint8_t> point_conducts;
+    point_conducts.reserve(det.pixels.size());
     for (std::int32_t i : det.pixels) {
-      if (!filter.usable(i)) continue;
+      if (!filter.hasDepth(i)) continue;
       const Eigen::Vector3f& p = cloud.points_C[static_cast<std::size_t>(i)];
       pixels.push_back(i);
+      point_conducts.push_back(filter.onSupport(i) ? 0 : 1);
       point_key.push_back(packVoxelKey(VoxelKey{static_cast<std::int32_t>(std::floor(p.x() * inv_voxel)),
                                                 static_cast<std::int32_t>(std::floor(p.y() * inv_voxel)),
                                                 static_cast<std::int32_t>(std::floor(p.z() * inv_voxel))}));
     }
     if (pixels.empty()) {
-      out.dropped_reason = "no usable 3D point in the mask";
+      out.dropped_reason = "no point with depth in the mask";
       finishDetection(out, options_.voxel_m);
       return out;
     }
 
-    // 2. Bin the points: dense voxel indices with their point counts.
-    VoxelIndexMap index(pixels.size());
+    // 2. Bin the points: dense voxel indices with their counts of conducting points (those off
+    //    the support plane).
+    VoxelIndexMap index(pixels.size() / 8);
     std::vector<std::uint64_t> voxel_key;
     std::vector<std::int32_t> voxel_count;
+    std::vector<std::uint8_t> voxel_support;  // holds at least one point on the support plane
     std::vector<std::int32_t> point_voxel(pixels.size());
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       bool inserted = false;
@@ -57,48 +62,59 @@ class ExpansionSegmenter final : public Segmenter {
       if (inserted) {
         voxel_key.push_back(point_key[k]);
         voxel_count.push_back(0);
+        voxel_support.push_back(0);
       }
-      ++voxel_count[static_cast<std::size_t>(v)];
+      voxel_count[static_cast<std::size_t>(v)] += point_conducts[k];
+      voxel_support[static_cast<std::size_t>(v)] |= point_conducts[k] == 0 ? 1 : 0;
       point_voxel[k] = v;
     }
 
-    // 3. Label the 26-connected components of the occupied voxels.
+    // 3. Label the 26-connected components of the conducting voxels with union-find; each pair
+    //    of neighbours is visited once, through the 13 offsets that come first in (dx, dy, dz).
     const std::int32_t min_points = options_.expansion.min_points_per_voxel;
     const std::size_t nv = voxel_key.size();
-    std::vector<std::int32_t> component(nv, -1);
-    std::vector<std::int64_t> component_points;
-    std::vector<std::int32_t> queue;
-    queue.reserve(nv);
-    for (std::size_t start = 0; start < nv; ++start) {
-      if (component[start] >= 0 || voxel_count[start] < min_points) continue;
-      const auto label = static_cast<std::int32_t>(component_points.size());
-      component_points.push_back(0);
-      component[start] = label;
-      queue.clear();
-      queue.push_back(static_cast<std::int32_t>(start));
-      for (std::size_t head = 0; head < queue.size(); ++head) {
-        const auto v = static_cast<std::size_t>(queue[head]);
-        component_points.back() += voxel_count[v];
-        const VoxelKey c = unpackVoxelKey(voxel_key[v]);
-        for (int dx = -1; dx <= 1; ++dx) {
-          for (int dy = -1; dy <= 1; ++dy) {
-            for (int dz = -1; dz <= 1; ++dz) {
-              if (dx == 0 && dy == 0 && dz == 0) continue;
-              const std::int32_t n = index.find(packVoxelKey({c.x + dx, c.y + dy, c.z + dz}));
-              if (n == VoxelIndexMap::kMissing) continue;
-              const auto nu = static_cast<std::size_t>(n);
-              if (component[nu] >= 0 || voxel_count[nu] < min_points) continue;
-              component[nu] = label;
-              queue.push_back(n);
-            }
-          }
+    std::vector<std::int32_t> parent(nv);
+    for (std::size_t v = 0; v < nv; ++v) parent[v] = static_cast<std::int32_t>(v);
+    auto root = [&parent](std::int32_t v) {
+      while (parent[static_cast<std::size_t>(v)] != v) {
+        const std::int32_t up = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(v)])];
+        parent[static_cast<std::size_t>(v)] = up;  // path halving
+        v = up;
+      }
+      return v;
+    };
+    std::vector<std::uint64_t> forward;
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dz = -1; dz <= 1; ++dz) {
+          if (dx > 0 || (dx == 0 && (dy > 0 || (dy == 0 && dz > 0)))) forward.push_back(packedOffset(dx, dy, dz));
         }
       }
     }
-    if (component_points.empty()) {
-      out.dropped_reason = "no voxel holds min_points_per_voxel points";
+    bool any_conducting = false;
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (voxel_count[v] < min_points) continue;
+      any_conducting = true;
+      for (std::uint64_t off : forward) {
+        const std::int32_t n = index.find(voxel_key[v] + off);
+        if (n == VoxelIndexMap::kMissing || voxel_count[static_cast<std::size_t>(n)] < min_points) continue;
+        const std::int32_t a = root(static_cast<std::int32_t>(v));
+        const std::int32_t b = root(n);
+        if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+      }
+    }
+    if (!any_conducting) {
+      out.dropped_reason = "no voxel holds min_points_per_voxel points off the support plane";
       finishDetection(out, options_.voxel_m);
       return out;
+    }
+    // component[v]: the root of a conducting voxel, -1 for the others.
+    std::vector<std::int32_t> component(nv, -1);
+    std::vector<std::int64_t> component_points(nv, 0);
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (voxel_count[v] < min_points) continue;
+      component[v] = root(static_cast<std::int32_t>(v));
+      component_points[static_cast<std::size_t>(component[v])] += voxel_count[v];
     }
 
     // 4. The seed's component.
@@ -119,23 +135,27 @@ class ExpansionSegmenter final : public Segmenter {
       }
     }
 
-    // 5. Sparse voxels touching the chosen component join it as leaves: they hold points of the
-    //    object's rim, but growth does not continue through them.
-    if (min_points > 1) {
+    // 5. Voxels that do not conduct (too few points, or all on the support plane) but lie near
+    //    the chosen component join it as leaves: they hold points of the object's rim and of its
+    //    contact with the floor, but growth does not continue through them. Rim voxels must touch
+    //    the component; floor voxels may lie up to contact_voxels away, the depth noise band in
+    //    which the floor and the object's base cannot be told apart.
+    {
       const std::int32_t kLeaf = -2;
+      const int reach = std::max(1, options_.expansion.contact_voxels);
       for (std::size_t v = 0; v < nv; ++v) {
-        if (voxel_count[v] >= min_points) continue;
-        const VoxelKey c = unpackVoxelKey(voxel_key[v]);
-        bool touches = false;
-        for (int dx = -1; dx <= 1 && !touches; ++dx) {
-          for (int dy = -1; dy <= 1 && !touches; ++dy) {
-            for (int dz = -1; dz <= 1 && !touches; ++dz) {
-              const std::int32_t n = index.find(packVoxelKey({c.x + dx, c.y + dy, c.z + dz}));
-              touches = n != VoxelIndexMap::kMissing && component[static_cast<std::size_t>(n)] == chosen;
+        if (component[v] != -1) continue;
+        const int r = voxel_support[v] ? reach : 1;
+        bool near = false;
+        for (int dx = -r; dx <= r && !near; ++dx) {
+          for (int dy = -r; dy <= r && !near; ++dy) {
+            for (int dz = -r; dz <= r && !near; ++dz) {
+              const std::int32_t n = index.find(voxel_key[v] + packedOffset(dx, dy, dz));
+              near = n != VoxelIndexMap::kMissing && component[static_cast<std::size_t>(n)] == chosen;
             }
           }
         }
-        if (touches) component[v] = kLeaf;
+        if (near) component[v] = kLeaf;
       }
       for (std::size_t v = 0; v < nv; ++v) {
         if (component[v] == kLeaf) component[v] = chosen;

@@ -18,6 +18,9 @@ Status validate(const SegmenterOptions& o) {
   if (o.expansion.min_points_per_voxel < 1 || o.expansion.min_points_per_voxel > 1000) {
     return bad("expansion.min_points_per_voxel must be in [1, 1000]");
   }
+  if (o.expansion.contact_voxels < 1 || o.expansion.contact_voxels > 5) {
+    return bad("expansion.contact_voxels must be in [1, 5]");
+  }
   const SupportPlaneOptions& p = o.support_plane;
   if (!(std::isfinite(p.distance_m) && p.distance_m >= 0.0 && p.distance_m <= 1.0)) {
     return bad("support_plane.distance_m must be in [0, 1] m");
@@ -51,12 +54,6 @@ PointFilter::PointFilter(const OrganizedCloud& cloud, std::optional<Plane> plane
       d_(plane_C ? static_cast<float>(plane_C->d) : 0.0f),
       distance_m_(static_cast<float>(distance_m)) {}
 
-bool PointFilter::usable(std::int32_t pixel) const {
-  const Eigen::Vector3f& p = cloud_.points_C[static_cast<std::size_t>(pixel)];
-  if (!std::isfinite(p.z())) return false;
-  return !has_plane_ || normal_.dot(p) + d_ > distance_m_;
-}
-
 void finishDetection(Detection3D& det, double voxel_m) {
   det.box_C = Aabb{};
   det.centroid_C.setZero();
@@ -78,7 +75,12 @@ void finishDetection(Detection3D& det, double voxel_m) {
     det.voxels.reserve(packed.size());
     for (std::uint64_t k : packed) det.voxels.push_back(unpackVoxelKey(k));
   } else {
-    std::sort(det.voxels.begin(), det.voxels.end());
+    // Sorting packed keys orders them as VoxelKey's operator< does, at a fraction of the cost.
+    std::vector<std::uint64_t> packed;
+    packed.reserve(det.voxels.size());
+    for (const VoxelKey& k : det.voxels) packed.push_back(packVoxelKey(k));
+    std::sort(packed.begin(), packed.end());
+    for (std::size_t i = 0; i < packed.size(); ++i) det.voxels[i] = unpackVoxelKey(packed[i]);
   }
   if (det.points_C.empty() && det.dropped_reason.empty()) {
     det.dropped_reason = "no usable 3D point";

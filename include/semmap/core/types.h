@@ -42,10 +42,24 @@ VoxelKey voxelKeyOf(const Eigen::Vector3f& p, float voxel_m);
 Eigen::Vector3f voxelCentre(const VoxelKey& key, float voxel_m);
 
 /// Packs a key whose coordinates lie in [-2^20, 2^20) into 63 bits, for hashing and sorting.
-std::uint64_t packVoxelKey(const VoxelKey& key);
+inline std::uint64_t packVoxelKey(const VoxelKey& key) {
+  constexpr std::int64_t kOffset = std::int64_t{1} << 20;
+  constexpr std::uint64_t kMask = (std::uint64_t{1} << 21) - 1;
+  auto part = [](std::int32_t v) {
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(v) + kOffset) & kMask;
+  };
+  return (part(key.x) << 42) | (part(key.y) << 21) | part(key.z);
+}
 
 /// Inverse of packVoxelKey.
-VoxelKey unpackVoxelKey(std::uint64_t packed);
+inline VoxelKey unpackVoxelKey(std::uint64_t packed) {
+  constexpr std::int64_t kOffset = std::int64_t{1} << 20;
+  constexpr std::uint64_t kMask = (std::uint64_t{1} << 21) - 1;
+  auto part = [](std::uint64_t v) {
+    return static_cast<std::int32_t>(static_cast<std::int64_t>(v & kMask) - kOffset);
+  };
+  return VoxelKey{part(packed >> 42), part(packed >> 21), part(packed)};
+}
 
 /// Axis-aligned box; empty while min > max.
 struct Aabb {

@@ -2,6 +2,7 @@
 // 3D segmentation of 2D detections (paper section 3.1): cut each detection out of the organized
 // cloud. Methods are selected by name through createSegmenter(); all share one options struct.
 
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
@@ -41,9 +42,14 @@ struct ExpansionOptions {
   /// A voxel conducts the growth only when it holds at least this many of the detection's
   /// points; 1 reproduces the paper. Larger values stop growth along isolated depth outliers.
   int min_points_per_voxel = 1;
+  /// Voxels with points on the support plane join the object when within this many voxels of
+  /// it (Chebyshev distance): the object's contact with the floor.
+  int contact_voxels = 1;
 };
 
-/// Removal of the surface the objects stand on, before segmentation.
+/// Removal of the surface the objects stand on. `direct`, `erosion` and `expansion-reference`
+/// drop the plane's points; `expansion` lets them stop the growth but keeps those in voxels that
+/// touch the object, so the object's contact with the floor is not cut away.
 struct SupportPlaneOptions {
   enum class Mode {
     kOff,     ///< keep every point
@@ -97,7 +103,17 @@ struct FrameSegmentation {
 class PointFilter {
  public:
   PointFilter(const OrganizedCloud& cloud, std::optional<Plane> plane_C, double distance_m);
-  bool usable(std::int32_t pixel) const;
+  /// The pixel has depth and lies off the support plane.
+  bool usable(std::int32_t pixel) const { return hasDepth(pixel) && !onSupport(pixel); }
+  /// The pixel has depth.
+  bool hasDepth(std::int32_t pixel) const {
+    return std::isfinite(cloud_.points_C[static_cast<std::size_t>(pixel)].z());
+  }
+  /// The pixel (with depth) lies within distance_m above the support plane, or below it.
+  bool onSupport(std::int32_t pixel) const {
+    return has_plane_ &&
+           normal_.dot(cloud_.points_C[static_cast<std::size_t>(pixel)]) + d_ <= distance_m_;
+  }
 
  private:
   const OrganizedCloud& cloud_;

@@ -1,0 +1,82 @@
+#pragma once
+// The paper's experiment 4.1 on a recorded sequence: per 3D segmentation method, the voxels it
+// keeps per frame, their precision against ground truth, their recall relative to the true voxels
+// of `direct`, and the time per frame.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "semmap/core/result.h"
+#include "semmap/dataset/tum_sequence.h"
+#include "semmap/segmentation/segmenter.h"
+
+namespace semmap::eval {
+
+/// How the `expansion` method treats the floor in the evaluation.
+enum class FloorSource {
+  kOff,     ///< no support plane removal
+  kPose,    ///< the floor z = 0 of the world, placed in the camera frame by the frame's pose
+  kRansac,  ///< fitted in each frame by RANSAC
+};
+
+/// When a voxel counts as true.
+enum class VoxelTruth {
+  kMajority,   ///< at least half of its points are true
+  kAllPoints,  ///< every one of its points is true
+  kCentre,     ///< its centre is inside the ground truth box (box truth only)
+};
+
+struct Exp1Options {
+  double voxel_m = 0.02;
+  std::vector<std::string> methods{"direct", "erosion", "expansion-reference", "expansion"};
+  double min_pose_agreement = 0.9;  ///< frames of masks.json below this are skipped
+  double truth_margin_m = 0.03;     ///< box ground truth: tolerance for depth noise
+  VoxelTruth voxel_truth = VoxelTruth::kMajority;
+  FloorSource floor = FloorSource::kPose;
+  SegmenterOptions segmenter;       ///< voxel_m is overridden by `voxel_m`
+  std::size_t max_frames = 0;       ///< 0 = all frames
+};
+
+/// One method on one frame.
+struct FrameScore {
+  int frame = 0;
+  std::size_t voxels = 0;       ///< voxels kept (world grid)
+  std::size_t true_voxels = 0;  ///< of which true
+  std::size_t dropped = 0;      ///< detections that kept nothing
+  double ms = 0.0;              ///< time of the 3D segmentation of the frame
+};
+
+/// One method over the sequence.
+struct MethodScore {
+  std::string method;
+  double precision = 0.0;   ///< true voxels / voxels, over all frames
+  double recall = 0.0;      ///< true voxels shared with direct's / direct's true voxels
+  std::optional<double> recall_gt;  ///< with per-pixel labels: share of all visible object voxels
+  double voxels_mean = 0.0;  ///< voxels per frame
+  std::size_t voxels_total = 0;
+  double ms_mean = 0.0, ms_max = 0.0, ms_min = 0.0;
+  std::vector<FrameScore> frames;
+};
+
+struct Exp1Report {
+  std::string data_dir;
+  std::string masks_dir;
+  std::string truth;  ///< "labels" (per-pixel ids) or "boxes"
+  double voxel_m = 0.0;
+  std::size_t frames_used = 0;
+  std::size_t frames_skipped = 0;
+  std::vector<MethodScore> methods;
+};
+
+/// Runs the experiment. Fails on an unknown method, a sequence without ground truth, or an
+/// unreadable frame.
+Result<Exp1Report> runExp1(const dataset::Sequence& sequence, const Exp1Options& options);
+
+/// The report as one JSON object: {"methods": {"direct": {"precision": ..., ...}, ...}, ...}.
+std::string toJson(const Exp1Report& report, bool per_frame);
+
+/// The report as a Markdown table.
+std::string toTable(const Exp1Report& report);
+
+}  // namespace semmap::eval

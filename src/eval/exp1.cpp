@@ -1,0 +1,265 @@
+#include "semmap/eval/exp1.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <nlohmann/json.hpp>
+
+namespace semmap::eval {
+
+namespace {
+
+// A voxel of one instance on the world grid.
+using InstanceVoxel = std::pair<std::uint32_t, std::uint64_t>;
+struct InstanceVoxelHash {
+  std::size_t operator()(const InstanceVoxel& v) const noexcept {
+    return std::hash<std::uint64_t>{}(v.second * 31 + v.first);
+  }
+};
+using VoxelSet = std::unordered_set<InstanceVoxel, InstanceVoxelHash>;
+
+// Truth of one point of instance `k` (index in the mask's instance list).
+struct Truth {
+  const dataset::Sequence& seq;
+  const std::vector<std::uint32_t>& gt_ids;
+  double margin_m;
+
+  bool operator()(std::size_t k, std::uint32_t id, std::int32_t pixel,
+                  const Eigen::Vector3d& p_W) const {
+    if (!gt_ids.empty() && pixel >= 0) return gt_ids[static_cast<std::size_t>(pixel)] == id;
+    const auto& boxes = seq.gt_boxes;
+    const dataset::GtBox& box = boxes.size() == 1 ? boxes[0] : boxes[std::min(k, boxes.size() - 1)];
+    return box.contains(p_W, margin_m);
+  }
+};
+
+// Voxelizes a frame's kept points in the world; returns all voxels and the true ones. A voxel is
+// true when at least half of its points are.
+void scoreFrame(const FrameSegmentation& seg, const InstanceMask& mask, const Eigen::Isometry3d& T_W_C,
+                const Truth& truth, VoxelTruth rule, float voxel_m, VoxelSet& all, VoxelSet& true_voxels) {
+  for (std::size_t k = 0; k < seg.detections.size(); ++k) {
+    const Detection3D& det = seg.detections[k];
+    std::unordered_map<std::uint64_t, std::pair<int, int>> votes;  // key -> (true, total)
+    for (std::size_t j = 0; j < det.points_C.size(); ++j) {
+      const Eigen::Vector3d p_W = T_W_C * det.points_C[j].cast<double>();
+      const std::uint64_t key = packVoxelKey(voxelKeyOf(p_W.cast<float>(), voxel_m));
+      auto& v = votes[key];
+      v.first += truth(k, det.instance.id, det.pixels[j], p_W) ? 1 : 0;
+      v.second += 1;
+    }
+    for (const auto& [key, v] : votes) {
+      all.insert({det.instance.id, key});
+      bool is_true = false;
+      switch (rule) {
+        case VoxelTruth::kMajority:
+          is_true = 2 * v.first >= v.second;
+          break;
+        case VoxelTruth::kAllPoints:
+          is_true = v.first == v.second;
+          break;
+        case VoxelTruth::kCentre:
+          is_true = truth(k, det.instance.id, -1, voxelCentre(unpackVoxelKey(key), voxel_m).cast<double>());
+          break;
+      }
+      if (is_true) true_voxels.insert({det.instance.id, key});
+    }
+  }
+  (void)mask;
+}
+
+}  // namespace
+
+Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& options) {
+  if (seq.gt_boxes.empty()) {
+    bool any_labels = false;
+    for (const auto& f : seq.frames) any_labels = any_labels || !f.gt_ids_path.empty();
+    if (!any_labels) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "the sequence has neither truth_objects.txt nor gt_ids/: nothing to score against");
+    }
+  }
+  if (options.methods.empty()) return makeError(ErrorCode::kInvalidArgument, "no method to evaluate");
+
+  // Every method, plus direct for the recall reference.
+  std::vector<std::string> names = options.methods;
+  if (std::find(names.begin(), names.end(), "direct") == names.end()) names.insert(names.begin(), "direct");
+  SegmenterOptions base = options.segmenter;
+  base.voxel_m = options.voxel_m;
+  base.support_plane.mode = SupportPlaneOptions::Mode::kOff;
+  std::map<std::string, std::unique_ptr<Segmenter>> segmenters;
+  for (const auto& n : names) {
+    auto s = createSegmenter(n, base);
+    if (!s) return s.error();
+    segmenters[n] = std::move(*s);
+  }
+
+  Exp1Report report;
+  report.data_dir = seq.dir;
+  report.masks_dir = seq.masks_dir;
+  report.voxel_m = options.voxel_m;
+  std::map<std::string, MethodScore> scores;
+  std::map<std::string, std::size_t> shared_true;
+  std::map<std::string, std::size_t> gt_hits;
+  std::size_t direct_true_total = 0;
+  std::size_t gt_total = 0;
+  bool labels = false;
+  const ClassRegistry classes;
+  const float vm = static_cast<float>(options.voxel_m);
+
+  for (std::size_t i = 0; i < seq.frames.size(); ++i) {
+    const dataset::SequenceFrame& f = seq.frames[i];
+    if (options.max_frames > 0 && report.frames_used >= options.max_frames) break;
+    if (!f.T_world_camera || f.mask_path.empty() ||
+        (f.gt_pose_agreement && *f.gt_pose_agreement < options.min_pose_agreement)) {
+      ++report.frames_skipped;
+      continue;
+    }
+    auto frame = dataset::loadFrame(seq, i);
+    if (!frame) return frame.error();
+    labels = labels || !frame->gt_ids.empty();
+    const Truth truth{seq, frame->gt_ids, options.truth_margin_m};
+    const Eigen::Isometry3d& T_W_C = *f.T_world_camera;
+    ++report.frames_used;
+
+    VoxelSet direct_true;
+    std::map<std::string, VoxelSet> method_true;
+    for (const auto& n : names) {
+      SegmenterOptions o = base;
+      std::unique_ptr<Segmenter> with_floor;
+      const Segmenter* s = segmenters[n].get();
+      if (n == "expansion" && options.floor != FloorSource::kOff) {
+        o.support_plane.mode = options.floor == FloorSource::kPose ? SupportPlaneOptions::Mode::kGiven
+                                                                   : SupportPlaneOptions::Mode::kRansac;
+        o.support_plane.plane_C = floorPlaneInCamera(T_W_C);
+        auto created = createSegmenter(n, o);
+        if (!created) return created.error();
+        with_floor = std::move(*created);
+        s = with_floor.get();
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      auto seg = segmentFrame(*s, frame->cloud, frame->mask, classes);
+      const auto t1 = std::chrono::steady_clock::now();
+      if (!seg) return seg.error();
+      VoxelSet all, tv;
+      scoreFrame(*seg, frame->mask, T_W_C, truth, options.voxel_truth, vm, all, tv);
+      FrameScore fs;
+      fs.frame = f.index;
+      fs.voxels = all.size();
+      fs.true_voxels = tv.size();
+      fs.ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+      for (const auto& d : seg->detections) fs.dropped += d.dropped() ? 1 : 0;
+      auto& ms = scores[n];
+      ms.method = n;
+      ms.frames.push_back(fs);
+      if (n == "direct") direct_true = tv;
+      method_true[n] = std::move(tv);
+    }
+    direct_true_total += direct_true.size();
+    for (const auto& [n, tv] : method_true) {
+      std::size_t shared = 0;
+      for (const auto& v : tv) shared += direct_true.count(v);
+      shared_true[n] += shared;
+    }
+    if (!frame->gt_ids.empty()) {
+      // Every visible voxel of each listed instance, from the exact labels.
+      VoxelSet gt;
+      for (std::size_t p = 0; p < frame->gt_ids.size(); ++p) {
+        const std::uint32_t id = frame->gt_ids[p];
+        if (id == 0 || !frame->cloud.validAt(p)) continue;
+        const Eigen::Vector3d p_W = T_W_C * frame->cloud.points_C[p].cast<double>();
+        gt.insert({id, packVoxelKey(voxelKeyOf(p_W.cast<float>(), vm))});
+      }
+      gt_total += gt.size();
+      for (const auto& [n, tv] : method_true) {
+        std::size_t hit = 0;
+        for (const auto& v : tv) hit += gt.count(v);
+        gt_hits[n] += hit;
+      }
+    }
+  }
+  if (report.frames_used == 0) {
+    return makeError(ErrorCode::kInvalidArgument, "no frame of the sequence passed the filters");
+  }
+  report.truth = labels ? "labels" : "boxes";
+
+  for (const auto& n : options.methods) {
+    MethodScore ms = scores[n];
+    std::size_t voxels = 0, true_voxels = 0;
+    double ms_sum = 0.0;
+    ms.ms_min = std::numeric_limits<double>::infinity();
+    for (const auto& fs : ms.frames) {
+      voxels += fs.voxels;
+      true_voxels += fs.true_voxels;
+      ms_sum += fs.ms;
+      ms.ms_max = std::max(ms.ms_max, fs.ms);
+      ms.ms_min = std::min(ms.ms_min, fs.ms);
+    }
+    const double frames = static_cast<double>(ms.frames.size());
+    ms.voxels_total = voxels;
+    ms.voxels_mean = static_cast<double>(voxels) / frames;
+    ms.ms_mean = ms_sum / frames;
+    ms.precision = voxels > 0 ? static_cast<double>(true_voxels) / static_cast<double>(voxels) : 0.0;
+    ms.recall = direct_true_total > 0
+                    ? static_cast<double>(shared_true[n]) / static_cast<double>(direct_true_total)
+                    : 0.0;
+    if (labels && gt_total > 0) ms.recall_gt = static_cast<double>(gt_hits[n]) / static_cast<double>(gt_total);
+    report.methods.push_back(std::move(ms));
+  }
+  return report;
+}
+
+std::string toJson(const Exp1Report& r, bool per_frame) {
+  nlohmann::json methods = nlohmann::json::object();
+  for (const auto& m : r.methods) {
+    nlohmann::json j = {{"precision", m.precision},   {"recall", m.recall},
+                        {"voxels", m.voxels_mean},     {"voxels_total", m.voxels_total},
+                        {"ms_mean", m.ms_mean},        {"ms_max", m.ms_max},
+                        {"ms_min", m.ms_min}};
+    if (m.recall_gt) j["recall_gt"] = *m.recall_gt;
+    if (per_frame) {
+      nlohmann::json frames = nlohmann::json::array();
+      for (const auto& f : m.frames) {
+        frames.push_back({{"frame", f.frame}, {"voxels", f.voxels}, {"true_voxels", f.true_voxels},
+                          {"dropped", f.dropped}, {"ms", f.ms}});
+      }
+      j["frames"] = frames;
+    }
+    methods[m.method] = j;
+  }
+  nlohmann::json out = {{"data", r.data_dir},         {"masks", r.masks_dir},
+                        {"truth", r.truth},           {"voxel_m", r.voxel_m},
+                        {"frames_used", r.frames_used}, {"frames_skipped", r.frames_skipped},
+                        {"methods", methods}};
+  return out.dump();
+}
+
+std::string toTable(const Exp1Report& r) {
+  std::ostringstream s;
+  char buf[256];
+  s << "frames: " << r.frames_used << " used, " << r.frames_skipped << " skipped; truth: " << r.truth
+    << "; voxel " << r.voxel_m * 100.0 << " cm\n\n";
+  const bool gt = !r.methods.empty() && r.methods[0].recall_gt.has_value();
+  s << "| method | precision | recall vs direct |" << (gt ? " recall vs labels |" : "")
+    << " voxels/frame | ms max | ms mean | ms min |\n";
+  s << "| --- | --- | --- |" << (gt ? " --- |" : "") << " --- | --- | --- | --- |\n";
+  for (const auto& m : r.methods) {
+    std::snprintf(buf, sizeof(buf), "| %s | %.3f | %.3f |", m.method.c_str(), m.precision, m.recall);
+    s << buf;
+    if (gt) {
+      std::snprintf(buf, sizeof(buf), " %.3f |", m.recall_gt.value_or(0.0));
+      s << buf;
+    }
+    std::snprintf(buf, sizeof(buf), " %.0f | %.2f | %.2f | %.2f |\n", m.voxels_mean, m.ms_max, m.ms_mean,
+                  m.ms_min);
+    s << buf;
+  }
+  return s.str();
+}
+
+}  // namespace semmap::eval
