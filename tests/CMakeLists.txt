@@ -1,1 +1,32 @@
+include(GoogleTest)
 
+# Recorded data for integration tests: SEMMAP_DATA_DIR, else ../shared/data beside the project.
+set(SEMMAP_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Recorded test data")
+
+function(semmap_add_test name)
+  cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} semmap_options GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE SEMMAP_TEST_DATA_DIR="${SEMMAP_TEST_DATA_DIR}")
+  gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+semmap_add_test(semmap_unit_tests LABEL unit
+  SOURCES
+    unit/core/types_test.cpp
+    unit/core/class_registry_test.cpp
+    unit/geometry/transform_test.cpp
+    unit/segmentation/decode_test.cpp
+    unit/segmentation/segmenter_test.cpp
+    unit/segmentation/expansion_test.cpp
+    unit/segmentation/support_plane_test.cpp
+    unit/sim/scene_test.cpp
+    unit/dataset/tum_sequence_test.cpp
+    unit/eval/exp1_test.cpp
+  LIBS semmap_eval semmap_sim)
+target_link_libraries(semmap_unit_tests PRIVATE opencv_core opencv_imgcodecs semmap_octomap)
+
+semmap_add_test(semmap_integration_tests LABEL integration
+  SOURCES integration/cabinet_test.cpp
+  LIBS semmap_eval semmap_sim)

@@ -44,7 +44,7 @@ struct ExpansionOptions {
   int min_points_per_voxel = 1;
   /// Voxels with points on the support plane join the object when within this many voxels of
   /// it (Chebyshev distance): the object's contact with the floor.
-  int contact_voxels = 1;
+  int contact_voxels = 2;
 };
 
 /// Removal of the surface the objects stand on. `direct`, `erosion` and `expansion-reference`
@@ -58,7 +58,10 @@ struct SupportPlaneOptions {
   };
   Mode mode = Mode::kOff;
   Plane plane_C;             ///< kGiven: the plane in the camera frame, normal pointing up
-  double distance_m = 0.02;  ///< points at most this far above the plane (or below it) go
+  /// Points at most this far above the plane (or below it) belong to it. 5 mm is about the
+  /// Kinect's depth noise at 1.5 m; with contact_voxels = 2 it keeps recall of the object's base
+  /// at 0.99 on the cabinet data (see README).
+  double distance_m = 0.005;
   /// kRansac: only planes whose normal is within max_tilt_deg of up_C are floor candidates.
   Eigen::Vector3d up_C = Eigen::Vector3d(0.0, -1.0, 0.0);
   double max_tilt_deg = 50.0;

@@ -1,0 +1,88 @@
+// Experiment 4.1 on the recorded TUM fr3/cabinet keyframes: the accuracy the issue asks for, on
+// the shipped masks and on masks degraded further. Skips when the recorded data is absent.
+#include <cstdlib>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "semmap/eval/exp1.h"
+#include "semmap/sim/scene.h"
+
+using namespace semmap;
+
+namespace {
+
+std::string cabinetDir() {
+  if (const char* env = std::getenv("SEMMAP_CABINET_DIR")) return env;
+  if (const char* env = std::getenv("SEMMAP_DATA_DIR")) return std::string(env) + "/tum-fr3-cabinet";
+  return std::string(SEMMAP_TEST_DATA_DIR) + "/tum-fr3-cabinet";
+}
+
+#define SKIP_WITHOUT_CABINET()                                                                  \
+  if (!std::filesystem::exists(cabinetDir() + "/rgb.txt")) {                                    \
+    GTEST_SKIP() << "recorded cabinet data not found at " << cabinetDir()                       \
+                 << " (set SEMMAP_CABINET_DIR)";                                                \
+  }
+
+const eval::MethodScore& method(const eval::Exp1Report& r, const std::string& name) {
+  for (const auto& m : r.methods) {
+    if (m.method == name) return m;
+  }
+  throw std::runtime_error("no method " + name);
+}
+
+}  // namespace
+
+TEST(Cabinet, ExpansionReachesTheNoiseFloorWithFullRecall) {
+  SKIP_WITHOUT_CABINET();
+  auto seq = dataset::openSequence(cabinetDir());
+  ASSERT_TRUE(seq.ok()) << seq.error().message;
+  eval::Exp1Options o;
+  o.methods = {"direct", "erosion", "expansion"};
+  auto r = eval::runExp1(*seq, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->frames_used, 56u);  // frames 0 and 18 have gt_pose_agreement < 0.9
+  const auto& direct = method(*r, "direct");
+  const auto& expansion = method(*r, "expansion");
+  EXPECT_GT(direct.precision, 0.7);
+  EXPECT_LT(direct.precision, 0.85);
+  EXPECT_GE(expansion.precision, 0.84);
+  EXPECT_GT(expansion.precision, method(*r, "erosion").precision);
+  EXPECT_GE(expansion.recall, 0.99);
+}
+
+TEST(Cabinet, TheReferenceImprovesOnDirect) {
+  SKIP_WITHOUT_CABINET();
+  auto seq = dataset::openSequence(cabinetDir());
+  ASSERT_TRUE(seq.ok());
+  eval::Exp1Options o;
+  o.methods = {"direct", "expansion-reference"};
+  o.max_frames = 12;  // the KD-tree reference is slow under the sanitizers
+  auto r = eval::runExp1(*seq, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_GT(method(*r, "expansion-reference").precision, method(*r, "direct").precision + 0.05);
+}
+
+TEST(Cabinet, ExpansionHoldsOnMoreDegradedMasks) {
+  SKIP_WITHOUT_CABINET();
+  const auto masks = std::filesystem::temp_directory_path() / "semmap-cabinet-degraded";
+  std::filesystem::remove_all(masks);
+  sim::MaskDegradation g;
+  g.dilate_px = 8;  // 12 px over the border in all
+  g.shift_u_px = 4;
+  g.shift_v_px = 3;
+  g.holes = 3;
+  ASSERT_TRUE(sim::degradeMaskFolder(cabinetDir() + "/masks", masks.string(), g, 1).ok());
+  auto seq = dataset::openSequence(cabinetDir(), masks.string());
+  ASSERT_TRUE(seq.ok()) << seq.error().message;
+  eval::Exp1Options o;
+  o.methods = {"direct", "expansion"};
+  auto r = eval::runExp1(*seq, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const auto& direct = method(*r, "direct");
+  const auto& expansion = method(*r, "expansion");
+  EXPECT_LT(direct.precision, 0.7);
+  EXPECT_GE(expansion.precision, 0.84);
+  EXPECT_GE(expansion.recall, 0.985);
+  std::filesystem::remove_all(masks);
+}

@@ -1,0 +1,52 @@
+#pragma once
+// Helpers shared by the tests: small hand-built clouds and masks.
+
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "semmap/segmentation/frame.h"
+
+namespace semmap::test {
+
+/// A width x height cloud whose pixel (u, v) gets depth_m(u, v) (NaN = no depth), with the
+/// pinhole fx = fy = 500 centred in the image.
+inline OrganizedCloud makeCloud(int width, int height, const std::function<float(int, int)>& depth_m) {
+  OrganizedCloud c;
+  c.width = width;
+  c.height = height;
+  c.points_C.resize(static_cast<std::size_t>(width) * height);
+  const double f = 500.0, cx = (width - 1) / 2.0, cy = (height - 1) / 2.0;
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      const float z = depth_m(u, v);
+      const float nan = std::numeric_limits<float>::quiet_NaN();
+      c.points_C[static_cast<std::size_t>(v) * width + u] =
+          std::isfinite(z) ? Eigen::Vector3f(static_cast<float>((u - cx) / f) * z,
+                                             static_cast<float>((v - cy) / f) * z, z)
+                           : Eigen::Vector3f(nan, nan, nan);
+    }
+  }
+  return c;
+}
+
+/// A mask of one instance (id 1, class `cls`) covering the pixels where inside(u, v).
+inline InstanceMask makeMask(int width, int height, const std::function<bool(int, int)>& inside,
+                             const std::string& cls = "box") {
+  InstanceMask m;
+  m.width = width;
+  m.height = height;
+  m.ids.assign(static_cast<std::size_t>(width) * height, 0);
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      if (inside(u, v)) m.ids[static_cast<std::size_t>(v) * width + u] = 1;
+    }
+  }
+  m.instances.push_back(InstanceInfo{1, cls, 0.8f});
+  return m;
+}
+
+}  // namespace semmap::test
