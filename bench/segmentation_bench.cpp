@@ -61,16 +61,17 @@ const std::vector<BenchFrame>& syntheticFrames() {
     sim::MaskDegradation g;
     g.shift_u_px = 3;
     g.shift_v_px = 2;
-    const auto poses = sim::orbit(Eigen::Vector3d(0.0, 1.2, 0.3), 3.0, 1.3, -M_PI / 2 - 0.5,
-                                  -M_PI / 2 + 0.5, 8);
+    const auto poses =
+        sim::orbit(Eigen::Vector3d(0.0, 1.2, 0.3), 3.0, 1.3, -M_PI / 2 - 0.5, -M_PI / 2 + 0.5, 8);
     std::vector<InstanceInfo> instances;
     for (const auto& o : scene.objects) instances.push_back({o.id, o.class_name, 0.9f});
     for (std::size_t k = 0; k < poses.size(); ++k) {
       const sim::RenderedFrame r = sim::renderFrame(scene, poses[k], render, k + 1);
       auto cloud = makeOrganizedCloud(r.depth, &r.colour, render.intrinsics);
-      InstanceMask mask{render.intrinsics.width, render.intrinsics.height,
-                        sim::degradeMask(r.gt_ids, render.intrinsics.width, render.intrinsics.height, g, k),
-                        instances};
+      InstanceMask mask{
+          render.intrinsics.width, render.intrinsics.height,
+          sim::degradeMask(r.gt_ids, render.intrinsics.width, render.intrinsics.height, g, k),
+          instances};
       out.push_back({std::move(*cloud), std::move(mask)});
     }
     return out;
@@ -82,14 +83,6 @@ const std::vector<BenchFrame>& framesOf(int which) {
   return which == 0 ? cabinetFrames() : syntheticFrames();
 }
 
-std::set<std::pair<std::uint32_t, std::uint64_t>> voxelsOf(const FrameSegmentation& s) {
-  std::set<std::pair<std::uint32_t, std::uint64_t>> out;
-  for (const auto& d : s.detections) {
-    for (const auto& p : d.points_C) out.insert({d.instance.id, packVoxelKey(voxelKeyOf(p, static_cast<float>(s.voxel_m)))});
-  }
-  return out;
-}
-
 void runMethod(benchmark::State& state, const std::string& method) {
   const auto& frames = framesOf(static_cast<int>(state.range(0)));
   if (frames.empty()) {
@@ -97,8 +90,15 @@ void runMethod(benchmark::State& state, const std::string& method) {
     return;
   }
   SegmenterOptions options;
-  if (method == "expansion-centre") options.expansion.seed = ExpansionOptions::Seed::kCentrePixel;
-  auto segmenter = createSegmenter(method == "expansion-centre" ? "expansion" : method, options);
+  if (method == "expansion-paper") {
+    options.expansion.seed = ExpansionOptions::Seed::kCentrePixel;
+    options.expansion.lattice = ExpansionOptions::Lattice::kPaper;
+  }
+  auto segmenter = createSegmenter(method == "expansion-paper" ? "expansion" : method, options);
+  if (!segmenter) {
+    state.SkipWithError(segmenter.error().message.c_str());
+    return;
+  }
   const ClassRegistry classes;
   std::size_t i = 0;
   std::size_t detections = 0;
@@ -113,8 +113,8 @@ void runMethod(benchmark::State& state, const std::string& method) {
   state.SetLabel(state.range(0) == 0 ? "cabinet" : "synthetic");
 }
 
-// Voxel IoU between expansion (seeded like the reference, at the box-centre pixel) and the
-// reference, per frame where the reference kept the detection, on the same grid.
+// Voxel IoU between expansion on the paper's lattice (seeded like the reference, at the
+// box-centre pixel) and the reference: O_t voxels per detection that the reference kept.
 void BM_ExpansionIoU(benchmark::State& state) {
   const auto& frames = framesOf(static_cast<int>(state.range(0)));
   if (frames.empty()) {
@@ -123,6 +123,7 @@ void BM_ExpansionIoU(benchmark::State& state) {
   }
   SegmenterOptions options;
   options.expansion.seed = ExpansionOptions::Seed::kCentrePixel;
+  options.expansion.lattice = ExpansionOptions::Lattice::kPaper;
   auto fast = createSegmenter("expansion", options);
   auto ref = createSegmenter("expansion-reference", options);
   const ClassRegistry classes;
@@ -137,11 +138,8 @@ void BM_ExpansionIoU(benchmark::State& state) {
       auto b = segmentFrame(**ref, f.cloud, f.mask, classes);
       for (std::size_t k = 0; k < a->detections.size(); ++k) {
         if (b->detections[k].dropped()) continue;  // the reference lost its seed
-        FrameSegmentation fa = *a, fb = *b;
-        fa.detections = {a->detections[k]};
-        fb.detections = {b->detections[k]};
-        const auto va = voxelsOf(fa);
-        const auto vb = voxelsOf(fb);
+        const std::set<VoxelKey> va(a->detections[k].voxels.begin(), a->detections[k].voxels.end());
+        const std::set<VoxelKey> vb(b->detections[k].voxels.begin(), b->detections[k].voxels.end());
         std::size_t inter = 0;
         for (const auto& v : va) inter += vb.count(v);
         const double uni = static_cast<double>(va.size() + vb.size() - inter);
@@ -162,6 +160,7 @@ void BM_Direct(benchmark::State& s) { runMethod(s, "direct"); }
 void BM_Erosion(benchmark::State& s) { runMethod(s, "erosion"); }
 void BM_ExpansionReference(benchmark::State& s) { runMethod(s, "expansion-reference"); }
 void BM_Expansion(benchmark::State& s) { runMethod(s, "expansion"); }
+void BM_ExpansionPaperLattice(benchmark::State& s) { runMethod(s, "expansion-paper"); }
 
 }  // namespace
 
@@ -170,6 +169,7 @@ BENCHMARK(BM_Direct)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Erosion)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ExpansionReference)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Expansion)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ExpansionPaperLattice)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ExpansionIoU)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 BENCHMARK_MAIN();

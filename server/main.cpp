@@ -33,7 +33,11 @@ void send(httplib::Response& res, const Reply& r) {
 
 // One structured log line per request.
 void logRequest(const httplib::Request& req, const httplib::Response& res) {
-  std::cout << json{{"msg", "request"}, {"method", req.method}, {"path", req.path}, {"status", res.status}}.dump()
+  std::cout << json{{"msg", "request"},
+                    {"method", req.method},
+                    {"path", req.path},
+                    {"status", res.status}}
+                   .dump()
             << std::endl;
 }
 
@@ -76,7 +80,8 @@ int main(int argc, char** argv) {
     } else if (a == "--max-body-mb" && has) {
       max_body_mb = std::atol(argv[++i]);
     } else {
-      std::cerr << "usage: semmap-server [--host 127.0.0.1] [--port 8080] [--token TOKEN] [--max-body-mb 64]\n";
+      std::cerr << "usage: semmap-server [--host 127.0.0.1] [--port 8080] [--token TOKEN] "
+                   "[--max-body-mb 64]\n";
       return 2;
     }
   }
@@ -94,17 +99,25 @@ int main(int argc, char** argv) {
     if (req.get_header_value("Authorization") == "Bearer " + token) {
       return httplib::Server::HandlerResponse::Unhandled;
     }
-    send(res, Reply{401, json{{"error", {{"code", "unauthorized"}, {"message", "missing or wrong bearer token"}}}}.dump()});
+    send(res,
+         Reply{401, json{{"error",
+                          {{"code", "unauthorized"}, {"message", "missing or wrong bearer token"}}}}
+                        .dump()});
     return httplib::Server::HandlerResponse::Handled;
   });
   server.set_error_handler([](const httplib::Request&, httplib::Response& res) {
     if (!res.body.empty()) return;
-    const std::string code = res.status == 404 ? "not_found" : res.status == 413 ? "payload_too_large" : "http_error";
-    res.set_content(json{{"error", {{"code", code}, {"message", "HTTP " + std::to_string(res.status)}}}}.dump(),
-                    "application/json");
+    const std::string code = res.status == 404   ? "not_found"
+                             : res.status == 413 ? "payload_too_large"
+                                                 : "http_error";
+    res.set_content(
+        json{{"error", {{"code", code}, {"message", "HTTP " + std::to_string(res.status)}}}}.dump(),
+        "application/json");
   });
 
-  server.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(kIndex, "text/html"); });
+  server.Get("/", [](const httplib::Request&, httplib::Response& res) {
+    res.set_content(kIndex, "text/html");
+  });
   server.Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
     res.set_content(R"({"status":"ok"})", "application/json");
   });
@@ -122,8 +135,9 @@ int main(int argc, char** argv) {
   });
   server.Post("/v1/segment", [](const httplib::Request& req, httplib::Response& res) {
     if (!req.is_multipart_form_data()) {
-      send(res, semmap::server::errorReply(
-                    semmap::makeError(semmap::ErrorCode::kUnsupported, "POST /v1/segment takes multipart/form-data")));
+      send(res,
+           semmap::server::errorReply(semmap::makeError(
+               semmap::ErrorCode::kUnsupported, "POST /v1/segment takes multipart/form-data")));
       return;
     }
     semmap::server::SegmentRequest r;
@@ -136,8 +150,10 @@ int main(int argc, char** argv) {
     r.options = field(req, "options");
     send(res, semmap::server::segment(r));
   });
-  server.Get(R"(/v1/demo/frames/(\d+)/segmentation)", [](const httplib::Request& req, httplib::Response& res) {
-    const std::string method = req.has_param("method") ? req.get_param_value("method") : "expansion";
+  server.Get(R"(/v1/demo/frames/(\d+)/segmentation)", [](const httplib::Request& req,
+                                                         httplib::Response& res) {
+    const std::string method =
+        req.has_param("method") ? req.get_param_value("method") : "expansion";
     send(res, semmap::server::demoSegmentation(std::atoi(req.matches[1].str().c_str()), method));
   });
 
@@ -147,7 +163,9 @@ int main(int argc, char** argv) {
     std::cerr << json{{"msg", "cannot listen"}, {"host", host}, {"port", port}}.dump() << std::endl;
     return 1;
   }
-  std::cout << json{{"msg", "listening"}, {"url", "http://" + host + ":" + std::to_string(port) + "/"}}.dump()
+  std::cout << json{{"msg", "listening"},
+                    {"url", "http://" + host + ":" + std::to_string(port) + "/"}}
+                   .dump()
             << std::endl;
   server.listen_after_bind();
   return 0;

@@ -30,8 +30,9 @@ int httpStatus(ErrorCode code) {
 }
 
 Reply errorReply(const Error& error) {
-  return Reply{httpStatus(error.code),
-               json{{"error", {{"code", errorCodeName(error.code)}, {"message", error.message}}}}.dump()};
+  return Reply{
+      httpStatus(error.code),
+      json{{"error", {{"code", errorCodeName(error.code)}, {"message", error.message}}}}.dump()};
 }
 
 namespace {
@@ -43,10 +44,12 @@ Result<PinholeIntrinsics> parseIntrinsics(const std::string& text) {
   if (j.is_discarded() || !j.is_object()) return bad("intrinsics must be a JSON object");
   PinholeIntrinsics K;
   for (const char* key : {"width", "height"}) {
-    if (!j.contains(key) || !j[key].is_number_integer()) return bad(std::string("intrinsics.") + key + " must be an integer");
+    if (!j.contains(key) || !j[key].is_number_integer())
+      return bad(std::string("intrinsics.") + key + " must be an integer");
   }
   for (const char* key : {"fx", "fy", "cx", "cy"}) {
-    if (!j.contains(key) || !j[key].is_number()) return bad(std::string("intrinsics.") + key + " must be a number");
+    if (!j.contains(key) || !j[key].is_number())
+      return bad(std::string("intrinsics.") + key + " must be a number");
   }
   K.width = j["width"].get<int>();
   K.height = j["height"].get<int>();
@@ -82,15 +85,16 @@ Result<ParsedOptions> parseOptions(const std::string& text) {
   if (Status s = number("voxel_m", o.segmenter.voxel_m); !s) return s.error();
   if (Status s = number("depth_scale", o.depth_scale); !s) return s.error();
   if (j.contains("erosion_kernel_px")) {
-    if (!j["erosion_kernel_px"].is_number_integer()) return bad("options.erosion_kernel_px must be an integer");
+    if (!j["erosion_kernel_px"].is_number_integer())
+      return bad("options.erosion_kernel_px must be an integer");
     o.segmenter.erosion.kernel_px = j["erosion_kernel_px"].get<int>();
   }
   if (j.contains("floor")) {
     const json& f = j["floor"];
     if (f.is_string() && f.get<std::string>() == "ransac") {
       o.segmenter.support_plane.mode = SupportPlaneOptions::Mode::kRansac;
-    } else if (f.is_object() && f.contains("normal") && f["normal"].is_array() && f["normal"].size() == 3 &&
-               f.contains("d") && f["d"].is_number()) {
+    } else if (f.is_object() && f.contains("normal") && f["normal"].is_array() &&
+               f["normal"].size() == 3 && f.contains("d") && f["d"].is_number()) {
       o.segmenter.support_plane.mode = SupportPlaneOptions::Mode::kGiven;
       for (int i = 0; i < 3; ++i) {
         if (!f["normal"][i].is_number()) return bad("options.floor.normal must hold three numbers");
@@ -98,7 +102,9 @@ Result<ParsedOptions> parseOptions(const std::string& text) {
       }
       o.segmenter.support_plane.plane_C.d = f["d"].get<double>();
     } else {
-      return bad("options.floor must be \"ransac\" or {\"normal\": [x, y, z], \"d\": d} in the camera frame");
+      return bad(
+          "options.floor must be \"ransac\" or {\"normal\": [x, y, z], \"d\": d} in the camera "
+          "frame");
     }
   }
   return o;
@@ -127,7 +133,8 @@ Reply segment(const SegmentRequest& req) {
   }
   auto cloud = makeOrganizedCloud(*depth, colour ? &*colour : nullptr, *K);
   if (!cloud) return errorReply(cloud.error());
-  Result<InstanceMask> mask = bad("a \"mask\" with \"instances\", or \"rle_instances\", is required");
+  Result<InstanceMask> mask =
+      bad("a \"mask\" with \"instances\", or \"rle_instances\", is required");
   if (!req.rle_instances.empty()) {
     mask = decodeRleInstances(req.rle_instances, K->width, K->height);
   } else if (!req.mask.empty()) {
@@ -147,12 +154,9 @@ Reply segmentationReply(const FrameSegmentation& frame) {
   for (const Detection3D& d : frame.detections) {
     json voxels = json::array();
     for (const VoxelKey& k : d.voxels) voxels.push_back({k.x, k.y, k.z});
-    json det = {{"id", d.instance.id},
-                {"class", d.instance.class_name},
-                {"score", d.instance.score},
-                {"colour", toHexColour(d.colour)},
-                {"points", d.points_C.size()},
-                {"voxels", voxels}};
+    json det = {{"id", d.instance.id},         {"class", d.instance.class_name},
+                {"score", d.instance.score},   {"colour", toHexColour(d.colour)},
+                {"points", d.points_C.size()}, {"voxels", voxels}};
     if (d.dropped()) {
       det["dropped"] = d.dropped_reason;
     } else {
@@ -174,7 +178,8 @@ Reply segmentationReply(const FrameSegmentation& frame) {
 
 Reply demoSegmentation(int frame_index, const std::string& method) {
   if (frame_index < 0 || frame_index >= kDemoFrames) {
-    return errorReply(makeError(ErrorCode::kNotFound, "the demo has frames 0 to " + std::to_string(kDemoFrames - 1)));
+    return errorReply(makeError(ErrorCode::kNotFound,
+                                "the demo has frames 0 to " + std::to_string(kDemoFrames - 1)));
   }
   SegmenterOptions o;
   o.support_plane.mode = SupportPlaneOptions::Mode::kGiven;
@@ -182,16 +187,19 @@ Reply demoSegmentation(int frame_index, const std::string& method) {
   if (!segmenter) return errorReply(segmenter.error());
   const sim::Scene scene = sim::demoScene();
   const sim::RenderOptions render;
-  const auto poses = sim::orbit(Eigen::Vector3d(0.0, 1.2, 0.3), 3.0, 1.3, -M_PI / 2 - 0.5, -M_PI / 2 + 0.5,
-                                kDemoFrames);
+  const auto poses = sim::orbit(Eigen::Vector3d(0.0, 1.2, 0.3), 3.0, 1.3, -M_PI / 2 - 0.5,
+                                -M_PI / 2 + 0.5, kDemoFrames);
   const auto& T_W_C = poses[static_cast<std::size_t>(frame_index)];
-  const sim::RenderedFrame f = sim::renderFrame(scene, T_W_C, render, static_cast<std::uint64_t>(frame_index) + 1);
+  const sim::RenderedFrame f =
+      sim::renderFrame(scene, T_W_C, render, static_cast<std::uint64_t>(frame_index) + 1);
   auto cloud = makeOrganizedCloud(f.depth, &f.colour, render.intrinsics);
   if (!cloud) return errorReply(cloud.error());
-  InstanceMask mask{render.intrinsics.width, render.intrinsics.height,
-                    sim::degradeMask(f.gt_ids, render.intrinsics.width, render.intrinsics.height, sim::MaskDegradation{},
-                                     static_cast<std::uint64_t>(frame_index)),
-                    {}};
+  InstanceMask mask{
+      render.intrinsics.width,
+      render.intrinsics.height,
+      sim::degradeMask(f.gt_ids, render.intrinsics.width, render.intrinsics.height,
+                       sim::MaskDegradation{}, static_cast<std::uint64_t>(frame_index)),
+      {}};
   for (const auto& obj : scene.objects) mask.instances.push_back({obj.id, obj.class_name, 0.9f});
   // The demo knows its floor exactly: z = 0 of the world, seen through the frame's pose.
   SegmenterOptions with_floor = (*segmenter)->options();

@@ -22,13 +22,13 @@ Reply errorReply(const Error& error);
 
 /// The parts of a POST /v1/segment request (multipart/form-data fields).
 struct SegmentRequest {
-  std::string colour;      ///< PNG/JPEG bytes, optional
-  std::string depth;       ///< 16-bit PNG or float TIFF bytes
-  std::string mask;        ///< instance-id PNG bytes (or empty when rle_instances is set)
-  std::string instances;   ///< JSON list of instances for `mask`
+  std::string colour;         ///< PNG/JPEG bytes, optional
+  std::string depth;          ///< 16-bit PNG or float TIFF bytes
+  std::string mask;           ///< instance-id PNG bytes (or empty when rle_instances is set)
+  std::string instances;      ///< JSON list of instances for `mask`
   std::string rle_instances;  ///< JSON list of instances with COCO RLE masks
-  std::string intrinsics;  ///< JSON {"width","height","fx","fy","cx","cy"}
-  std::string options;     ///< JSON {"method", "voxel_m", "depth_scale", "floor": {...}}, optional
+  std::string intrinsics;     ///< JSON {"width","height","fx","fy","cx","cy"}
+  std::string options;  ///< JSON {"method", "voxel_m", "depth_scale", "floor": {...}}, optional
 };
 
 /// Segments one frame; the body lists every detection with its box, centroid and voxels.

@@ -14,7 +14,8 @@ namespace semmap::test {
 
 /// A width x height cloud whose pixel (u, v) gets depth_m(u, v) (NaN = no depth), with the
 /// pinhole fx = fy = 500 centred in the image.
-inline OrganizedCloud makeCloud(int width, int height, const std::function<float(int, int)>& depth_m) {
+inline OrganizedCloud makeCloud(int width, int height,
+                                const std::function<float(int, int)>& depth_m) {
   OrganizedCloud c;
   c.width = width;
   c.height = height;

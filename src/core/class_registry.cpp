@@ -8,23 +8,33 @@
 namespace semmap {
 
 const std::vector<std::string>& cocoClassNames() {
-  static const std::vector<std::string> kNames = {
-      "person",        "bicycle",      "car",           "motorcycle",   "airplane",
-      "bus",           "train",        "truck",         "boat",         "traffic light",
-      "fire hydrant",  "stop sign",    "parking meter", "bench",        "bird",
-      "cat",           "dog",          "horse",         "sheep",        "cow",
-      "elephant",      "bear",         "zebra",         "giraffe",      "backpack",
-      "umbrella",      "handbag",      "tie",           "suitcase",     "frisbee",
-      "skis",          "snowboard",    "sports ball",   "kite",         "baseball bat",
-      "baseball glove", "skateboard",  "surfboard",     "tennis racket", "bottle",
-      "wine glass",    "cup",          "fork",          "knife",        "spoon",
-      "bowl",          "banana",       "apple",         "sandwich",     "orange",
-      "broccoli",      "carrot",       "hot dog",       "pizza",        "donut",
-      "cake",          "chair",        "couch",         "potted plant", "bed",
-      "dining table",  "toilet",       "tv",            "laptop",       "mouse",
-      "remote",        "keyboard",     "cell phone",    "microwave",    "oven",
-      "toaster",       "sink",         "refrigerator",  "book",         "clock",
-      "vase",          "scissors",     "teddy bear",    "hair drier",   "toothbrush"};
+  static const std::vector<std::string> kNames = {"person",        "bicycle",      "car",
+                                                  "motorcycle",    "airplane",     "bus",
+                                                  "train",         "truck",        "boat",
+                                                  "traffic light", "fire hydrant", "stop sign",
+                                                  "parking meter", "bench",        "bird",
+                                                  "cat",           "dog",          "horse",
+                                                  "sheep",         "cow",          "elephant",
+                                                  "bear",          "zebra",        "giraffe",
+                                                  "backpack",      "umbrella",     "handbag",
+                                                  "tie",           "suitcase",     "frisbee",
+                                                  "skis",          "snowboard",    "sports ball",
+                                                  "kite",          "baseball bat", "baseball glove",
+                                                  "skateboard",    "surfboard",    "tennis racket",
+                                                  "bottle",        "wine glass",   "cup",
+                                                  "fork",          "knife",        "spoon",
+                                                  "bowl",          "banana",       "apple",
+                                                  "sandwich",      "orange",       "broccoli",
+                                                  "carrot",        "hot dog",      "pizza",
+                                                  "donut",         "cake",         "chair",
+                                                  "couch",         "potted plant", "bed",
+                                                  "dining table",  "toilet",       "tv",
+                                                  "laptop",        "mouse",        "remote",
+                                                  "keyboard",      "cell phone",   "microwave",
+                                                  "oven",          "toaster",      "sink",
+                                                  "refrigerator",  "book",         "clock",
+                                                  "vase",          "scissors",     "teddy bear",
+                                                  "hair drier",    "toothbrush"};
   return kNames;
 }
 
@@ -117,8 +127,7 @@ bool ClassRegistry::known(std::string_view name) const {
 
 std::vector<std::pair<std::string, Rgb>> ClassRegistry::entries() const {
   std::vector<std::pair<std::string, Rgb>> out(colours_.begin(), colours_.end());
-  std::sort(out.begin(), out.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   return out;
 }
 

@@ -83,14 +83,17 @@ Result<Sequence> openSequence(const std::string& dir, const std::string& masks_d
   if (!yaml) return yaml.error();
   const auto numbers = readYamlNumbers(*yaml);
   for (const char* key : {"Camera.fx", "Camera.fy", "Camera.cx", "Camera.cy"}) {
-    if (numbers.count(key) == 0) return makeError(ErrorCode::kInvalidArgument, std::string("TUM3.yaml has no ") + key);
+    if (numbers.count(key) == 0)
+      return makeError(ErrorCode::kInvalidArgument, std::string("TUM3.yaml has no ") + key);
   }
   seq.intrinsics.fx = numbers.at("Camera.fx");
   seq.intrinsics.fy = numbers.at("Camera.fy");
   seq.intrinsics.cx = numbers.at("Camera.cx");
   seq.intrinsics.cy = numbers.at("Camera.cy");
-  if (numbers.count("Camera.width")) seq.intrinsics.width = static_cast<int>(numbers.at("Camera.width"));
-  if (numbers.count("Camera.height")) seq.intrinsics.height = static_cast<int>(numbers.at("Camera.height"));
+  if (numbers.count("Camera.width"))
+    seq.intrinsics.width = static_cast<int>(numbers.at("Camera.width"));
+  if (numbers.count("Camera.height"))
+    seq.intrinsics.height = static_cast<int>(numbers.at("Camera.height"));
   if (numbers.count("DepthMapFactor")) seq.depth_scale = numbers.at("DepthMapFactor");
 
   auto rgb = readIndex(root / "rgb.txt");
@@ -98,7 +101,8 @@ Result<Sequence> openSequence(const std::string& dir, const std::string& masks_d
   auto depth = readIndex(root / "depth.txt");
   if (!depth) return depth.error();
   if (rgb->size() != depth->size()) {
-    return makeError(ErrorCode::kInvalidArgument, "rgb.txt and depth.txt list different frame counts");
+    return makeError(ErrorCode::kInvalidArgument,
+                     "rgb.txt and depth.txt list different frame counts");
   }
 
   std::vector<std::optional<Eigen::Isometry3d>> poses;
@@ -110,10 +114,12 @@ Result<Sequence> openSequence(const std::string& dir, const std::string& masks_d
       std::istringstream ls(line);
       double stamp, tx, ty, tz, qx, qy, qz, qw;
       if (!(ls >> stamp >> tx >> ty >> tz >> qx >> qy >> qz >> qw)) {
-        return makeError(ErrorCode::kInvalidArgument, "truth_cam_poses.txt: bad line \"" + line + "\"");
+        return makeError(ErrorCode::kInvalidArgument,
+                         "truth_cam_poses.txt: bad line \"" + line + "\"");
       }
       auto T = makeTransform(Eigen::Vector3d(tx, ty, tz), qx, qy, qz, qw);
-      if (!T) return makeError(ErrorCode::kInvalidArgument, "truth_cam_poses.txt: " + T.error().message);
+      if (!T)
+        return makeError(ErrorCode::kInvalidArgument, "truth_cam_poses.txt: " + T.error().message);
       poses.emplace_back(*T);
     }
   }
@@ -124,8 +130,8 @@ Result<Sequence> openSequence(const std::string& dir, const std::string& masks_d
     while (std::getline(in, line)) {
       std::istringstream ls(line);
       GtBox b;
-      if (ls >> b.centre_W.x() >> b.centre_W.y() >> b.centre_W.z() >> b.yaw_rad >> b.half_extents_m.x() >>
-          b.half_extents_m.y() >> b.half_extents_m.z()) {
+      if (ls >> b.centre_W.x() >> b.centre_W.y() >> b.centre_W.z() >> b.yaw_rad >>
+          b.half_extents_m.x() >> b.half_extents_m.y() >> b.half_extents_m.z()) {
         seq.gt_boxes.push_back(b);
       }
     }
@@ -135,13 +141,15 @@ Result<Sequence> openSequence(const std::string& dir, const std::string& masks_d
   const fs::path masks(seq.masks_dir);
   if (auto text = readFile((masks / "masks.json").string())) {
     const json meta = json::parse(*text, nullptr, false);
-    if (meta.is_discarded()) return makeError(ErrorCode::kInvalidArgument, "masks.json is not valid JSON");
+    if (meta.is_discarded())
+      return makeError(ErrorCode::kInvalidArgument, "masks.json is not valid JSON");
     auto inst = parseInstanceList(*text);
     if (!inst) return makeError(inst.error().code, "masks.json: " + inst.error().message);
     seq.instances = std::move(*inst);
     if (meta.contains("frames") && meta["frames"].is_array()) {
       for (const auto& f : meta["frames"]) {
-        if (f.contains("frame") && f.contains("gt_pose_agreement") && f["gt_pose_agreement"].is_number()) {
+        if (f.contains("frame") && f.contains("gt_pose_agreement") &&
+            f["gt_pose_agreement"].is_number()) {
           agreement[f["frame"].get<int>()] = f["gt_pose_agreement"].get<double>();
         }
       }
@@ -159,7 +167,8 @@ Result<Sequence> openSequence(const std::string& dir, const std::string& masks_d
     if (fs::exists(mask)) f.mask_path = mask.string();
     const fs::path gt = root / "gt_ids" / (frameName(k) + "_gt.png");
     if (fs::exists(gt)) f.gt_ids_path = gt.string();
-    if (static_cast<std::size_t>(k) < poses.size()) f.T_world_camera = poses[static_cast<std::size_t>(k)];
+    if (static_cast<std::size_t>(k) < poses.size())
+      f.T_world_camera = poses[static_cast<std::size_t>(k)];
     if (agreement.count(k)) f.gt_pose_agreement = agreement[k];
     seq.frames.push_back(std::move(f));
   }
@@ -185,8 +194,9 @@ Result<LoadedFrame> loadFrame(const Sequence& seq, std::size_t i) {
   LoadedFrame out;
   out.cloud = std::move(*cloud);
   if (f.mask_path.empty()) {
-    out.mask = InstanceMask{K.width, K.height, std::vector<std::uint32_t>(static_cast<std::size_t>(K.width) * K.height, 0),
-                            seq.instances};
+    out.mask = InstanceMask{
+        K.width, K.height,
+        std::vector<std::uint32_t>(static_cast<std::size_t>(K.width) * K.height, 0), seq.instances};
   } else {
     auto bytes = readFile(f.mask_path);
     if (!bytes) return bytes.error();

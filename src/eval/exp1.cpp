@@ -41,8 +41,9 @@ struct Truth {
 
 // Voxelizes a frame's kept points in the world; returns all voxels and the true ones. A voxel is
 // true when at least half of its points are.
-void scoreFrame(const FrameSegmentation& seg, const InstanceMask& mask, const Eigen::Isometry3d& T_W_C,
-                const Truth& truth, VoxelTruth rule, float voxel_m, VoxelSet& all, VoxelSet& true_voxels) {
+void scoreFrame(const FrameSegmentation& seg, const InstanceMask& mask,
+                const Eigen::Isometry3d& T_W_C, const Truth& truth, VoxelTruth rule, float voxel_m,
+                VoxelSet& all, VoxelSet& true_voxels) {
   for (std::size_t k = 0; k < seg.detections.size(); ++k) {
     const Detection3D& det = seg.detections[k];
     std::unordered_map<std::uint64_t, std::pair<int, int>> votes;  // key -> (true, total)
@@ -64,7 +65,8 @@ void scoreFrame(const FrameSegmentation& seg, const InstanceMask& mask, const Ei
           is_true = v.first == v.second;
           break;
         case VoxelTruth::kCentre:
-          is_true = truth(k, det.instance.id, -1, voxelCentre(unpackVoxelKey(key), voxel_m).cast<double>());
+          is_true = truth(k, det.instance.id, -1,
+                          voxelCentre(unpackVoxelKey(key), voxel_m).cast<double>());
           break;
       }
       if (is_true) true_voxels.insert({det.instance.id, key});
@@ -80,15 +82,18 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
     bool any_labels = false;
     for (const auto& f : seq.frames) any_labels = any_labels || !f.gt_ids_path.empty();
     if (!any_labels) {
-      return makeError(ErrorCode::kInvalidArgument,
-                       "the sequence has neither truth_objects.txt nor gt_ids/: nothing to score against");
+      return makeError(
+          ErrorCode::kInvalidArgument,
+          "the sequence has neither truth_objects.txt nor gt_ids/: nothing to score against");
     }
   }
-  if (options.methods.empty()) return makeError(ErrorCode::kInvalidArgument, "no method to evaluate");
+  if (options.methods.empty())
+    return makeError(ErrorCode::kInvalidArgument, "no method to evaluate");
 
   // Every method, plus direct for the recall reference.
   std::vector<std::string> names = options.methods;
-  if (std::find(names.begin(), names.end(), "direct") == names.end()) names.insert(names.begin(), "direct");
+  if (std::find(names.begin(), names.end(), "direct") == names.end())
+    names.insert(names.begin(), "direct");
   SegmenterOptions base = options.segmenter;
   base.voxel_m = options.voxel_m;
   base.support_plane.mode = SupportPlaneOptions::Mode::kOff;
@@ -134,8 +139,9 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
       std::unique_ptr<Segmenter> with_floor;
       const Segmenter* s = segmenters[n].get();
       if (n == "expansion" && options.floor != FloorSource::kOff) {
-        o.support_plane.mode = options.floor == FloorSource::kPose ? SupportPlaneOptions::Mode::kGiven
-                                                                   : SupportPlaneOptions::Mode::kRansac;
+        o.support_plane.mode = options.floor == FloorSource::kPose
+                                   ? SupportPlaneOptions::Mode::kGiven
+                                   : SupportPlaneOptions::Mode::kRansac;
         o.support_plane.plane_C = floorPlaneInCamera(T_W_C);
         auto created = createSegmenter(n, o);
         if (!created) return created.error();
@@ -204,11 +210,13 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
     ms.voxels_total = voxels;
     ms.voxels_mean = static_cast<double>(voxels) / frames;
     ms.ms_mean = ms_sum / frames;
-    ms.precision = voxels > 0 ? static_cast<double>(true_voxels) / static_cast<double>(voxels) : 0.0;
+    ms.precision =
+        voxels > 0 ? static_cast<double>(true_voxels) / static_cast<double>(voxels) : 0.0;
     ms.recall = direct_true_total > 0
                     ? static_cast<double>(shared_true[n]) / static_cast<double>(direct_true_total)
                     : 0.0;
-    if (labels && gt_total > 0) ms.recall_gt = static_cast<double>(gt_hits[n]) / static_cast<double>(gt_total);
+    if (labels && gt_total > 0)
+      ms.recall_gt = static_cast<double>(gt_hits[n]) / static_cast<double>(gt_total);
     report.methods.push_back(std::move(ms));
   }
   return report;
@@ -217,46 +225,50 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
 std::string toJson(const Exp1Report& r, bool per_frame) {
   nlohmann::json methods = nlohmann::json::object();
   for (const auto& m : r.methods) {
-    nlohmann::json j = {{"precision", m.precision},   {"recall", m.recall},
-                        {"voxels", m.voxels_mean},     {"voxels_total", m.voxels_total},
-                        {"ms_mean", m.ms_mean},        {"ms_max", m.ms_max},
+    nlohmann::json j = {{"precision", m.precision}, {"recall", m.recall},
+                        {"voxels", m.voxels_mean},  {"voxels_total", m.voxels_total},
+                        {"ms_mean", m.ms_mean},     {"ms_max", m.ms_max},
                         {"ms_min", m.ms_min}};
     if (m.recall_gt) j["recall_gt"] = *m.recall_gt;
     if (per_frame) {
       nlohmann::json frames = nlohmann::json::array();
       for (const auto& f : m.frames) {
-        frames.push_back({{"frame", f.frame}, {"voxels", f.voxels}, {"true_voxels", f.true_voxels},
-                          {"dropped", f.dropped}, {"ms", f.ms}});
+        frames.push_back({{"frame", f.frame},
+                          {"voxels", f.voxels},
+                          {"true_voxels", f.true_voxels},
+                          {"dropped", f.dropped},
+                          {"ms", f.ms}});
       }
       j["frames"] = frames;
     }
     methods[m.method] = j;
   }
-  nlohmann::json out = {{"data", r.data_dir},         {"masks", r.masks_dir},
-                        {"truth", r.truth},           {"voxel_m", r.voxel_m},
-                        {"frames_used", r.frames_used}, {"frames_skipped", r.frames_skipped},
-                        {"methods", methods}};
+  nlohmann::json out = {
+      {"data", r.data_dir},   {"masks", r.masks_dir},         {"truth", r.truth},
+      {"voxel_m", r.voxel_m}, {"frames_used", r.frames_used}, {"frames_skipped", r.frames_skipped},
+      {"methods", methods}};
   return out.dump();
 }
 
 std::string toTable(const Exp1Report& r) {
   std::ostringstream s;
   char buf[256];
-  s << "frames: " << r.frames_used << " used, " << r.frames_skipped << " skipped; truth: " << r.truth
-    << "; voxel " << r.voxel_m * 100.0 << " cm\n\n";
+  s << "frames: " << r.frames_used << " used, " << r.frames_skipped
+    << " skipped; truth: " << r.truth << "; voxel " << r.voxel_m * 100.0 << " cm\n\n";
   const bool gt = !r.methods.empty() && r.methods[0].recall_gt.has_value();
   s << "| method | precision | recall vs direct |" << (gt ? " recall vs labels |" : "")
     << " voxels/frame | ms max | ms mean | ms min |\n";
   s << "| --- | --- | --- |" << (gt ? " --- |" : "") << " --- | --- | --- | --- |\n";
   for (const auto& m : r.methods) {
-    std::snprintf(buf, sizeof(buf), "| %s | %.3f | %.3f |", m.method.c_str(), m.precision, m.recall);
+    std::snprintf(buf, sizeof(buf), "| %s | %.3f | %.3f |", m.method.c_str(), m.precision,
+                  m.recall);
     s << buf;
     if (gt) {
       std::snprintf(buf, sizeof(buf), " %.3f |", m.recall_gt.value_or(0.0));
       s << buf;
     }
-    std::snprintf(buf, sizeof(buf), " %.0f | %.2f | %.2f | %.2f |\n", m.voxels_mean, m.ms_max, m.ms_mean,
-                  m.ms_min);
+    std::snprintf(buf, sizeof(buf), " %.0f | %.2f | %.2f | %.2f |\n", m.voxels_mean, m.ms_max,
+                  m.ms_mean, m.ms_min);
     s << buf;
   }
   return s.str();

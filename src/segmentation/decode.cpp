@@ -67,8 +67,10 @@ Result<ColourImage> decodeColourImage(std::string_view bytes) {
 }
 
 Result<DepthImage> decodeDepthImage(std::string_view bytes, double depth_scale) {
-  if (!(std::isfinite(depth_scale) && depth_scale > 0.0)) {
-    return makeError(ErrorCode::kInvalidArgument, "depth scale must be finite and > 0");
+  // Outside [1e-3, 1e9] units per metre a 16-bit depth is no longer a depth in metres.
+  if (!(std::isfinite(depth_scale) && depth_scale >= 1e-3 && depth_scale <= 1e9)) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "depth scale must be in [0.001, 1e9] units per metre");
   }
   auto img = decodeAny(bytes, cv::IMREAD_UNCHANGED, "depth image");
   if (!img) return img.error();
@@ -109,15 +111,14 @@ Result<DepthImage> decodeDepthImage(std::string_view bytes, double depth_scale) 
 
 Result<DepthImage> depthFromFloat32(std::string_view bytes, int width, int height) {
   if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide) {
-    return makeError(ErrorCode::kInvalidArgument, "float depth: size " + sizeText(width, height) +
-                                                      " is out of range");
+    return makeError(ErrorCode::kInvalidArgument,
+                     "float depth: size " + sizeText(width, height) + " is out of range");
   }
   const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (bytes.size() != n * sizeof(float)) {
     return makeError(ErrorCode::kInvalidArgument,
-                     "float depth: expected " + std::to_string(n * sizeof(float)) +
-                         " bytes for " + sizeText(width, height) + ", got " +
-                         std::to_string(bytes.size()));
+                     "float depth: expected " + std::to_string(n * sizeof(float)) + " bytes for " +
+                         sizeText(width, height) + ", got " + std::to_string(bytes.size()));
   }
   DepthImage out{width, height, std::vector<float>(n)};
   std::memcpy(out.depth_m.data(), bytes.data(), bytes.size());
@@ -133,7 +134,20 @@ Result<OrganizedCloud> makeOrganizedCloud(const DepthImage& depth, const ColourI
   if (depth.width != intrinsics.width || depth.height != intrinsics.height) {
     return makeError(ErrorCode::kInvalidArgument,
                      "depth image is " + sizeText(depth.width, depth.height) +
-                         " but the intrinsics say " + sizeText(intrinsics.width, intrinsics.height));
+                         " but the intrinsics say " +
+                         sizeText(intrinsics.width, intrinsics.height));
+  }
+  const std::size_t n =
+      static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height);
+  if (depth.depth_m.size() != n) {
+    return makeError(ErrorCode::kInvalidArgument, "depth image holds " +
+                                                      std::to_string(depth.depth_m.size()) +
+                                                      " values, not " + std::to_string(n));
+  }
+  if (colour != nullptr && colour->pixels.size() != n) {
+    return makeError(ErrorCode::kInvalidArgument, "colour image holds " +
+                                                      std::to_string(colour->pixels.size()) +
+                                                      " pixels, not " + std::to_string(n));
   }
   if (colour != nullptr && (colour->width != depth.width || colour->height != depth.height)) {
     return makeError(ErrorCode::kInvalidArgument,
@@ -148,8 +162,10 @@ Result<OrganizedCloud> makeOrganizedCloud(const DepthImage& depth, const ColourI
   // Per-column and per-row ray slopes once, instead of a division per pixel.
   std::vector<float> sx(static_cast<std::size_t>(depth.width));
   std::vector<float> sy(static_cast<std::size_t>(depth.height));
-  for (int u = 0; u < depth.width; ++u) sx[u] = static_cast<float>((u - intrinsics.cx) / intrinsics.fx);
-  for (int v = 0; v < depth.height; ++v) sy[v] = static_cast<float>((v - intrinsics.cy) / intrinsics.fy);
+  for (int u = 0; u < depth.width; ++u)
+    sx[u] = static_cast<float>((u - intrinsics.cx) / intrinsics.fx);
+  for (int v = 0; v < depth.height; ++v)
+    sy[v] = static_cast<float>((v - intrinsics.cy) / intrinsics.fy);
   for (int v = 0; v < depth.height; ++v) {
     for (int u = 0; u < depth.width; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * depth.width + u;
@@ -249,9 +265,9 @@ Result<InstanceMask> decodeInstanceMask(std::string_view png_bytes,
                      "instance mask must be a one-channel 8-bit or 16-bit image");
   }
   if (m.cols != expected_width || m.rows != expected_height) {
-    return makeError(ErrorCode::kInvalidArgument,
-                     "instance mask is " + sizeText(m.cols, m.rows) + " but the frame is " +
-                         sizeText(expected_width, expected_height));
+    return makeError(ErrorCode::kInvalidArgument, "instance mask is " + sizeText(m.cols, m.rows) +
+                                                      " but the frame is " +
+                                                      sizeText(expected_width, expected_height));
   }
   std::vector<bool> listed(65536, false);
   for (const auto& inst : instances) {
@@ -259,8 +275,8 @@ Result<InstanceMask> decodeInstanceMask(std::string_view png_bytes,
       return makeError(ErrorCode::kOutOfRange, "instance ids must be in [1, 65535]");
     }
     if (m.depth() == CV_8U && inst.id > 255) {
-      return makeError(ErrorCode::kOutOfRange, "instance id " + std::to_string(inst.id) +
-                                                   " cannot occur in an 8-bit mask");
+      return makeError(ErrorCode::kOutOfRange,
+                       "instance id " + std::to_string(inst.id) + " cannot occur in an 8-bit mask");
     }
     listed[inst.id] = true;
   }
@@ -270,8 +286,8 @@ Result<InstanceMask> decodeInstanceMask(std::string_view png_bytes,
   out.ids.resize(static_cast<std::size_t>(m.cols) * static_cast<std::size_t>(m.rows));
   for (int v = 0; v < m.rows; ++v) {
     for (int u = 0; u < m.cols; ++u) {
-      const std::uint32_t id = m.depth() == CV_8U ? m.at<std::uint8_t>(v, u)
-                                                  : m.at<std::uint16_t>(v, u);
+      const std::uint32_t id =
+          m.depth() == CV_8U ? m.at<std::uint8_t>(v, u) : m.at<std::uint16_t>(v, u);
       if (id != 0 && !listed[id]) {
         return makeError(ErrorCode::kOutOfRange, "instance mask has id " + std::to_string(id) +
                                                      " at pixel (" + std::to_string(u) + ", " +
@@ -329,16 +345,16 @@ static Result<std::vector<std::uint8_t>> decodeCocoRleJson(const json& j, int ex
                                                            int expected_height) {
   if (!j.is_object()) return makeError(ErrorCode::kInvalidArgument, "RLE must be a JSON object");
   const auto size = j.find("size");
-  if (size == j.end() || !size->is_array() || size->size() != 2 || !(*size)[0].is_number_integer() ||
-      !(*size)[1].is_number_integer()) {
+  if (size == j.end() || !size->is_array() || size->size() != 2 ||
+      !(*size)[0].is_number_integer() || !(*size)[1].is_number_integer()) {
     return makeError(ErrorCode::kInvalidArgument, "RLE size must be [height, width]");
   }
   const auto h = (*size)[0].get<std::int64_t>();
   const auto w = (*size)[1].get<std::int64_t>();
   if (h != expected_height || w != expected_width) {
-    return makeError(ErrorCode::kInvalidArgument,
-                     "RLE size is " + std::to_string(w) + "x" + std::to_string(h) +
-                         " but the frame is " + sizeText(expected_width, expected_height));
+    return makeError(ErrorCode::kInvalidArgument, "RLE size is " + std::to_string(w) + "x" +
+                                                      std::to_string(h) + " but the frame is " +
+                                                      sizeText(expected_width, expected_height));
   }
   const auto counts_it = j.find("counts");
   if (counts_it == j.end()) return makeError(ErrorCode::kInvalidArgument, "RLE has no counts");
@@ -364,9 +380,9 @@ static Result<std::vector<std::uint8_t>> decodeCocoRleJson(const json& j, int ex
     if (total > n) break;
   }
   if (total != n) {
-    return makeError(ErrorCode::kInvalidArgument,
-                     "RLE run lengths add up to " + std::to_string(total) + ", not " +
-                         std::to_string(n) + " pixels");
+    return makeError(ErrorCode::kInvalidArgument, "RLE run lengths add up to " +
+                                                      std::to_string(total) + ", not " +
+                                                      std::to_string(n) + " pixels");
   }
   // Runs alternate 0/1 starting with 0, in column-major (Fortran) order.
   std::vector<std::uint8_t> mask(n, 0);
@@ -391,7 +407,12 @@ Result<std::vector<std::uint8_t>> decodeCocoRle(std::string_view text, int expec
   return decodeCocoRleJson(*j, expected_width, expected_height);
 }
 
-std::string encodeCocoRle(const std::vector<std::uint8_t>& mask, int width, int height) {
+Result<std::string> encodeCocoRle(const std::vector<std::uint8_t>& mask, int width, int height) {
+  if (width <= 0 || height <= 0 ||
+      mask.size() != static_cast<std::size_t>(width) * static_cast<std::size_t>(height)) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "RLE: the mask does not hold width * height values");
+  }
   std::vector<std::int64_t> counts;
   std::uint8_t current = 0;
   std::int64_t run = 0;

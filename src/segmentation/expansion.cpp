@@ -25,8 +25,25 @@ class ExpansionSegmenter final : public Segmenter {
     Detection3D out;
     out.instance = det.instance;
 
-    // 1. The detection's usable points and the voxel of each.
+    // 1. The detection's points with depth and the voxel of each. On the paper's lattice the
+    //    cells are centred on the seed point and only points within kr/2 of a centre count.
+    const bool paper = options_.expansion.lattice == ExpansionOptions::Lattice::kPaper;
+    const int cu = (det.box.u_min + det.box.u_max) / 2;
+    const int cv = (det.box.v_min + det.box.v_max) / 2;
+    const std::int32_t centre_pixel = cv * cloud.width + cu;
+    Eigen::Vector3f anchor = Eigen::Vector3f::Zero();
+    if (paper) {
+      if (det.pixels.empty() || !filter.usable(centre_pixel)) {
+        out.dropped_reason = "the pixel at the centre of the box has no usable depth";
+        finishDetection(out, options_.voxel_m);
+        return out;
+      }
+      // Cell k spans anchor + (k - 1/2, k + 1/2) kr, so lattice point k is its centre.
+      anchor = cloud.points_C[static_cast<std::size_t>(centre_pixel)] -
+               Eigen::Vector3f::Constant(static_cast<float>(options_.voxel_m / 2.0));
+    }
     const float inv_voxel = static_cast<float>(1.0 / options_.voxel_m);
+    const float kr = static_cast<float>(options_.voxel_m);
     std::vector<std::int32_t> pixels;
     std::vector<std::uint64_t> point_key;
     pixels.reserve(det.pixels.size());
@@ -35,19 +52,21 @@ class ExpansionSegmenter final : public Segmenter {
     point_conducts.reserve(det.pixels.size());
     for (std::int32_t i : det.pixels) {
       if (!filter.hasDepth(i)) continue;
-      const Eigen::Vector3f& p = cloud.points_C[static_cast<std::size_t>(i)];
+      const Eigen::Vector3f p = cloud.points_C[static_cast<std::size_t>(i)] - anchor;
+      const VoxelKey key{static_cast<std::int32_t>(std::floor(p.x() * inv_voxel)),
+                         static_cast<std::int32_t>(std::floor(p.y() * inv_voxel)),
+                         static_cast<std::int32_t>(std::floor(p.z() * inv_voxel))};
+      bool conducts = !filter.onSupport(i);
+      if (paper) {
+        if (!conducts) continue;  // the paper's method drops the plane's points
+        const Eigen::Vector3f c =
+            (Eigen::Vector3f(key.x, key.y, key.z).array() + 0.5f).matrix() * kr;
+        conducts = (p - c).squaredNorm() <= 0.25f * kr * kr;
+      }
       pixels.push_back(i);
-      point_conducts.push_back(filter.onSupport(i) ? 0 : 1);
-      point_key.push_back(packVoxelKey(VoxelKey{static_cast<std::int32_t>(std::floor(p.x() * inv_voxel)),
-                                                static_cast<std::int32_t>(std::floor(p.y() * inv_voxel)),
-                                                static_cast<std::int32_t>(std::floor(p.z() * inv_voxel))}));
+      point_conducts.push_back(conducts ? 1 : 0);
+      point_key.push_back(packVoxelKey(key));
     }
-    if (pixels.empty()) {
-      out.dropped_reason = "no point with depth in the mask";
-      finishDetection(out, options_.voxel_m);
-      return out;
-    }
-
     // 2. Bin the points: dense voxel indices with their counts of conducting points (those off
     //    the support plane).
     VoxelIndexMap index(pixels.size() / 8);
@@ -57,8 +76,8 @@ class ExpansionSegmenter final : public Segmenter {
     std::vector<std::int32_t> point_voxel(pixels.size());
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       bool inserted = false;
-      const auto v = index.findOrInsert(point_key[k], static_cast<std::int32_t>(voxel_key.size()),
-                                        inserted);
+      const auto v =
+          index.findOrInsert(point_key[k], static_cast<std::int32_t>(voxel_key.size()), inserted);
       if (inserted) {
         voxel_key.push_back(point_key[k]);
         voxel_count.push_back(0);
@@ -77,7 +96,8 @@ class ExpansionSegmenter final : public Segmenter {
     for (std::size_t v = 0; v < nv; ++v) parent[v] = static_cast<std::int32_t>(v);
     auto root = [&parent](std::int32_t v) {
       while (parent[static_cast<std::size_t>(v)] != v) {
-        const std::int32_t up = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(v)])];
+        const std::int32_t up =
+            parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(v)])];
         parent[static_cast<std::size_t>(v)] = up;  // path halving
         v = up;
       }
@@ -87,7 +107,8 @@ class ExpansionSegmenter final : public Segmenter {
     for (int dx = -1; dx <= 1; ++dx) {
       for (int dy = -1; dy <= 1; ++dy) {
         for (int dz = -1; dz <= 1; ++dz) {
-          if (dx > 0 || (dx == 0 && (dy > 0 || (dy == 0 && dz > 0)))) forward.push_back(packedOffset(dx, dy, dz));
+          if (dx > 0 || (dx == 0 && (dy > 0 || (dy == 0 && dz > 0))))
+            forward.push_back(packedOffset(dx, dy, dz));
         }
       }
     }
@@ -97,7 +118,8 @@ class ExpansionSegmenter final : public Segmenter {
       any_conducting = true;
       for (std::uint64_t off : forward) {
         const std::int32_t n = index.find(voxel_key[v] + off);
-        if (n == VoxelIndexMap::kMissing || voxel_count[static_cast<std::size_t>(n)] < min_points) continue;
+        if (n == VoxelIndexMap::kMissing || voxel_count[static_cast<std::size_t>(n)] < min_points)
+          continue;
         const std::int32_t a = root(static_cast<std::int32_t>(v));
         const std::int32_t b = root(n);
         if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
@@ -121,17 +143,17 @@ class ExpansionSegmenter final : public Segmenter {
     std::int32_t chosen = static_cast<std::int32_t>(
         std::max_element(component_points.begin(), component_points.end()) -
         component_points.begin());
-    if (options_.expansion.seed == ExpansionOptions::Seed::kCentrePixel) {
-      const int u = (det.box.u_min + det.box.u_max) / 2;
-      const int v = (det.box.v_min + det.box.v_max) / 2;
-      const std::int32_t centre = v * cloud.width + u;
-      if (filter.usable(centre)) {
-        const Eigen::Vector3f& p = cloud.points_C[static_cast<std::size_t>(centre)];
-        const std::int32_t cv =
-            index.find(packVoxelKey(voxelKeyOf(p, static_cast<float>(options_.voxel_m))));
-        if (cv != VoxelIndexMap::kMissing && component[static_cast<std::size_t>(cv)] >= 0) {
-          chosen = component[static_cast<std::size_t>(cv)];
-        }
+    if (options_.expansion.seed == ExpansionOptions::Seed::kCentrePixel &&
+        filter.usable(centre_pixel)) {
+      const Eigen::Vector3f p = cloud.points_C[static_cast<std::size_t>(centre_pixel)] - anchor;
+      const std::int32_t seed_voxel = index.find(packVoxelKey(voxelKeyOf(p, kr)));
+      if (seed_voxel != VoxelIndexMap::kMissing &&
+          component[static_cast<std::size_t>(seed_voxel)] >= 0) {
+        chosen = component[static_cast<std::size_t>(seed_voxel)];
+      } else if (paper) {
+        out.dropped_reason = "the growth found no point";
+        finishDetection(out, options_.voxel_m);
+        return out;
       }
     }
 
@@ -140,7 +162,7 @@ class ExpansionSegmenter final : public Segmenter {
     //    contact with the floor, but growth does not continue through them. Rim voxels must touch
     //    the component; floor voxels may lie up to contact_voxels away, the depth noise band in
     //    which the floor and the object's base cannot be told apart.
-    {
+    if (!paper) {
       const std::int32_t kLeaf = -2;
       const int reach = std::max(1, options_.expansion.contact_voxels);
       for (std::size_t v = 0; v < nv; ++v) {
@@ -151,7 +173,8 @@ class ExpansionSegmenter final : public Segmenter {
           for (int dy = -r; dy <= r && !near; ++dy) {
             for (int dz = -r; dz <= r && !near; ++dz) {
               const std::int32_t n = index.find(voxel_key[v] + packedOffset(dx, dy, dz));
-              near = n != VoxelIndexMap::kMissing && component[static_cast<std::size_t>(n)] == chosen;
+              near =
+                  n != VoxelIndexMap::kMissing && component[static_cast<std::size_t>(n)] == chosen;
             }
           }
         }
@@ -162,16 +185,26 @@ class ExpansionSegmenter final : public Segmenter {
       }
     }
 
-    // 6. Keep the points of the chosen component, and its voxels.
+    // 6. Keep the points of the chosen component (on the paper's lattice, those within kr/2 of
+    //    a centre), and its voxels (on the paper's lattice, the map-grid cells of its centres).
     out.pixels.reserve(pixels.size());
     out.points_C.reserve(pixels.size());
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       if (component[static_cast<std::size_t>(point_voxel[k])] != chosen) continue;
+      if (paper && !point_conducts[k]) continue;
       out.pixels.push_back(pixels[k]);
       out.points_C.push_back(cloud.points_C[static_cast<std::size_t>(pixels[k])]);
     }
     for (std::size_t v = 0; v < nv; ++v) {
-      if (component[v] == chosen) out.voxels.push_back(unpackVoxelKey(voxel_key[v]));
+      if (component[v] != chosen) continue;
+      const VoxelKey k = unpackVoxelKey(voxel_key[v]);
+      if (!paper) {
+        out.voxels.push_back(k);
+        continue;
+      }
+      const Eigen::Vector3f c =
+          anchor + (Eigen::Vector3f(k.x, k.y, k.z).array() + 0.5f).matrix() * kr;
+      out.voxels.push_back(voxelKeyOf(c, kr));
     }
     finishDetection(out, options_.voxel_m);
     return out;

@@ -5,8 +5,8 @@
 // a ColorOcTree of resolution kr with the detection score as log-odds and steps by kr in all 26
 // directions (dx, dy, dz in {-kr, 0, kr}); a branch stops where the octree already has the cell.
 // The only change to the paper is that the recursion runs on an explicit stack, so that a large
-// object cannot overflow the call stack. Kept points are the detection's points inside the
-// inserted octree cells.
+// object cannot overflow the call stack. Kept points are those the radius searches found; the
+// voxels are the inserted octree cells (the lattice points' cells, O_t of the paper).
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -67,6 +67,7 @@ class ExpansionReferenceSegmenter final : public Segmenter {
     const float log_odds = octomap::logodds(std::clamp(det.instance.score, 0.01f, 0.99f));
     const Eigen::Vector3f seed = cloud.points_C[static_cast<std::size_t>(centre)];
 
+    std::vector<std::uint8_t> found(pixels.size(), 0);
     std::vector<Eigen::Vector3d> stack{seed.cast<double>()};
     std::vector<int> neighbours;
     std::vector<float> sq_distances;
@@ -78,6 +79,7 @@ class ExpansionReferenceSegmenter final : public Segmenter {
       if (tree.search(q) != nullptr) continue;
       const pcl::PointXYZ query(q.x(), q.y(), q.z());
       if (kdtree.radiusSearch(query, kr / 2.0, neighbours, sq_distances) <= 0) continue;
+      for (int n : neighbours) found[static_cast<std::size_t>(n)] = 1;
       octomap::ColorOcTreeNode* node = tree.updateNode(q, log_odds);
       node->setColor(0, 0, 0);  // the class colour is set where O_t is written
       for (int dx = -1; dx <= 1; ++dx) {
@@ -94,8 +96,8 @@ class ExpansionReferenceSegmenter final : public Segmenter {
     }
 
     for (std::size_t k = 0; k < pixels.size(); ++k) {
+      if (!found[k]) continue;
       const auto& p = detection_cloud->points[k];
-      if (tree.search(octomap::point3d(p.x, p.y, p.z)) == nullptr) continue;
       out.pixels.push_back(pixels[k]);
       out.points_C.emplace_back(p.x, p.y, p.z);
     }

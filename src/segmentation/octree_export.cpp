@@ -14,7 +14,8 @@ std::string writeColorOcTree(const FrameSegmentation& frame) {
     const float log_odds = octomap::logodds(std::clamp(det.instance.score, 0.01f, 0.99f));
     for (const VoxelKey& k : det.voxels) {
       const Eigen::Vector3f c = voxelCentre(k, static_cast<float>(frame.voxel_m));
-      octomap::ColorOcTreeNode* node = tree.updateNode(octomap::point3d(c.x(), c.y(), c.z()), log_odds);
+      octomap::ColorOcTreeNode* node =
+          tree.updateNode(octomap::point3d(c.x(), c.y(), c.z()), log_odds);
       if (node != nullptr) node->setColor(det.colour.r, det.colour.g, det.colour.b);
     }
   }

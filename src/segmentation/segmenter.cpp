@@ -18,6 +18,10 @@ Status validate(const SegmenterOptions& o) {
   if (o.expansion.min_points_per_voxel < 1 || o.expansion.min_points_per_voxel > 1000) {
     return bad("expansion.min_points_per_voxel must be in [1, 1000]");
   }
+  if (o.expansion.lattice == ExpansionOptions::Lattice::kPaper &&
+      o.expansion.seed != ExpansionOptions::Seed::kCentrePixel) {
+    return bad("expansion.lattice kPaper needs expansion.seed kCentrePixel");
+  }
   if (o.expansion.contact_voxels < 1 || o.expansion.contact_voxels > 5) {
     return bad("expansion.contact_voxels must be in [1, 5]");
   }
@@ -32,7 +36,8 @@ Status validate(const SegmenterOptions& o) {
     }
   }
   if (p.mode == SupportPlaneOptions::Mode::kRansac) {
-    if (!p.up_C.allFinite() || p.up_C.norm() < 1e-6) return bad("support_plane.up_C must be non-zero");
+    if (!p.up_C.allFinite() || p.up_C.norm() < 1e-6)
+      return bad("support_plane.up_C must be non-zero");
     if (!(p.max_tilt_deg > 0.0 && p.max_tilt_deg <= 90.0)) {
       return bad("support_plane.max_tilt_deg must be in (0, 90]");
     }
@@ -130,8 +135,9 @@ Result<std::unique_ptr<Segmenter>> createSegmenter(std::string_view name,
   if (name == "expansion") return makeExpansionSegmenter(options);
   std::string known;
   for (const char* n : kSegmenterNames) known += std::string(known.empty() ? "" : ", ") + n;
-  return makeError(ErrorCode::kInvalidArgument,
-                   "unknown segmentation method \"" + std::string(name) + "\" (known: " + known + ")");
+  return makeError(
+      ErrorCode::kInvalidArgument,
+      "unknown segmentation method \"" + std::string(name) + "\" (known: " + known + ")");
 }
 
 Result<FrameSegmentation> segmentFrame(const Segmenter& segmenter, const OrganizedCloud& cloud,

@@ -130,23 +130,30 @@ Scene demoScene() {
   auto& objs = s.objects;
   objs.push_back(object(1, "cabinet", P(0.9, 1.9), 0.0, {box(V::Zero(), V(0.40, 0.22, 0.27))}));
   objs.push_back(object(2, "oven", P(-0.8, 1.95), 0.0, {box(V::Zero(), V(0.30, 0.28, 0.25))}));
-  objs.push_back(object(3, "tv", P(0.0, 2.3), 0.0,
-                        {box(V(0, 0, 0.35), V(0.45, 0.04, 0.28)), box(V(0, 0, -0.25), V(0.06, 0.06, 0.32))}));
+  objs.push_back(
+      object(3, "tv", P(0.0, 2.3), 0.0,
+             {box(V(0, 0, 0.35), V(0.45, 0.04, 0.28)), box(V(0, 0, -0.25), V(0.06, 0.06, 0.32))}));
   // A chair: seat, back and four legs, so that the floor shows between its legs.
-  objs.push_back(object(4, "chair", P(-1.3, 0.6), 0.5,
-                        {box(V(0, 0, 0.0), V(0.22, 0.22, 0.025)), box(V(0, 0.20, 0.25), V(0.22, 0.02, 0.25)),
-                         box(V(0.19, 0.19, -0.22), V(0.02, 0.02, 0.2)), box(V(-0.19, 0.19, -0.22), V(0.02, 0.02, 0.2)),
-                         box(V(0.19, -0.19, -0.22), V(0.02, 0.02, 0.2)), box(V(-0.19, -0.19, -0.22), V(0.02, 0.02, 0.2))}));
+  objs.push_back(
+      object(4, "chair", P(-1.3, 0.6), 0.5,
+             {box(V(0, 0, 0.0), V(0.22, 0.22, 0.025)), box(V(0, 0.20, 0.25), V(0.22, 0.02, 0.25)),
+              box(V(0.19, 0.19, -0.22), V(0.02, 0.02, 0.2)),
+              box(V(-0.19, 0.19, -0.22), V(0.02, 0.02, 0.2)),
+              box(V(0.19, -0.19, -0.22), V(0.02, 0.02, 0.2)),
+              box(V(-0.19, -0.19, -0.22), V(0.02, 0.02, 0.2))}));
   objs.push_back(object(5, "cup", P(0.35, 0.7), 0.0, {cylinder(V::Zero(), 0.06, 0.08)}));
-  objs.push_back(object(6, "bottle", P(0.75, 0.55), 0.0,
-                        {cylinder(V(0, 0, -0.06), 0.05, 0.12), cylinder(V(0, 0, 0.1), 0.02, 0.05)}));
+  objs.push_back(
+      object(6, "bottle", P(0.75, 0.55), 0.0,
+             {cylinder(V(0, 0, -0.06), 0.05, 0.12), cylinder(V(0, 0, 0.1), 0.02, 0.05)}));
   objs.push_back(object(7, "box", P(-0.3, 0.9), 0.3, {box(V::Zero(), V(0.18, 0.14, 0.12))}));
   // A picture frame standing on the floor: the middle of its 2D mask is a hole (paper section 5).
-  objs.push_back(object(8, "picture frame", P(1.6, 0.9), -0.6,
-                        {box(V(0, 0, 0.28), V(0.30, 0.03, 0.04)), box(V(0, 0, -0.28), V(0.30, 0.03, 0.04)),
-                         box(V(0.26, 0, 0), V(0.04, 0.03, 0.24)), box(V(-0.26, 0, 0), V(0.04, 0.03, 0.24))}));
-  objs.push_back(object(9, "bottle", P(-0.05, 0.4), 0.0,
-                        {cylinder(V(0, 0, -0.05), 0.04, 0.10), cylinder(V(0, 0, 0.08), 0.015, 0.04)}));
+  objs.push_back(
+      object(8, "picture frame", P(1.6, 0.9), -0.6,
+             {box(V(0, 0, 0.28), V(0.30, 0.03, 0.04)), box(V(0, 0, -0.28), V(0.30, 0.03, 0.04)),
+              box(V(0.26, 0, 0), V(0.04, 0.03, 0.24)), box(V(-0.26, 0, 0), V(0.04, 0.03, 0.24))}));
+  objs.push_back(
+      object(9, "bottle", P(-0.05, 0.4), 0.0,
+             {cylinder(V(0, 0, -0.05), 0.04, 0.10), cylinder(V(0, 0, 0.08), 0.015, 0.04)}));
   objs.push_back(object(10, "suitcase", P(-1.7, 1.6), 0.2, {box(V::Zero(), V(0.25, 0.12, 0.33))}));
   return s;
 }
@@ -200,7 +207,8 @@ RenderedFrame renderFrame(const Scene& scene, const Eigen::Isometry3d& T_world_c
   };
   std::vector<PartFrame> frames;
   for (const SceneObject& o : scene.objects) {
-    const Eigen::Matrix3d R_W_O = Eigen::AngleAxisd(o.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d R_W_O =
+        Eigen::AngleAxisd(o.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     for (const Part& p : o.parts) {
       const Eigen::Vector3d centre = o.centre_W + R_W_O * p.offset_m;
       frames.push_back({&p, o.id, classes.colourOf(o.class_name), R_W_O.transpose(),
@@ -224,13 +232,16 @@ RenderedFrame renderFrame(const Scene& scene, const Eigen::Isometry3d& T_world_c
           best = t;
           const Eigen::Vector3d p = eye + t * d;
           const bool dark = (static_cast<int>(std::floor(p.x() / 0.25)) +
-                             static_cast<int>(std::floor(p.y() / 0.25))) % 2 == 0;
+                             static_cast<int>(std::floor(p.y() / 0.25))) %
+                                2 ==
+                            0;
           base = dark ? Rgb{120, 110, 100} : Rgb{170, 160, 150};
           normal = Eigen::Vector3d::UnitZ();
         }
       }
       // Walls.
-      const double walls[4][2] = {{0, scene.half_x_m}, {0, -scene.half_x_m}, {1, scene.half_y_m}, {1, -scene.half_y_m}};
+      const double walls[4][2] = {
+          {0, scene.half_x_m}, {0, -scene.half_x_m}, {1, scene.half_y_m}, {1, -scene.half_y_m}};
       for (const auto& w : walls) {
         const int a = static_cast<int>(w[0]);
         if (std::fabs(d[a]) < 1e-12) continue;

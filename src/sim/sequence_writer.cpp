@@ -38,7 +38,8 @@ std::vector<std::uint32_t> degradeMask(const std::vector<std::uint32_t>& ids, in
   if (g.dilate_px > 0) {
     std::vector<std::uint32_t> present;
     for (std::uint32_t id : out) {
-      if (id != 0 && std::find(present.begin(), present.end(), id) == present.end()) present.push_back(id);
+      if (id != 0 && std::find(present.begin(), present.end(), id) == present.end())
+        present.push_back(id);
     }
     const cv::Mat kernel = cv::getStructuringElement(
         cv::MORPH_ELLIPSE, cv::Size(2 * g.dilate_px + 1, 2 * g.dilate_px + 1));
@@ -58,7 +59,8 @@ std::vector<std::uint32_t> degradeMask(const std::vector<std::uint32_t>& ids, in
     std::mt19937_64 rng(seed);
     std::vector<std::uint32_t> present;
     for (std::uint32_t id : out) {
-      if (id != 0 && std::find(present.begin(), present.end(), id) == present.end()) present.push_back(id);
+      if (id != 0 && std::find(present.begin(), present.end(), id) == present.end())
+        present.push_back(id);
     }
     for (std::uint32_t id : present) {
       std::vector<std::size_t> pixels;
@@ -144,17 +146,19 @@ Status writeSequence(const std::string& dir, const Scene& scene,
     cv::Mat depth(K.height, K.width, CV_16UC1);
     for (std::size_t i = 0; i < f.colour.pixels.size(); ++i) {
       const Rgb c = f.colour.pixels[i];
-      bgr.at<cv::Vec3b>(static_cast<int>(i / K.width), static_cast<int>(i % K.width)) = cv::Vec3b(c.b, c.g, c.r);
+      bgr.at<cv::Vec3b>(static_cast<int>(i / K.width), static_cast<int>(i % K.width)) =
+          cv::Vec3b(c.b, c.g, c.r);
       const float z = f.depth.depth_m[i];
       reinterpret_cast<std::uint16_t*>(depth.data)[i] =
           std::isfinite(z) ? static_cast<std::uint16_t>(std::lround(z * render.depth_scale)) : 0;
     }
     const std::string name = frameName(index);
     const auto mask = degradeMask(f.gt_ids, K.width, K.height, degradation, seed + 104729 * k);
-    for (const auto& [path, img] : {std::pair{root / "raw_imgs" / (name + "_rgb_raw.png"), bgr},
-                                    std::pair{root / "depth_imgs" / (name + "_depth_raw.png"), depth},
-                                    std::pair{root / "masks" / (name + "_mask.png"), idsToMat(mask, K.width, K.height)},
-                                    std::pair{root / "gt_ids" / (name + "_gt.png"), idsToMat(f.gt_ids, K.width, K.height)}}) {
+    for (const auto& [path, img] :
+         {std::pair{root / "raw_imgs" / (name + "_rgb_raw.png"), bgr},
+          std::pair{root / "depth_imgs" / (name + "_depth_raw.png"), depth},
+          std::pair{root / "masks" / (name + "_mask.png"), idsToMat(mask, K.width, K.height)},
+          std::pair{root / "gt_ids" / (name + "_gt.png"), idsToMat(f.gt_ids, K.width, K.height)}}) {
       if (Status s = writePng(path, img); !s) return s;
     }
     std::size_t mask_pixels = 0;
@@ -164,8 +168,8 @@ Status writeSequence(const std::string& dir, const Scene& scene,
     depth_txt << index << " depth_imgs/" << name << "_depth_raw.png\n";
     const Eigen::Quaterniond q(poses[k].linear());
     const Eigen::Vector3d t = poses[k].translation();
-    poses_txt << (1.0 + 0.1 * index) << ' ' << t.x() << ' ' << t.y() << ' ' << t.z() << ' ' << q.x() << ' '
-              << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+    poses_txt << (1.0 + 0.1 * index) << ' ' << t.x() << ' ' << t.y() << ' ' << t.z() << ' ' << q.x()
+              << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
   }
   json instances = json::array();
   json objects = json::array();
@@ -173,13 +177,15 @@ Status writeSequence(const std::string& dir, const Scene& scene,
   truth << std::setprecision(6);
   for (const SceneObject& o : scene.objects) {
     instances.push_back({{"id", o.id}, {"class", o.class_name}, {"score", 0.9}});
-    objects.push_back({{"id", o.id},
-                       {"class", o.class_name},
-                       {"centre", {o.centre_W.x(), o.centre_W.y(), o.centre_W.z()}},
-                       {"yaw", o.yaw_rad},
-                       {"half_extents", {o.half_extents_m.x(), o.half_extents_m.y(), o.half_extents_m.z()}}});
-    truth << o.centre_W.x() << ' ' << o.centre_W.y() << ' ' << o.centre_W.z() << ' ' << o.yaw_rad << ' '
-          << o.half_extents_m.x() << ' ' << o.half_extents_m.y() << ' ' << o.half_extents_m.z() << '\n';
+    objects.push_back(
+        {{"id", o.id},
+         {"class", o.class_name},
+         {"centre", {o.centre_W.x(), o.centre_W.y(), o.centre_W.z()}},
+         {"yaw", o.yaw_rad},
+         {"half_extents", {o.half_extents_m.x(), o.half_extents_m.y(), o.half_extents_m.z()}}});
+    truth << o.centre_W.x() << ' ' << o.centre_W.y() << ' ' << o.centre_W.z() << ' ' << o.yaw_rad
+          << ' ' << o.half_extents_m.x() << ' ' << o.half_extents_m.y() << ' '
+          << o.half_extents_m.z() << '\n';
   }
   const json masks = {{"instances", instances},
                       {"dilate_px", degradation.dilate_px},
@@ -187,14 +193,16 @@ Status writeSequence(const std::string& dir, const Scene& scene,
                       {"holes", degradation.holes},
                       {"frames", frames}};
   std::ostringstream yaml;
-  yaml << std::setprecision(10) << "%YAML:1.0\n# Synthetic semmap sequence: pinhole, no distortion.\n"
+  yaml << std::setprecision(10)
+       << "%YAML:1.0\n# Synthetic semmap sequence: pinhole, no distortion.\n"
        << "Camera.fx: " << K.fx << "\nCamera.fy: " << K.fy << "\nCamera.cx: " << K.cx
-       << "\nCamera.cy: " << K.cy << "\nCamera.width: " << K.width << "\nCamera.height: " << K.height
-       << "\nDepthMapFactor: " << render.depth_scale << "\n";
+       << "\nCamera.cy: " << K.cy << "\nCamera.width: " << K.width
+       << "\nCamera.height: " << K.height << "\nDepthMapFactor: " << render.depth_scale << "\n";
   for (const auto& [path, text] :
        {std::pair{root / "rgb.txt", rgb_txt.str()}, std::pair{root / "depth.txt", depth_txt.str()},
         std::pair{root / "truth_cam_poses.txt", poses_txt.str()},
-        std::pair{root / "truth_objects.txt", truth.str()}, std::pair{root / "TUM3.yaml", yaml.str()},
+        std::pair{root / "truth_objects.txt", truth.str()},
+        std::pair{root / "TUM3.yaml", yaml.str()},
         std::pair{root / "masks" / "masks.json", masks.dump(1)},
         std::pair{root / "objects.json", json{{"objects", objects}}.dump(1)}}) {
     if (Status s = writeText(path, text); !s) return s;
@@ -209,7 +217,8 @@ Status degradeMaskFolder(const std::string& in_dir, const std::string& out_dir,
   std::ifstream meta_file(in / "masks.json");
   if (!meta_file) return makeError(ErrorCode::kNotFound, "no masks.json in " + in_dir);
   json meta = json::parse(meta_file, nullptr, false);
-  if (meta.is_discarded()) return makeError(ErrorCode::kInvalidArgument, "masks.json is not valid JSON");
+  if (meta.is_discarded())
+    return makeError(ErrorCode::kInvalidArgument, "masks.json is not valid JSON");
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) return makeError(ErrorCode::kIo, "cannot create " + out_dir);
@@ -233,7 +242,8 @@ Status degradeMaskFolder(const std::string& in_dir, const std::string& out_dir,
     if (meta.contains("frames") && meta["frames"].is_array()) {
       for (auto& f : meta["frames"]) {
         if (f.value("frame", -1) == frame) {
-          f["mask_pixels"] = std::count_if(degraded.begin(), degraded.end(), [](std::uint32_t id) { return id != 0; });
+          f["mask_pixels"] = std::count_if(degraded.begin(), degraded.end(),
+                                           [](std::uint32_t id) { return id != 0; });
         }
       }
     }

@@ -74,7 +74,8 @@ int main(int argc, char** argv) {
   }
   if (cmd == "degrade") {
     if (masks.empty()) return fail("--masks is required");
-    if (semmap::Status s = semmap::sim::degradeMaskFolder(masks, out, g, seed); !s) return fail(s.error().message);
+    if (semmap::Status s = semmap::sim::degradeMaskFolder(masks, out, g, seed); !s)
+      return fail(s.error().message);
     std::cout << "wrote degraded masks to " << out << "\n";
     return 0;
   }

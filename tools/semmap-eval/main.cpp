@@ -13,11 +13,14 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: semmap-eval exp1 --data DIR [options]\n"
-    "  --data DIR          recorded sequence in the TUM layout (rgb.txt, depth.txt, TUM3.yaml, ...)\n"
+    "  --data DIR          recorded sequence in the TUM layout (rgb.txt, depth.txt, TUM3.yaml, "
+    "...)\n"
     "  --masks DIR         mask folder (NNNN_mask.png + masks.json), default DIR/masks\n"
     "  --voxel-m M         voxel edge kr in metres (default 0.02)\n"
-    "  --methods LIST      comma-separated: direct,erosion,expansion-reference,expansion (default all)\n"
-    "  --floor MODE        support plane for expansion: pose (floor z=0 of the world), ransac, off\n"
+    "  --methods LIST      comma-separated: direct,erosion,expansion-reference,expansion (default "
+    "all)\n"
+    "  --floor MODE        support plane for expansion: pose (floor z=0 of the world), ransac, "
+    "off\n"
     "                      (default pose)\n"
     "  --floor-distance-m D  points up to D above the floor belong to it (default 0.005)\n"
     "  --min-agreement A   skip frames whose gt_pose_agreement is below A (default 0.9)\n"
@@ -26,7 +29,8 @@ constexpr const char* kUsage =
     "                      (its centre in the box); default majority\n"
     "  --erosion-px K      erosion kernel side (default 9)\n"
     "  --min-points N      expansion: points a voxel needs to conduct growth (default 1)\n"
-    "  --contact-voxels N  expansion: floor voxels within N voxels of the object join it (default 2)\n"
+    "  --contact-voxels N  expansion: floor voxels within N voxels of the object join it (default "
+    "2)\n"
     "  --max-frames N      evaluate at most N frames\n"
     "  --json              one JSON object on stdout\n"
     "  --per-frame         with --json: per-frame voxel counts and times (figures 8-9)\n";
@@ -104,7 +108,8 @@ int main(int argc, char** argv) {
         return fail("--voxel-truth needs majority, all or centre");
       }
     } else if (a == "--floor-distance-m") {
-      if (!number(options.segmenter.support_plane.distance_m)) return fail("--floor-distance-m needs a number");
+      if (!number(options.segmenter.support_plane.distance_m))
+        return fail("--floor-distance-m needs a number");
     } else if (a == "--min-agreement") {
       if (!number(options.min_pose_agreement)) return fail("--min-agreement needs a number");
     } else if (a == "--margin-m") {

@@ -30,11 +30,11 @@ struct GtBox {
 
 /// One frame of a sequence: file paths and the metadata found for it.
 struct SequenceFrame {
-  int index = 0;                 ///< keyframe number (first column of rgb.txt)
+  int index = 0;  ///< keyframe number (first column of rgb.txt)
   std::string colour_path;
   std::string depth_path;
-  std::string mask_path;          ///< empty when the mask folder has none for this frame
-  std::string gt_ids_path;        ///< empty when there is no gt_ids/ image
+  std::string mask_path;    ///< empty when the mask folder has none for this frame
+  std::string gt_ids_path;  ///< empty when there is no gt_ids/ image
   std::optional<Eigen::Isometry3d> T_world_camera;  ///< ground-truth pose of the optical frame
   std::optional<double> gt_pose_agreement;          ///< from masks.json, when given
 };

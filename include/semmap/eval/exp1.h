@@ -34,8 +34,8 @@ struct Exp1Options {
   double truth_margin_m = 0.03;     ///< box ground truth: tolerance for depth noise
   VoxelTruth voxel_truth = VoxelTruth::kMajority;
   FloorSource floor = FloorSource::kPose;
-  SegmenterOptions segmenter;       ///< voxel_m is overridden by `voxel_m`
-  std::size_t max_frames = 0;       ///< 0 = all frames
+  SegmenterOptions segmenter;  ///< voxel_m is overridden by `voxel_m`
+  std::size_t max_frames = 0;  ///< 0 = all frames
 };
 
 /// One method on one frame.
@@ -50,10 +50,10 @@ struct FrameScore {
 /// One method over the sequence.
 struct MethodScore {
   std::string method;
-  double precision = 0.0;   ///< true voxels / voxels, over all frames
-  double recall = 0.0;      ///< true voxels shared with direct's / direct's true voxels
+  double precision = 0.0;           ///< true voxels / voxels, over all frames
+  double recall = 0.0;              ///< true voxels shared with direct's / direct's true voxels
   std::optional<double> recall_gt;  ///< with per-pixel labels: share of all visible object voxels
-  double voxels_mean = 0.0;  ///< voxels per frame
+  double voxels_mean = 0.0;         ///< voxels per frame
   std::size_t voxels_total = 0;
   double ms_mean = 0.0, ms_max = 0.0, ms_min = 0.0;
   std::vector<FrameScore> frames;

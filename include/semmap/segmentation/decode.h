@@ -32,7 +32,7 @@ Result<ColourImage> decodeColourImage(std::string_view bytes);
 
 /// Decodes a depth image: a 16-bit single-channel PNG whose value / depth_scale is metres
 /// (0 = no reading), or a 32-bit float single-channel TIFF in metres (0, NaN = no reading).
-/// depth_scale must be > 0 (TUM/Kinect: 5000 per metre).
+/// depth_scale must be in [0.001, 1e9] (TUM/Kinect: 5000 per metre).
 Result<DepthImage> decodeDepthImage(std::string_view bytes, double depth_scale);
 
 /// Wraps raw little-endian float32 depth in metres (width * height * 4 bytes).
@@ -62,8 +62,9 @@ Result<InstanceMask> decodeInstanceMask(std::string_view png_bytes,
 Result<std::vector<std::uint8_t>> decodeCocoRle(std::string_view json, int expected_width,
                                                 int expected_height);
 
-/// Encodes a row-major binary mask as compressed COCO RLE JSON (the inverse of decodeCocoRle).
-std::string encodeCocoRle(const std::vector<std::uint8_t>& mask, int width, int height);
+/// Encodes a row-major binary mask as compressed COCO RLE JSON (the inverse of decodeCocoRle);
+/// fails when the mask does not hold width * height values.
+Result<std::string> encodeCocoRle(const std::vector<std::uint8_t>& mask, int width, int height);
 
 /// Builds an instance mask from per-instance COCO RLE masks: a JSON list
 /// [{"id":1, "class":"cup", "score":0.9, "rle": {...}}, ...]. Where instances overlap, the one

@@ -25,9 +25,9 @@ struct OrganizedCloud {
 
 /// One instance reported by the 2D segmenter.
 struct InstanceInfo {
-  std::uint32_t id = 0;      ///< value of the instance in the id mask (> 0)
-  std::string class_name;    ///< normalized class name
-  float score = 1.0f;        ///< detector confidence in [0, 1]
+  std::uint32_t id = 0;    ///< value of the instance in the id mask (> 0)
+  std::string class_name;  ///< normalized class name
+  float score = 1.0f;      ///< detector confidence in [0, 1]
 };
 
 /// Per-pixel instance ids (0 = no instance) with the list of instances present.

@@ -39,6 +39,15 @@ struct ExpansionOptions {
     kCentrePixel,       ///< the component of the box-centre pixel (the paper), else the largest
   };
   Seed seed = Seed::kLargestComponent;
+  /// Which voxels exist and when one is occupied.
+  enum class Lattice {
+    kOrigin,  ///< the map's grid (cell (0,0,0) at the origin); occupied when it holds a point
+    /// Algorithm 1 exactly: cells centred on the box-centre pixel's point, occupied when a point
+    /// lies within kr/2 of the centre; kept points are those within kr/2. Needs kCentrePixel;
+    /// the detection is dropped when that pixel has no depth. Gives expansion-reference's result.
+    kPaper,
+  };
+  Lattice lattice = Lattice::kOrigin;
   /// A voxel conducts the growth only when it holds at least this many of the detection's
   /// points; 1 reproduces the paper. Larger values stop growth along isolated depth outliers.
   int min_points_per_voxel = 1;
@@ -57,7 +66,7 @@ struct SupportPlaneOptions {
     kRansac,  ///< find the plane by RANSAC in the frame, then as kGiven
   };
   Mode mode = Mode::kOff;
-  Plane plane_C;             ///< kGiven: the plane in the camera frame, normal pointing up
+  Plane plane_C;  ///< kGiven: the plane in the camera frame, normal pointing up
   /// Points at most this far above the plane (or below it) belong to it. 5 mm is about the
   /// Kinect's depth noise at 1.5 m; with contact_voxels = 2 it keeps recall of the object's base
   /// at 0.99 on the cabinet data (see README).
@@ -83,13 +92,13 @@ Status validate(const SegmenterOptions& options);
 /// One detection in 3D, in the camera's optical frame.
 struct Detection3D {
   InstanceInfo instance;
-  Rgb colour;                              ///< the class colour
-  std::vector<std::int32_t> pixels;        ///< kept pixel indices, ascending
-  std::vector<Eigen::Vector3f> points_C;   ///< the kept points, same order as pixels
-  Aabb box_C;                              ///< box of the kept points
+  Rgb colour;                             ///< the class colour
+  std::vector<std::int32_t> pixels;       ///< kept pixel indices, ascending
+  std::vector<Eigen::Vector3f> points_C;  ///< the kept points, same order as pixels
+  Aabb box_C;                             ///< box of the kept points
   Eigen::Vector3f centroid_C = Eigen::Vector3f::Zero();
-  std::vector<VoxelKey> voxels;            ///< occupied voxels of edge voxel_m, sorted
-  std::string dropped_reason;              ///< why nothing was kept, when nothing was
+  std::vector<VoxelKey> voxels;  ///< occupied voxels of edge voxel_m, sorted
+  std::string dropped_reason;    ///< why nothing was kept, when nothing was
 
   bool dropped() const { return !dropped_reason.empty(); }
 };

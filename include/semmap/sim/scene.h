@@ -27,10 +27,10 @@ struct Part {
 
 /// One object instance of the scene.
 struct SceneObject {
-  std::uint32_t id = 0;            ///< instance id in masks and ground truth (1..255)
+  std::uint32_t id = 0;  ///< instance id in masks and ground truth (1..255)
   std::string class_name;
   Eigen::Vector3d centre_W = Eigen::Vector3d::Zero();  ///< m, world frame
-  double yaw_rad = 0.0;                                 ///< about world z
+  double yaw_rad = 0.0;                                ///< about world z
   std::vector<Part> parts;
   Eigen::Vector3d half_extents_m = Eigen::Vector3d::Zero();  ///< bounding box, object frame
 };
@@ -53,17 +53,17 @@ void updateBounds(SceneObject& object);
 /// How frames are rendered.
 struct RenderOptions {
   PinholeIntrinsics intrinsics{640, 480, 535.4, 539.2, 320.1, 247.6};
-  double max_depth_m = 8.0;      ///< farther surfaces read as no depth
-  bool depth_noise = true;       ///< Kinect-like axial noise growing with the square of depth
+  double max_depth_m = 8.0;         ///< farther surfaces read as no depth
+  bool depth_noise = true;          ///< Kinect-like axial noise growing with the square of depth
   double flying_pixel_share = 0.3;  ///< share of depth-edge pixels given a mixed depth
-  double depth_scale = 5000.0;   ///< depth PNG units per metre (quantization)
+  double depth_scale = 5000.0;      ///< depth PNG units per metre (quantization)
 };
 
 /// One rendered frame with its per-pixel ground truth.
 struct RenderedFrame {
   ColourImage colour;
-  DepthImage depth;                  ///< quantized to 1/depth_scale, NaN = no reading
-  std::vector<std::uint32_t> gt_ids; ///< object id per pixel, 0 = floor, walls, nothing
+  DepthImage depth;                   ///< quantized to 1/depth_scale, NaN = no reading
+  std::vector<std::uint32_t> gt_ids;  ///< object id per pixel, 0 = floor, walls, nothing
 };
 
 /// Renders the scene from camera pose T_world_camera (optical frame: x right, y down, z forward).
@@ -81,10 +81,10 @@ std::vector<Eigen::Isometry3d> orbit(const Eigen::Vector3d& centre_W, double rad
 
 /// How masks are degraded, in the order applied: shift, dilation, holes.
 struct MaskDegradation {
-  int shift_u_px = 0;   ///< misregistration, pixels to the right
-  int shift_v_px = 0;   ///< misregistration, pixels down
-  int dilate_px = 4;    ///< growth over the border into the background (other instances win)
-  int holes = 0;        ///< discs cut out of each instance
+  int shift_u_px = 0;  ///< misregistration, pixels to the right
+  int shift_v_px = 0;  ///< misregistration, pixels down
+  int dilate_px = 4;   ///< growth over the border into the background (other instances win)
+  int holes = 0;       ///< discs cut out of each instance
   int hole_radius_px = 6;
 };
 

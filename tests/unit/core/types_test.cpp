@@ -16,7 +16,10 @@ TEST(VoxelKey, CentreLiesInsideItsVoxel) {
 }
 
 TEST(VoxelKey, PackRoundTripsAndKeepsOrder) {
-  const std::vector<VoxelKey> keys = {{-(1 << 20), 0, 5}, {-1, -1, -1}, {0, 0, 0}, {1, -5, 3},
+  const std::vector<VoxelKey> keys = {{-(1 << 20), 0, 5},
+                                      {-1, -1, -1},
+                                      {0, 0, 0},
+                                      {1, -5, 3},
                                       {(1 << 20) - 1, (1 << 20) - 1, (1 << 20) - 1}};
   for (std::size_t i = 0; i < keys.size(); ++i) {
     EXPECT_EQ(unpackVoxelKey(packVoxelKey(keys[i])), keys[i]);

@@ -20,13 +20,16 @@ fs::path freshDir(const char* name) {
 void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
 void writeMinimal(const fs::path& d) {
-  write(d / "TUM3.yaml", "%YAML:1.0\nCamera.fx: 500\nCamera.fy: 500\nCamera.cx: 3.5\nCamera.cy: 2.5\nDepthMapFactor: 1000\n");
+  write(d / "TUM3.yaml",
+        "%YAML:1.0\nCamera.fx: 500\nCamera.fy: 500\nCamera.cx: 3.5\nCamera.cy: "
+        "2.5\nDepthMapFactor: 1000\n");
   write(d / "rgb.txt", "# colour\n0 raw/0000.png\n1 raw/0001.png\n");
   write(d / "depth.txt", "# depth\n0 depth/0000.png\n1 depth/0001.png\n");
   write(d / "truth_cam_poses.txt", "1 0 0 1 0 0 0 1\n2 0.1 0 1 0 0 0 1\n");
   write(d / "truth_objects.txt", "1 2 0.5 0.3 0.4 0.2 0.5\n");
-  write(d / "masks" / "masks.json",
-        R"({"instances": [{"id": 255, "class": "cabinet"}], "frames": [{"frame": 1, "gt_pose_agreement": 0.5}]})");
+  write(
+      d / "masks" / "masks.json",
+      R"({"instances": [{"id": 255, "class": "cabinet"}], "frames": [{"frame": 1, "gt_pose_agreement": 0.5}]})");
 }
 
 }  // namespace

@@ -42,7 +42,7 @@ TEST(Plane, TransformedKeepsSignedDistances) {
   T.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   T.translation() = Eigen::Vector3d(-1, 0.5, 2);
   const Plane q = p.transformed(T);
-  for (const Eigen::Vector3d x : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, -2, 0.5)}) {
+  for (const Eigen::Vector3d& x : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, -2, 0.5)}) {
     EXPECT_NEAR(q.signedDistance(T * x), p.signedDistance(x), 1e-12);
   }
 }

@@ -17,7 +17,8 @@ sim::Scene oneBox() {
   sim::SceneObject o;
   o.id = 7;
   o.class_name = "box";
-  o.parts.push_back({sim::Part::Shape::kBox, Eigen::Vector3d::Zero(), Eigen::Vector3d(0.2, 0.2, 0.2)});
+  o.parts.push_back(
+      {sim::Part::Shape::kBox, Eigen::Vector3d::Zero(), Eigen::Vector3d(0.2, 0.2, 0.2)});
   o.centre_W = Eigen::Vector3d(0, 0, 0.2);
   sim::updateBounds(o);
   s.objects.push_back(o);
@@ -44,7 +45,8 @@ TEST(LookAt, BuildsAnOpticalFrame) {
 TEST(RenderFrame, GivesExactDepthAndLabels) {
   const sim::Scene scene = oneBox();
   // Looking at the box's face y = -0.2 from 2 m away, at the face's mid height.
-  const Eigen::Isometry3d T = sim::lookAt(Eigen::Vector3d(0, -2.2, 0.2), Eigen::Vector3d(0, 0, 0.2));
+  const Eigen::Isometry3d T =
+      sim::lookAt(Eigen::Vector3d(0, -2.2, 0.2), Eigen::Vector3d(0, 0, 0.2));
   const sim::RenderedFrame f = sim::renderFrame(scene, T, exact(), 1);
   const std::size_t centre = 59 * 160 + 79;
   EXPECT_EQ(f.gt_ids[centre], 7u);
@@ -59,11 +61,14 @@ TEST(RenderFrame, NoiseIsReproducible) {
   const sim::Scene scene = sim::demoScene();
   sim::RenderOptions r;
   r.intrinsics = PinholeIntrinsics{80, 60, 80, 80, 40, 30};
-  const Eigen::Isometry3d T = sim::lookAt(Eigen::Vector3d(0, -1.5, 1.2), Eigen::Vector3d(0, 1.2, 0.3));
+  const Eigen::Isometry3d T =
+      sim::lookAt(Eigen::Vector3d(0, -1.5, 1.2), Eigen::Vector3d(0, 1.2, 0.3));
   const auto a = sim::renderFrame(scene, T, r, 5);
   const auto b = sim::renderFrame(scene, T, r, 5);
   for (std::size_t i = 0; i < a.depth.depth_m.size(); ++i) {
-    if (std::isfinite(a.depth.depth_m[i])) EXPECT_EQ(a.depth.depth_m[i], b.depth.depth_m[i]);
+    if (std::isfinite(a.depth.depth_m[i])) {
+      EXPECT_EQ(a.depth.depth_m[i], b.depth.depth_m[i]);
+    }
   }
 }
 
@@ -75,7 +80,9 @@ TEST(DegradeMask, DilatesShiftsAndCutsHoles) {
   }
   sim::MaskDegradation g;
   g.dilate_px = 2;
-  auto count = [](const std::vector<std::uint32_t>& m) { return std::count(m.begin(), m.end(), 3u); };
+  auto count = [](const std::vector<std::uint32_t>& m) {
+    return std::count(m.begin(), m.end(), 3u);
+  };
   EXPECT_GT(count(sim::degradeMask(ids, w, h, g, 1)), 100 + 4 * 10 * 2 - 1);
   g.dilate_px = 0;
   g.shift_u_px = 5;
@@ -112,7 +119,8 @@ TEST(WriteSequence, WritesATumLayoutThatReadsBack) {
   for (std::size_t i = 0; i < f->gt_ids.size(); ++i) {
     const std::uint32_t id = f->gt_ids[i];
     if (id == 0 || !f->cloud.validAt(i)) continue;
-    const Eigen::Vector3d p_W = *seq->frames[1].T_world_camera * f->cloud.points_C[i].cast<double>();
+    const Eigen::Vector3d p_W =
+        *seq->frames[1].T_world_camera * f->cloud.points_C[i].cast<double>();
     EXPECT_TRUE(seq->gt_boxes[id - 1].contains(p_W, 0.005)) << "object " << id;
     ++checked;
   }
