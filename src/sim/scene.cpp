@@ -116,9 +116,8 @@ void updateBounds(SceneObject& o) {
     lo = lo.cwiseMin(p.offset_m - p.half_extents_m);
     hi = hi.cwiseMax(p.offset_m + p.half_extents_m);
   }
-  // Parts are laid out symmetrically about the object's centre in x and y.
-  o.half_extents_m = lo.cwiseAbs().cwiseMax(hi.cwiseAbs());
-  o.half_extents_m.z() = 0.5 * (hi.z() - lo.z());
+  o.half_extents_m = 0.5 * (hi - lo);
+  o.box_centre_m = 0.5 * (hi + lo);
 }
 
 Scene demoScene() {

@@ -176,6 +176,8 @@ Status writeSequence(const std::string& dir, const Scene& scene,
   std::ostringstream truth;
   truth << std::setprecision(6);
   for (const SceneObject& o : scene.objects) {
+    const Eigen::Vector3d box_W =
+        o.centre_W + Eigen::AngleAxisd(o.yaw_rad, Eigen::Vector3d::UnitZ()) * o.box_centre_m;
     instances.push_back({{"id", o.id}, {"class", o.class_name}, {"score", 0.9}});
     objects.push_back(
         {{"id", o.id},
@@ -183,9 +185,9 @@ Status writeSequence(const std::string& dir, const Scene& scene,
          {"centre", {o.centre_W.x(), o.centre_W.y(), o.centre_W.z()}},
          {"yaw", o.yaw_rad},
          {"half_extents", {o.half_extents_m.x(), o.half_extents_m.y(), o.half_extents_m.z()}}});
-    truth << o.centre_W.x() << ' ' << o.centre_W.y() << ' ' << o.centre_W.z() << ' ' << o.yaw_rad
-          << ' ' << o.half_extents_m.x() << ' ' << o.half_extents_m.y() << ' '
-          << o.half_extents_m.z() << '\n';
+    truth << box_W.x() << ' ' << box_W.y() << ' ' << box_W.z() << ' ' << o.yaw_rad << ' '
+          << o.half_extents_m.x() << ' ' << o.half_extents_m.y() << ' ' << o.half_extents_m.z()
+          << '\n';
   }
   const json masks = {{"instances", instances},
                       {"dilate_px", degradation.dilate_px},

@@ -33,6 +33,7 @@ struct SceneObject {
   double yaw_rad = 0.0;                                ///< about world z
   std::vector<Part> parts;
   Eigen::Vector3d half_extents_m = Eigen::Vector3d::Zero();  ///< bounding box, object frame
+  Eigen::Vector3d box_centre_m = Eigen::Vector3d::Zero();    ///< its centre, object frame
 };
 
 /// A room: floor z = 0, walls at x = +-half_x_m and y = +-half_y_m.
