@@ -91,9 +91,10 @@ class VoxelIndexMap {
 /// packed key gives the neighbour's packed key, as long as no coordinate leaves the packable
 /// range (+-2^20 voxels, 20 km at 2 cm).
 inline std::uint64_t packedOffset(int dx, int dy, int dz) {
-  return static_cast<std::uint64_t>((static_cast<std::int64_t>(dx) << 42) +
-                                    (static_cast<std::int64_t>(dy) << 21) +
-                                    static_cast<std::int64_t>(dz));
+  // Multiplications, not shifts: shifting a negative value left is undefined before C++20.
+  constexpr std::int64_t kY = std::int64_t{1} << 21;
+  constexpr std::int64_t kX = std::int64_t{1} << 42;
+  return static_cast<std::uint64_t>(dx * kX + dy * kY + dz);
 }
 
 }  // namespace semmap
