@@ -32,18 +32,22 @@ class ExpansionSegmenter final : public Segmenter {
     const int cv = (det.box.v_min + det.box.v_max) / 2;
     const std::int32_t centre_pixel = cv * cloud.width + cu;
     Eigen::Vector3f anchor = Eigen::Vector3f::Zero();
+    Eigen::Vector3d seed_d = Eigen::Vector3d::Zero();
     if (paper) {
       if (det.pixels.empty() || !filter.usable(centre_pixel)) {
         out.dropped_reason = "the pixel at the centre of the box has no usable depth";
         finishDetection(out, options_.voxel_m);
         return out;
       }
-      // Cell k spans anchor + (k - 1/2, k + 1/2) kr, so lattice point k is its centre.
+      // Cell k spans anchor + [k, k + 1) kr with anchor = seed - kr/2: its centre is the
+      // lattice point seed + k kr.
+      seed_d = cloud.points_C[static_cast<std::size_t>(centre_pixel)].cast<double>();
       anchor = cloud.points_C[static_cast<std::size_t>(centre_pixel)] -
                Eigen::Vector3f::Constant(static_cast<float>(options_.voxel_m / 2.0));
     }
     const float inv_voxel = static_cast<float>(1.0 / options_.voxel_m);
     const float kr = static_cast<float>(options_.voxel_m);
+    const float ball_r2 = static_cast<float>((options_.voxel_m / 2.0) * (options_.voxel_m / 2.0));
     std::vector<std::int32_t> pixels;
     std::vector<std::uint64_t> point_key;
     pixels.reserve(det.pixels.size());
@@ -59,9 +63,14 @@ class ExpansionSegmenter final : public Segmenter {
       bool conducts = !filter.onSupport(i);
       if (paper) {
         if (!conducts) continue;  // the paper's method drops the plane's points
-        const Eigen::Vector3f c =
-            (Eigen::Vector3f(key.x, key.y, key.z).array() + 0.5f).matrix() * kr;
-        conducts = (p - c).squaredNorm() <= 0.25f * kr * kr;
+        // The ball test as PCL's KD-tree does it: the query point in float, the squared
+        // distance summed in float axis by axis, strictly below (kr/2)^2.
+        const Eigen::Vector3f q =
+            (seed_d + options_.voxel_m * Eigen::Vector3d(key.x, key.y, key.z)).cast<float>();
+        const Eigen::Vector3f& x = cloud.points_C[static_cast<std::size_t>(i)];
+        float d2 = 0.0f;
+        for (int a = 0; a < 3; ++a) d2 += (x[a] - q[a]) * (x[a] - q[a]);
+        conducts = d2 < ball_r2;
       }
       pixels.push_back(i);
       point_conducts.push_back(conducts ? 1 : 0);
@@ -202,9 +211,14 @@ class ExpansionSegmenter final : public Segmenter {
         out.voxels.push_back(k);
         continue;
       }
+      // The map-grid cell of lattice point k, computed as expansion-reference and OctoMap do
+      // (double, through float), so that points on a cell border fall the same way.
       const Eigen::Vector3f c =
-          anchor + (Eigen::Vector3f(k.x, k.y, k.z).array() + 0.5f).matrix() * kr;
-      out.voxels.push_back(voxelKeyOf(c, kr));
+          (seed_d + options_.voxel_m * Eigen::Vector3d(k.x, k.y, k.z)).cast<float>();
+      const double inv = 1.0 / options_.voxel_m;
+      out.voxels.push_back(VoxelKey{static_cast<std::int32_t>(std::floor(inv * c.x())),
+                                    static_cast<std::int32_t>(std::floor(inv * c.y())),
+                                    static_cast<std::int32_t>(std::floor(inv * c.z()))});
     }
     finishDetection(out, options_.voxel_m);
     return out;

@@ -68,12 +68,17 @@ class ExpansionReferenceSegmenter final : public Segmenter {
     const Eigen::Vector3f seed = cloud.points_C[static_cast<std::size_t>(centre)];
 
     std::vector<std::uint8_t> found(pixels.size(), 0);
-    std::vector<Eigen::Vector3d> stack{seed.cast<double>()};
+    // Lattice points are kept as integer steps from the seed, so that a point reached along
+    // different paths has the same coordinates (accumulated sums would differ in the last bit
+    // and, on quantized depths, fall on either side of a cell border).
+    const Eigen::Vector3d seed_d = seed.cast<double>();
+    std::vector<Eigen::Vector3i> stack{Eigen::Vector3i::Zero()};
     std::vector<int> neighbours;
     std::vector<float> sq_distances;
     while (!stack.empty()) {
-      const Eigen::Vector3d p = stack.back();
+      const Eigen::Vector3i step = stack.back();
       stack.pop_back();
+      const Eigen::Vector3d p = seed_d + kr * step.cast<double>();
       const octomap::point3d q(static_cast<float>(p.x()), static_cast<float>(p.y()),
                                static_cast<float>(p.z()));
       if (tree.search(q) != nullptr) continue;
@@ -86,10 +91,11 @@ class ExpansionReferenceSegmenter final : public Segmenter {
         for (int dy = -1; dy <= 1; ++dy) {
           for (int dz = -1; dz <= 1; ++dz) {
             if (dx == 0 && dy == 0 && dz == 0) continue;
-            const Eigen::Vector3d n = p + kr * Eigen::Vector3d(dx, dy, dz);
+            const Eigen::Vector3i next = step + Eigen::Vector3i(dx, dy, dz);
+            const Eigen::Vector3d n = seed_d + kr * next.cast<double>();
             const octomap::point3d nq(static_cast<float>(n.x()), static_cast<float>(n.y()),
                                       static_cast<float>(n.z()));
-            if (tree.search(nq) == nullptr) stack.push_back(n);
+            if (tree.search(nq) == nullptr) stack.push_back(next);
           }
         }
       }
@@ -101,6 +107,8 @@ class ExpansionReferenceSegmenter final : public Segmenter {
       out.pixels.push_back(pixels[k]);
       out.points_C.emplace_back(p.x, p.y, p.z);
     }
+    // OctoMap prunes eight equal siblings into their parent; expand them back into cells.
+    tree.expand();
     for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
       const octomap::OcTreeKey key = it.getKey();
       // OctoMap keys are cell indices offset by 2^15 on the same origin-aligned grid.

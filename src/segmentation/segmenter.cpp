@@ -85,6 +85,8 @@ void finishDetection(Detection3D& det, double voxel_m) {
     packed.reserve(det.voxels.size());
     for (const VoxelKey& k : det.voxels) packed.push_back(packVoxelKey(k));
     std::sort(packed.begin(), packed.end());
+    packed.erase(std::unique(packed.begin(), packed.end()), packed.end());
+    det.voxels.resize(packed.size());
     for (std::size_t i = 0; i < packed.size(); ++i) det.voxels[i] = unpackVoxelKey(packed[i]);
   }
   if (det.points_C.empty() && det.dropped_reason.empty()) {

@@ -204,8 +204,10 @@ TEST(Expansion, MatchesTheReferenceOnASyntheticFrame) {
   auto a = segmentFrame(**fast, *cloud, mask, ClassRegistry{});
   auto b = segmentFrame(**ref, *cloud, mask, ClassRegistry{});
   ASSERT_TRUE(a.ok() && b.ok());
-  // Most detections give the reference's voxels exactly; a few differ where the reference's
-  // float lattice points land on octree cell borders (see README), so the test asks for most.
+  // Detections give the reference's voxels, except where the reference's visited test (is the
+  // lattice point's octree cell taken?) stops a branch early: on depths quantized to 0.2 mm,
+  // two lattice points can round into one octree cell. `expansion` marks visits by lattice
+  // index and so grows a little further there.
   int compared = 0, same = 0;
   double iou_sum = 0.0;
   for (std::size_t k = 0; k < a->detections.size(); ++k) {
@@ -224,6 +226,6 @@ TEST(Expansion, MatchesTheReferenceOnASyntheticFrame) {
     ++compared;
   }
   ASSERT_GE(compared, 5);
-  EXPECT_GE(same * 10, compared * 7);
-  EXPECT_GE(iou_sum / compared, 0.9);
+  EXPECT_GE(same * 10, compared * 8);
+  EXPECT_GE(iou_sum / compared, 0.98);
 }

@@ -158,6 +158,7 @@ TEST(WriteColorOcTree, WritesOneColouredNodePerVoxel) {
   auto* colour_tree = dynamic_cast<octomap::ColorOcTree*>(tree.get());
   ASSERT_NE(colour_tree, nullptr);
   EXPECT_DOUBLE_EQ(colour_tree->getResolution(), 0.02);
+  colour_tree->expand();  // equal siblings may have been pruned into their parent
   EXPECT_EQ(colour_tree->getNumLeafNodes(), frame->detections[0].voxels.size());
   const Rgb want = ClassRegistry{}.colourOf("box");
   const Eigen::Vector3f c = voxelCentre(frame->detections[0].voxels[0], 0.02f);
