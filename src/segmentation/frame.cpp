@@ -1,24 +1,24 @@
 #include "semmap/segmentation/frame.h"
 
 #include <algorithm>
-#include <unordered_map>
 
 namespace semmap {
 
 std::vector<Detection2D> splitDetections(const InstanceMask& mask) {
   std::vector<Detection2D> out(mask.instances.size());
-  std::unordered_map<std::uint32_t, std::size_t> slot;
+  // Slot of each id: a table, not a hash, since this runs once per pixel.
+  std::uint32_t max_id = 0;
+  for (const auto& inst : mask.instances) max_id = std::max(max_id, inst.id);
+  std::vector<std::int32_t> slot(static_cast<std::size_t>(max_id) + 1, -1);
   for (std::size_t i = 0; i < mask.instances.size(); ++i) {
     out[i].instance = mask.instances[i];
-    slot[mask.instances[i].id] = i;
+    slot[mask.instances[i].id] = static_cast<std::int32_t>(i);
   }
   const std::size_t n = mask.ids.size();
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t id = mask.ids[i];
-    if (id == 0) continue;
-    const auto it = slot.find(id);
-    if (it == slot.end()) continue;
-    Detection2D& d = out[it->second];
+    if (id == 0 || id > max_id || slot[id] < 0) continue;
+    Detection2D& d = out[static_cast<std::size_t>(slot[id])];
     const int u = static_cast<int>(i % static_cast<std::size_t>(mask.width));
     const int v = static_cast<int>(i / static_cast<std::size_t>(mask.width));
     if (d.pixels.empty()) d.box = PixelBox{u, v, u, v};
