@@ -28,5 +28,6 @@ semmap_add_test(semmap_unit_tests LABEL unit
 target_link_libraries(semmap_unit_tests PRIVATE opencv_core opencv_imgcodecs semmap_octomap)
 
 semmap_add_test(semmap_integration_tests LABEL integration
-  SOURCES integration/cabinet_test.cpp
-  LIBS semmap_eval semmap_sim)
+  SOURCES integration/cabinet_test.cpp integration/server_test.cpp
+  LIBS semmap_eval semmap_sim semmap_server_http nlohmann_json::nlohmann_json)
+target_compile_definitions(semmap_integration_tests PRIVATE SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
