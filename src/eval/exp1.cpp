@@ -25,25 +25,34 @@ struct InstanceVoxelHash {
 using VoxelSet = std::unordered_set<InstanceVoxel, InstanceVoxelHash>;
 
 // Truth of one point of instance `k` (index in the mask's instance list).
+// Per-pixel labels when the frame has them, else the instance's box: the box on the same line
+// of truth_objects.txt as the instance's place in masks.json (a single box serves every
+// instance). Instances without a box are never true.
 struct Truth {
   const dataset::Sequence& seq;
   const std::vector<std::uint32_t>& gt_ids;
   double margin_m;
 
-  bool operator()(std::size_t k, std::uint32_t id, std::int32_t pixel,
-                  const Eigen::Vector3d& p_W) const {
+  bool operator()(std::uint32_t id, std::int32_t pixel, const Eigen::Vector3d& p_W) const {
     if (!gt_ids.empty() && pixel >= 0) return gt_ids[static_cast<std::size_t>(pixel)] == id;
+    const dataset::GtBox* box = boxOf(id);
+    return box != nullptr && box->contains(p_W, margin_m);
+  }
+
+  const dataset::GtBox* boxOf(std::uint32_t id) const {
     const auto& boxes = seq.gt_boxes;
-    const dataset::GtBox& box = boxes.size() == 1 ? boxes[0] : boxes[std::min(k, boxes.size() - 1)];
-    return box.contains(p_W, margin_m);
+    if (boxes.size() == 1) return &boxes[0];
+    for (std::size_t k = 0; k < seq.instances.size() && k < boxes.size(); ++k) {
+      if (seq.instances[k].id == id) return &boxes[k];
+    }
+    return nullptr;
   }
 };
 
 // Voxelizes a frame's kept points in the world; returns all voxels and the true ones. A voxel is
 // true when at least half of its points are.
-void scoreFrame(const FrameSegmentation& seg, const InstanceMask& mask,
-                const Eigen::Isometry3d& T_W_C, const Truth& truth, VoxelTruth rule, float voxel_m,
-                VoxelSet& all, VoxelSet& true_voxels) {
+void scoreFrame(const FrameSegmentation& seg, const Eigen::Isometry3d& T_W_C, const Truth& truth,
+                VoxelTruth rule, float voxel_m, VoxelSet& all, VoxelSet& true_voxels) {
   for (std::size_t k = 0; k < seg.detections.size(); ++k) {
     const Detection3D& det = seg.detections[k];
     std::unordered_map<std::uint64_t, std::pair<int, int>> votes;  // key -> (true, total)
@@ -51,7 +60,7 @@ void scoreFrame(const FrameSegmentation& seg, const InstanceMask& mask,
       const Eigen::Vector3d p_W = T_W_C * det.points_C[j].cast<double>();
       const std::uint64_t key = packVoxelKey(voxelKeyOf(p_W.cast<float>(), voxel_m));
       auto& v = votes[key];
-      v.first += truth(k, det.instance.id, det.pixels[j], p_W) ? 1 : 0;
+      v.first += truth(det.instance.id, det.pixels[j], p_W) ? 1 : 0;
       v.second += 1;
     }
     for (const auto& [key, v] : votes) {
@@ -65,14 +74,13 @@ void scoreFrame(const FrameSegmentation& seg, const InstanceMask& mask,
           is_true = v.first == v.second;
           break;
         case VoxelTruth::kCentre:
-          is_true = truth(k, det.instance.id, -1,
-                          voxelCentre(unpackVoxelKey(key), voxel_m).cast<double>());
+          is_true =
+              truth(det.instance.id, -1, voxelCentre(unpackVoxelKey(key), voxel_m).cast<double>());
           break;
       }
       if (is_true) true_voxels.insert({det.instance.id, key});
     }
   }
-  (void)mask;
 }
 
 }  // namespace
@@ -127,6 +135,10 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
     }
     auto frame = dataset::loadFrame(seq, i);
     if (!frame) return frame.error();
+    if (frame->gt_ids.empty() && seq.gt_boxes.empty()) {  // nothing to score this frame against
+      ++report.frames_skipped;
+      continue;
+    }
     labels = labels || !frame->gt_ids.empty();
     const Truth truth{seq, frame->gt_ids, options.truth_margin_m};
     const Eigen::Isometry3d& T_W_C = *f.T_world_camera;
@@ -153,7 +165,7 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
       const auto t1 = std::chrono::steady_clock::now();
       if (!seg) return seg.error();
       VoxelSet all, tv;
-      scoreFrame(*seg, frame->mask, T_W_C, truth, options.voxel_truth, vm, all, tv);
+      scoreFrame(*seg, T_W_C, truth, options.voxel_truth, vm, all, tv);
       FrameScore fs;
       fs.frame = f.index;
       fs.voxels = all.size();

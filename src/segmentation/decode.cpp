@@ -17,11 +17,32 @@ namespace {
 
 using nlohmann::json;
 
-// Images larger than this are refused before decoding (a 16k x 16k frame is not an RGB-D frame).
+// Images larger than this are refused (a 16k x 16k frame is not an RGB-D frame); PNGs before
+// decoding, from their header, other formats after.
 constexpr int kMaxImageSide = 16384;
+constexpr std::uint64_t kMaxPixels = std::uint64_t{4096} * 4096;
+
+// Width and height from a PNG's IHDR chunk, when `bytes` is a PNG.
+bool pngSize(std::string_view bytes, std::uint64_t& width, std::uint64_t& height) {
+  static const char kSignature[] = "\x89PNG\r\n\x1a\n";
+  if (bytes.size() < 24 || bytes.substr(0, 8) != std::string_view(kSignature, 8)) return false;
+  auto be32 = [&bytes](std::size_t at) {
+    std::uint64_t v = 0;
+    for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<std::uint8_t>(bytes[at + i]);
+    return v;
+  };
+  width = be32(16);
+  height = be32(20);
+  return true;
+}
 
 Result<cv::Mat> decodeAny(std::string_view bytes, int flags, const char* what) {
   if (bytes.empty()) return makeError(ErrorCode::kInvalidArgument, std::string(what) + " is empty");
+  std::uint64_t png_w = 0, png_h = 0;
+  if (pngSize(bytes, png_w, png_h) && png_w * png_h > kMaxPixels) {
+    return makeError(ErrorCode::kOutOfRange,
+                     std::string(what) + " is larger than 4096 x 4096 pixels");
+  }
   cv::Mat img;
   try {
     const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8UC1,
@@ -35,8 +56,10 @@ Result<cv::Mat> decodeAny(std::string_view bytes, int flags, const char* what) {
     return makeError(ErrorCode::kInvalidArgument,
                      std::string(what) + " is not a readable PNG, JPEG or TIFF image");
   }
-  if (img.cols > kMaxImageSide || img.rows > kMaxImageSide) {
-    return makeError(ErrorCode::kOutOfRange, std::string(what) + " is larger than 16384 pixels");
+  if (img.cols > kMaxImageSide || img.rows > kMaxImageSide ||
+      static_cast<std::uint64_t>(img.cols) * static_cast<std::uint64_t>(img.rows) > kMaxPixels) {
+    return makeError(ErrorCode::kOutOfRange,
+                     std::string(what) + " is larger than 4096 x 4096 pixels");
   }
   return img;
 }
@@ -110,7 +133,8 @@ Result<DepthImage> decodeDepthImage(std::string_view bytes, double depth_scale) 
 }
 
 Result<DepthImage> depthFromFloat32(std::string_view bytes, int width, int height) {
-  if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide) {
+  if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide ||
+      static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) > kMaxPixels) {
     return makeError(ErrorCode::kInvalidArgument,
                      "float depth: size " + sizeText(width, height) + " is out of range");
   }
@@ -341,8 +365,11 @@ Result<std::vector<std::uint64_t>> decodeCocoCounts(const std::string& s) {
 
 }  // namespace
 
-static Result<std::vector<std::uint8_t>> decodeCocoRleJson(const json& j, int expected_width,
-                                                           int expected_height) {
+namespace {
+
+// The run lengths of one COCO RLE object, checked against the frame size.
+Result<std::vector<std::uint64_t>> parseRleRuns(const json& j, int expected_width,
+                                                int expected_height) {
   if (!j.is_object()) return makeError(ErrorCode::kInvalidArgument, "RLE must be a JSON object");
   const auto size = j.find("size");
   if (size == j.end() || !size->is_array() || size->size() != 2 ||
@@ -384,27 +411,51 @@ static Result<std::vector<std::uint8_t>> decodeCocoRleJson(const json& j, int ex
                                                       std::to_string(total) + ", not " +
                                                       std::to_string(n) + " pixels");
   }
-  // Runs alternate 0/1 starting with 0, in column-major (Fortran) order.
-  std::vector<std::uint8_t> mask(n, 0);
+  return counts;
+}
+
+// Calls paint(row-major index) for every pixel inside the mask: runs alternate 0/1 starting with
+// 0, in column-major (Fortran) order. Costs the mask's area, not the frame's.
+template <typename Paint>
+void paintRuns(const std::vector<std::uint64_t>& counts, int width, int height, Paint paint) {
+  const auto h = static_cast<std::uint64_t>(height);
+  const auto w = static_cast<std::uint64_t>(width);
   std::uint64_t pos = 0;
   for (std::size_t r = 0; r < counts.size(); ++r) {
     if (r % 2 == 1) {
-      for (std::uint64_t k = pos; k < pos + counts[r]; ++k) {
-        const std::uint64_t col = k / static_cast<std::uint64_t>(h);
-        const std::uint64_t row = k % static_cast<std::uint64_t>(h);
-        mask[row * static_cast<std::uint64_t>(w) + col] = 1;
-      }
+      for (std::uint64_t k = pos; k < pos + counts[r]; ++k) paint((k % h) * w + k / h);
     }
     pos += counts[r];
   }
-  return mask;
 }
+
+std::uint64_t onesOf(const std::vector<std::uint64_t>& counts) {
+  std::uint64_t ones = 0;
+  for (std::size_t r = 1; r < counts.size(); r += 2) ones += counts[r];
+  return ones;
+}
+
+Status checkFrameSize(int width, int height) {
+  if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide ||
+      static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) > kMaxPixels) {
+    return makeError(ErrorCode::kInvalidArgument, "frame size " + sizeText(width, height) +
+                                                 " is empty or larger than 4096 x 4096 pixels");
+  }
+  return {};
+}
+
+}  // namespace
 
 Result<std::vector<std::uint8_t>> decodeCocoRle(std::string_view text, int expected_width,
                                                 int expected_height) {
+  if (Status s = checkFrameSize(expected_width, expected_height); !s) return s.error();
   auto j = parseJson(text, "RLE");
   if (!j) return j.error();
-  return decodeCocoRleJson(*j, expected_width, expected_height);
+  auto runs = parseRleRuns(*j, expected_width, expected_height);
+  if (!runs) return runs.error();
+  std::vector<std::uint8_t> mask(static_cast<std::size_t>(expected_width) * expected_height, 0);
+  paintRuns(*runs, expected_width, expected_height, [&mask](std::uint64_t i) { mask[i] = 1; });
+  return mask;
 }
 
 Result<std::string> encodeCocoRle(const std::vector<std::uint8_t>& mask, int width, int height) {
@@ -447,35 +498,43 @@ Result<std::string> encodeCocoRle(const std::vector<std::uint8_t>& mask, int wid
 
 Result<InstanceMask> decodeRleInstances(std::string_view text, int expected_width,
                                         int expected_height) {
-  if (expected_width <= 0 || expected_height <= 0 || expected_width > kMaxImageSide ||
-      expected_height > kMaxImageSide) {
-    return makeError(ErrorCode::kInvalidArgument, "RLE instances: frame size is out of range");
-  }
+  if (Status s = checkFrameSize(expected_width, expected_height); !s) return s.error();
   auto j = parseJson(text, "RLE instance list");
   if (!j) return j.error();
   const json* arr = &*j;
   if (j->is_object() && j->contains("instances")) arr = &(*j)["instances"];
   auto infos = parseInstanceArray(*arr);
   if (!infos) return infos.error();
-  InstanceMask out;
-  out.width = expected_width;
-  out.height = expected_height;
-  out.ids.assign(static_cast<std::size_t>(expected_width) * expected_height, 0);
+  const std::uint64_t frame = static_cast<std::uint64_t>(expected_width) * expected_height;
+  std::vector<std::vector<std::uint64_t>> runs;
+  std::uint64_t painted = 0;
   for (std::size_t i = 0; i < infos->size(); ++i) {
     const auto rle = (*arr)[i].find("rle");
     if (rle == (*arr)[i].end()) {
       return makeError(ErrorCode::kInvalidArgument,
                        "instances[" + std::to_string(i) + "] has no \"rle\"");
     }
-    auto mask = decodeCocoRleJson(*rle, expected_width, expected_height);
-    if (!mask) {
-      return makeError(mask.error().code,
-                       "instances[" + std::to_string(i) + "].rle: " + mask.error().message);
+    auto r = parseRleRuns(*rle, expected_width, expected_height);
+    if (!r) {
+      return makeError(r.error().code,
+                       "instances[" + std::to_string(i) + "].rle: " + r.error().message);
     }
+    // Overlaps beyond a few layers are no segmenter's output; refusing them bounds the work.
+    painted += onesOf(*r);
+    if (painted > 4 * frame) {
+      return makeError(ErrorCode::kOutOfRange,
+                       "RLE masks cover the frame more than four times over");
+    }
+    runs.push_back(std::move(*r));
+  }
+  InstanceMask out;
+  out.width = expected_width;
+  out.height = expected_height;
+  out.ids.assign(static_cast<std::size_t>(frame), 0);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
     const std::uint32_t id = (*infos)[i].id;
-    for (std::size_t k = 0; k < mask->size(); ++k) {
-      if ((*mask)[k]) out.ids[k] = id;
-    }
+    paintRuns(runs[i], expected_width, expected_height,
+              [&out, id](std::uint64_t k) { out.ids[k] = id; });
   }
   out.instances = std::move(*infos);
   return out;

@@ -45,7 +45,6 @@ class ExpansionSegmenter final : public Segmenter {
       anchor = cloud.points_C[static_cast<std::size_t>(centre_pixel)] -
                Eigen::Vector3f::Constant(static_cast<float>(options_.voxel_m / 2.0));
     }
-    const float inv_voxel = static_cast<float>(1.0 / options_.voxel_m);
     const float kr = static_cast<float>(options_.voxel_m);
     const float ball_r2 = static_cast<float>((options_.voxel_m / 2.0) * (options_.voxel_m / 2.0));
     std::vector<std::int32_t> pixels;
@@ -57,9 +56,7 @@ class ExpansionSegmenter final : public Segmenter {
     for (std::int32_t i : det.pixels) {
       if (!filter.hasDepth(i)) continue;
       const Eigen::Vector3f p = cloud.points_C[static_cast<std::size_t>(i)] - anchor;
-      const VoxelKey key{static_cast<std::int32_t>(std::floor(p.x() * inv_voxel)),
-                         static_cast<std::int32_t>(std::floor(p.y() * inv_voxel)),
-                         static_cast<std::int32_t>(std::floor(p.z() * inv_voxel))};
+      const VoxelKey key = voxelKeyOf(p, kr);  // the same rounding as every other method
       bool conducts = !filter.onSupport(i);
       if (paper) {
         if (!conducts) continue;  // the paper's method drops the plane's points

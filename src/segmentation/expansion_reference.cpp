@@ -86,7 +86,8 @@ class ExpansionReferenceSegmenter final : public Segmenter {
       if (kdtree.radiusSearch(query, kr / 2.0, neighbours, sq_distances) <= 0) continue;
       for (int n : neighbours) found[static_cast<std::size_t>(n)] = 1;
       octomap::ColorOcTreeNode* node = tree.updateNode(q, log_odds);
-      node->setColor(0, 0, 0);  // the class colour is set where O_t is written
+      if (node == nullptr) continue;  // outside the octree's range: nothing to grow into
+      node->setColor(0, 0, 0);        // the class colour is set where O_t is written
       for (int dx = -1; dx <= 1; ++dx) {
         for (int dy = -1; dy <= 1; ++dy) {
           for (int dz = -1; dz <= 1; ++dz) {

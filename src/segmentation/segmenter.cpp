@@ -52,12 +52,14 @@ Status validate(const SegmenterOptions& o) {
 }
 
 PointFilter::PointFilter(const OrganizedCloud& cloud, std::optional<Plane> plane_C,
-                         double distance_m)
+                         double distance_m, double max_range_m, bool band_only)
     : cloud_(cloud),
       has_plane_(plane_C.has_value()),
+      band_only_(band_only),
       normal_(plane_C ? Eigen::Vector3f(plane_C->normal.cast<float>()) : Eigen::Vector3f::UnitZ()),
       d_(plane_C ? static_cast<float>(plane_C->d) : 0.0f),
-      distance_m_(static_cast<float>(distance_m)) {}
+      distance_m_(static_cast<float>(distance_m)),
+      max_range_m_(static_cast<float>(max_range_m)) {}
 
 void finishDetection(Detection3D& det, double voxel_m) {
   det.box_C = Aabb{};
@@ -154,6 +156,11 @@ Result<FrameSegmentation> segmentFrame(const Segmenter& segmenter, const Organiz
       mask.ids.size() != cloud.points_C.size()) {
     return makeError(ErrorCode::kInvalidArgument, "cloud or mask size disagrees with its shape");
   }
+  for (const InstanceInfo& inst : mask.instances) {
+    if (inst.id == 0 || inst.id > 65535) {
+      return makeError(ErrorCode::kOutOfRange, "instance ids must be in [1, 65535]");
+    }
+  }
   const SegmenterOptions& o = segmenter.options();
   FrameSegmentation out;
   out.method = std::string(segmenter.name());
@@ -171,7 +178,11 @@ Result<FrameSegmentation> segmentFrame(const Segmenter& segmenter, const Organiz
       break;
     }
   }
-  const PointFilter filter(cloud, out.support_plane_C, o.support_plane.distance_m);
+  // A fitted plane may be a table or an object's top rather than the floor: then only its band
+  // is support, so that what lies below it is kept.
+  const bool band_only = o.support_plane.mode == SupportPlaneOptions::Mode::kRansac;
+  const PointFilter filter(cloud, out.support_plane_C, o.support_plane.distance_m,
+                           maxRangeM(o.voxel_m), band_only);
   for (const Detection2D& det : splitDetections(mask)) {
     Detection3D d = segmenter.segment(cloud, det, filter);
     d.colour = classes.colourOf(d.instance.class_name);

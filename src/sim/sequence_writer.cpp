@@ -219,7 +219,7 @@ Status degradeMaskFolder(const std::string& in_dir, const std::string& out_dir,
   std::ifstream meta_file(in / "masks.json");
   if (!meta_file) return makeError(ErrorCode::kNotFound, "no masks.json in " + in_dir);
   json meta = json::parse(meta_file, nullptr, false);
-  if (meta.is_discarded())
+  if (meta.is_discarded() || !meta.is_object())
     return makeError(ErrorCode::kInvalidArgument, "masks.json is not valid JSON");
   std::error_code ec;
   fs::create_directories(out, ec);
@@ -243,14 +243,17 @@ Status degradeMaskFolder(const std::string& in_dir, const std::string& out_dir,
     const int frame = std::atoi(p.filename().string().c_str());
     if (meta.contains("frames") && meta["frames"].is_array()) {
       for (auto& f : meta["frames"]) {
-        if (f.value("frame", -1) == frame) {
+        if (f.is_object() && f.contains("frame") && f["frame"].is_number_integer() &&
+            f["frame"].get<int>() == frame) {
           f["mask_pixels"] = std::count_if(degraded.begin(), degraded.end(),
                                            [](std::uint32_t id) { return id != 0; });
         }
       }
     }
   }
-  const int previous = meta.value("dilate_px", 0);
+  const int previous = meta.contains("dilate_px") && meta["dilate_px"].is_number_integer()
+                           ? meta["dilate_px"].get<int>()
+                           : 0;
   meta["dilate_px"] = previous + degradation.dilate_px;
   meta["shift_px"] = {degradation.shift_u_px, degradation.shift_v_px};
   meta["holes"] = degradation.holes;

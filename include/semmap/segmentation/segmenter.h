@@ -80,7 +80,7 @@ struct SupportPlaneOptions {
 
 /// Options of every method; each method reads the parts it needs.
 struct SegmenterOptions {
-  double voxel_m = kDefaultVoxelM;  ///< kr, in (0.001, 1] m
+  double voxel_m = kDefaultVoxelM;  ///< kr, in [0.001, 1] m
   ErosionOptions erosion;
   ExpansionOptions expansion;
   SupportPlaneOptions support_plane;
@@ -114,26 +114,40 @@ struct FrameSegmentation {
 /// Tells which pixels a method may use: valid depth, and off the support plane when one is set.
 class PointFilter {
  public:
-  PointFilter(const OrganizedCloud& cloud, std::optional<Plane> plane_C, double distance_m);
+  /// `max_range_m` bounds each coordinate: farther points count as having no depth. With
+  /// `band_only`, only points within distance_m of the plane (on either side) are support;
+  /// otherwise everything below the plane is too.
+  PointFilter(const OrganizedCloud& cloud, std::optional<Plane> plane_C, double distance_m,
+              double max_range_m, bool band_only = false);
   /// The pixel has depth and lies off the support plane.
   bool usable(std::int32_t pixel) const { return hasDepth(pixel) && !onSupport(pixel); }
-  /// The pixel has depth.
+  /// The pixel has a finite point within max_range_m on every axis.
   bool hasDepth(std::int32_t pixel) const {
-    return std::isfinite(cloud_.points_C[static_cast<std::size_t>(pixel)].z());
+    const Eigen::Vector3f& p = cloud_.points_C[static_cast<std::size_t>(pixel)];
+    // NaN fails every comparison, so this also rejects pixels without depth.
+    return std::fabs(p.x()) < max_range_m_ && std::fabs(p.y()) < max_range_m_ &&
+           std::fabs(p.z()) < max_range_m_;
   }
   /// The pixel (with depth) lies within distance_m above the support plane, or below it.
   bool onSupport(std::int32_t pixel) const {
-    return has_plane_ &&
-           normal_.dot(cloud_.points_C[static_cast<std::size_t>(pixel)]) + d_ <= distance_m_;
+    if (!has_plane_) return false;
+    const float h = normal_.dot(cloud_.points_C[static_cast<std::size_t>(pixel)]) + d_;
+    return h <= distance_m_ && (!band_only_ || h >= -distance_m_);
   }
 
  private:
   const OrganizedCloud& cloud_;
   bool has_plane_ = false;
+  bool band_only_ = false;
   Eigen::Vector3f normal_;
   float d_ = 0.0f;
   float distance_m_ = 0.0f;
+  float max_range_m_ = 0.0f;
 };
+
+/// Farthest coordinate (m) a method uses at voxel edge voxel_m: 30 000 voxels (600 m at 2 cm),
+/// inside both the packed voxel keys (2^20 voxels) and OctoMap's trees (2^15 voxels).
+inline double maxRangeM(double voxel_m) { return 30000.0 * voxel_m; }
 
 /// A 3D segmentation method.
 class Segmenter {

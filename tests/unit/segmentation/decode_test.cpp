@@ -1115,3 +1115,20 @@ TEST(DecodeRleInstances, RejectsFrameSizeOutOfRange) {
     EXPECT_EQ(mask.error().code, ErrorCode::kInvalidArgument);
   }
 }
+
+TEST(CocoRle, RejectsNegativeOrHugeExpectedSizes) {
+  EXPECT_FALSE(decodeCocoRle(R"({"size":[-2,-2],"counts":[0,4]})", -2, -2).ok());
+  EXPECT_FALSE(decodeCocoRle(R"({"size":[1,100000],"counts":[100000]})", 100000, 1).ok());
+}
+
+TEST(DecodeRleInstances, RefusesMasksPaintedOverAndOverAgain) {
+  std::string list = "[";
+  for (int id = 1; id <= 6; ++id) {
+    list += std::string(id > 1 ? "," : "") + R"({"id":)" + std::to_string(id) +
+            R"(,"class":"cup","rle":{"size":[10,10],"counts":[0,100]}})";
+  }
+  list += "]";
+  const auto mask = decodeRleInstances(list, 10, 10);
+  ASSERT_FALSE(mask.ok());
+  EXPECT_EQ(mask.error().code, ErrorCode::kOutOfRange);
+}

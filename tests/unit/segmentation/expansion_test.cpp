@@ -71,6 +71,8 @@ TEST(Expansion, KeepsTheObjectWhenTheCentreFallsInAHole) {
   const InstanceMask mask =
       makeMask(120, 100, [](int u, int v) { return u >= 28 && u < 92 && v >= 18 && v < 82; });
   const Detection3D ref = run("expansion-reference", cloud, mask);
+  EXPECT_FALSE(ref.dropped());
+  EXPECT_GT(ref.points_C.size(), 200u);
   EXPECT_EQ(countFar(ref, 2.0f), ref.points_C.size());  // the paper's seed grows on the wall
   const Detection3D d = run("expansion", cloud, mask);
   EXPECT_EQ(d.points_C.size(), 60u * 60u - 20u * 20u);
@@ -88,7 +90,28 @@ TEST(Expansion, CentrePixelSeedFollowsThePaperWhenItHasDepth) {
   SegmenterOptions o;
   o.expansion.seed = ExpansionOptions::Seed::kCentrePixel;
   const Detection3D d = run("expansion", cloud, mask, o);
+  EXPECT_FALSE(d.dropped());
+  EXPECT_GT(d.points_C.size(), 200u);
   EXPECT_EQ(countFar(d, 2.0f), d.points_C.size());
+}
+
+TEST(Expansion, IgnoresPointsBeyondTheRangeOfItsKeys) {
+  // A wall 700 m away (or 40 m at 1 mm voxels) lies outside the octree and the voxel keys:
+  // every method treats it as no depth instead of wrapping it onto the object.
+  for (const auto& [voxel_m, far_m] : {std::pair{0.02, 700.0f}, std::pair{0.001, 40.0f}}) {
+    const OrganizedCloud cloud = makeCloud(120, 100, [far = far_m](int u, int v) {
+      return (u >= 40 && u < 80 && v >= 30 && v < 70) ? 1.5f : far;
+    });
+    const InstanceMask mask =
+        makeMask(120, 100, [](int u, int v) { return u >= 30 && u < 90 && v >= 20 && v < 80; });
+    SegmenterOptions o;
+    o.voxel_m = voxel_m;
+    for (const char* method : kSegmenterNames) {
+      const Detection3D d = run(method, cloud, mask, o);
+      EXPECT_EQ(countFar(d, 2.0f), 0u) << method << " at " << voxel_m;
+    }
+    EXPECT_EQ(run("direct", cloud, mask, o).points_C.size(), 40u * 40u);
+  }
 }
 
 TEST(Expansion, SingleOutliersDoNotBridgeWithMinPointsPerVoxel) {

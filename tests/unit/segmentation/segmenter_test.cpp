@@ -147,6 +147,27 @@ TEST(Detection3D, BoxCentroidAndVoxelsDescribeTheKeptPoints) {
   EXPECT_EQ(d.pixels.size(), d.points_C.size());
 }
 
+TEST(Detection3D, VoxelsMatchThePointsOnACellBorder) {
+  // 16-bit depth 4000 at 5000 per metre is 0.79999995 m, on the border of cells 39 and 40.
+  const float z = 4000.0f / 5000.0f;
+  const OrganizedCloud cloud = makeCloud(60, 50, [z](int, int) { return z; });
+  const InstanceMask mask =
+      makeMask(60, 50, [](int u, int v) { return u > 5 && u < 55 && v > 5 && v < 45; });
+  for (const char* method : {"direct", "expansion"}) {
+    const Detection3D d = segmentOne(*make(method), cloud, mask);
+    std::set<VoxelKey> from_points;
+    for (const auto& p : d.points_C) from_points.insert(voxelKeyOf(p, 0.02f));
+    EXPECT_EQ(std::set<VoxelKey>(d.voxels.begin(), d.voxels.end()), from_points) << method;
+    EXPECT_EQ(d.points_C.size(), 49u * 39u) << method;
+  }
+}
+
+TEST(SegmentFrame, RejectsInstanceIdsOutOfRange) {
+  BoxOnWall s;
+  s.mask.instances[0].id = 70000;
+  EXPECT_FALSE(segmentFrame(*make("direct"), s.cloud, s.mask, ClassRegistry{}).ok());
+}
+
 TEST(WriteColorOcTree, WritesOneColouredNodePerVoxel) {
   BoxOnWall s;
   auto frame = segmentFrame(*make("expansion"), s.cloud, s.mask, ClassRegistry{});

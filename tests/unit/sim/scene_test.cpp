@@ -65,11 +65,17 @@ TEST(RenderFrame, NoiseIsReproducible) {
       sim::lookAt(Eigen::Vector3d(0, -1.5, 1.2), Eigen::Vector3d(0, 1.2, 0.3));
   const auto a = sim::renderFrame(scene, T, r, 5);
   const auto b = sim::renderFrame(scene, T, r, 5);
+  r.depth_noise = false;
+  r.flying_pixel_share = 0.0;
+  const auto clean = sim::renderFrame(scene, T, r, 5);
+  std::size_t noisy = 0;
   for (std::size_t i = 0; i < a.depth.depth_m.size(); ++i) {
     if (std::isfinite(a.depth.depth_m[i])) {
       EXPECT_EQ(a.depth.depth_m[i], b.depth.depth_m[i]);
+      noisy += a.depth.depth_m[i] != clean.depth.depth_m[i] ? 1 : 0;
     }
   }
+  EXPECT_GT(noisy, a.depth.depth_m.size() / 2);  // the noise is there
 }
 
 TEST(DegradeMask, DilatesShiftsAndCutsHoles) {
