@@ -438,8 +438,9 @@ std::uint64_t onesOf(const std::vector<std::uint64_t>& counts) {
 Status checkFrameSize(int width, int height) {
   if (width <= 0 || height <= 0 || width > kMaxImageSide || height > kMaxImageSide ||
       static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) > kMaxPixels) {
-    return makeError(ErrorCode::kInvalidArgument, "frame size " + sizeText(width, height) +
-                                                 " is empty or larger than 4096 x 4096 pixels");
+    return makeError(
+        ErrorCode::kInvalidArgument,
+        "frame size " + sizeText(width, height) + " is empty or larger than 4096 x 4096 pixels");
   }
   return {};
 }
