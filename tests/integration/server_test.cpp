@@ -2,7 +2,6 @@
 // the documented error shape, the bearer token and the body limit hold.
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -108,15 +107,18 @@ TEST(Server, AnswersEveryDocumentedRoute) {
   std::istringstream in(doc.substr(paths_at));
   std::string line;
   std::set<std::string> paths;
-  const std::regex path_line(R"(^  (/[^:]*):\s*$)");
-  std::smatch m;
   while (std::getline(in, line)) {
-    if (std::regex_match(line, m, path_line)) paths.insert(m[1]);
+    // std::regex is avoided: GCC 12 warns inside it under the sanitizers.
+    if (line.size() > 4 && line.compare(0, 3, "  /") == 0 && line.back() == ':') {
+      paths.insert(line.substr(2, line.size() - 3));
+    }
   }
   EXPECT_EQ(paths, (std::set<std::string>{"/healthz", "/v1/classes", "/v1/methods", "/v1/segment",
                                           "/v1/demo/frames/{frame}/segmentation"}));
   for (const auto& p : paths) {
-    const std::string concrete = std::regex_replace(p, std::regex(R"(\{frame\})"), "3");
+    std::string concrete = p;
+    if (const auto at = concrete.find("{frame}"); at != std::string::npos)
+      concrete.replace(at, 7, "3");
     auto r =
         p == "/v1/segment" ? c.Post(concrete.c_str(), Frame().items()) : c.Get(concrete.c_str());
     ASSERT_TRUE(r) << p;
