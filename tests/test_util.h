@@ -1,8 +1,12 @@
 #pragma once
 // Helpers shared by the tests: small hand-built clouds and masks.
 
+#include <unistd.h>
+
+#include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <string>
@@ -11,6 +15,17 @@
 #include "semmap/segmentation/frame.h"
 
 namespace semmap::test {
+
+/// A fresh folder under the system's temporary folder, unique to this process and call: CTest
+/// runs tests of one program in parallel processes, which must not share files.
+inline std::filesystem::path uniqueTempDir(const std::string& stem) {
+  static std::atomic<int> counter{0};
+  const auto dir = std::filesystem::temp_directory_path() /
+                   (stem + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
 
 /// A width x height cloud whose pixel (u, v) gets depth_m(u, v) (NaN = no depth), with the
 /// pinhole fx = fy = 500 centred in the image.

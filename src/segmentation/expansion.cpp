@@ -80,10 +80,18 @@ class ExpansionSegmenter final : public Segmenter {
     std::vector<std::int32_t> voxel_count;
     std::vector<std::uint8_t> voxel_support;  // holds at least one point on the support plane
     std::vector<std::int32_t> point_voxel(pixels.size());
+    // Neighbouring pixels mostly fall in the same voxel: the previous point's answer saves
+    // most of the hash probes.
+    std::uint64_t last_key = ~std::uint64_t{0};
+    std::int32_t last_voxel = VoxelIndexMap::kMissing;
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       bool inserted = false;
-      const auto v =
-          index.findOrInsert(point_key[k], static_cast<std::int32_t>(voxel_key.size()), inserted);
+      const auto v = point_key[k] == last_key
+                         ? last_voxel
+                         : index.findOrInsert(
+                               point_key[k], static_cast<std::int32_t>(voxel_key.size()), inserted);
+      last_key = point_key[k];
+      last_voxel = v;
       if (inserted) {
         voxel_key.push_back(point_key[k]);
         voxel_count.push_back(0);

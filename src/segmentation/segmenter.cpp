@@ -76,7 +76,10 @@ void finishDetection(Detection3D& det, double voxel_m) {
     std::vector<std::uint64_t> packed;
     packed.reserve(det.points_C.size());
     const float vm = static_cast<float>(voxel_m);
-    for (const auto& p : det.points_C) packed.push_back(packVoxelKey(voxelKeyOf(p, vm)));
+    for (const auto& p : det.points_C) {
+      const std::uint64_t k = packVoxelKey(voxelKeyOf(p, vm));
+      if (packed.empty() || packed.back() != k) packed.push_back(k);  // neighbours share voxels
+    }
     std::sort(packed.begin(), packed.end());
     packed.erase(std::unique(packed.begin(), packed.end()), packed.end());
     det.voxels.reserve(packed.size());

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_util.h"
+
 #include "semmap/eval/exp1.h"
 #include "semmap/sim/scene.h"
 
@@ -66,7 +68,7 @@ TEST(Cabinet, TheReferenceImprovesOnDirect) {
 
 TEST(Cabinet, ExpansionHoldsOnMoreDegradedMasks) {
   SKIP_WITHOUT_CABINET();
-  const auto masks = std::filesystem::temp_directory_path() / "semmap-cabinet-degraded";
+  const auto masks = test::uniqueTempDir("semmap-cabinet-degraded");
   std::filesystem::remove_all(masks);
   sim::MaskDegradation g;
   g.dilate_px = 8;  // 12 px over the border in all

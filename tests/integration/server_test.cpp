@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_util.h"
+
 // Eigen first: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen's headers.
 #include "http_server.h"
 #include "semmap/dataset/tum_sequence.h"
@@ -57,7 +59,7 @@ bool isError(const httplib::Result& r) {
 struct Frame {
   std::string depth, colour, mask, instances, intrinsics;
   Frame() {
-    const auto dir = std::filesystem::temp_directory_path() / "semmap-server-test";
+    const auto dir = test::uniqueTempDir("semmap-server-test");
     std::filesystem::remove_all(dir);
     sim::RenderOptions r;
     r.intrinsics = PinholeIntrinsics{160, 120, 133.8, 134.8, 80.0, 61.9};

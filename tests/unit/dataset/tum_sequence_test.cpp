@@ -5,13 +5,15 @@
 
 #include <gtest/gtest.h>
 
+#include "test_util.h"
+
 using namespace semmap;
 namespace fs = std::filesystem;
 
 namespace {
 
 fs::path freshDir(const char* name) {
-  const fs::path d = fs::temp_directory_path() / name;
+  const fs::path d = test::uniqueTempDir(name);
   fs::remove_all(d);
   fs::create_directories(d / "masks");
   return d;

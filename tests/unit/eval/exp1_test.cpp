@@ -3,7 +3,9 @@
 #include <filesystem>
 
 #include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
+#include "test_util.h"
 
 #include "semmap/sim/scene.h"
 
@@ -14,7 +16,7 @@ namespace {
 // A small synthetic sequence with dilated, shifted masks, written once for all tests here.
 const std::string& sequenceDir() {
   static const std::string dir = [] {
-    const auto d = std::filesystem::temp_directory_path() / "semmap-exp1-test";
+    const auto d = test::uniqueTempDir("semmap-exp1-test");
     std::filesystem::remove_all(d);
     sim::RenderOptions r;
     r.intrinsics = PinholeIntrinsics{320, 240, 267.7, 269.6, 160.0, 123.8};

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_util.h"
+
 #include "semmap/dataset/tum_sequence.h"
 
 using namespace semmap;
@@ -103,7 +105,7 @@ TEST(DegradeMask, DilatesShiftsAndCutsHoles) {
 }
 
 TEST(WriteSequence, WritesATumLayoutThatReadsBack) {
-  const auto dir = std::filesystem::temp_directory_path() / "semmap-scene-test";
+  const auto dir = test::uniqueTempDir("semmap-scene-test");
   std::filesystem::remove_all(dir);
   const sim::Scene scene = sim::demoScene();
   sim::RenderOptions r = exact();
