@@ -30,7 +30,7 @@ struct GtBox {
 
 /// One frame of a sequence: file paths and the metadata found for it.
 struct SequenceFrame {
-  int index = 0;  ///< keyframe number (first column of rgb.txt)
+  int index = 0;  ///< position in rgb.txt from 0; names NNNN_mask.png
   std::string colour_path;
   std::string depth_path;
   std::string mask_path;    ///< empty when the mask folder has none for this frame
