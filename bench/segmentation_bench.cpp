@@ -61,8 +61,7 @@ const std::vector<BenchFrame>& syntheticFrames() {
     sim::MaskDegradation g;
     g.shift_u_px = 3;
     g.shift_v_px = 2;
-    const auto poses =
-        sim::orbit(Eigen::Vector3d(0.0, 1.2, 0.3), 3.0, 1.3, -M_PI / 2 - 0.5, -M_PI / 2 + 0.5, 8);
+    const auto poses = sim::demoTrajectory(8);
     std::vector<InstanceInfo> instances;
     for (const auto& o : scene.objects) instances.push_back({o.id, o.class_name, 0.9f});
     for (std::size_t k = 0; k < poses.size(); ++k) {

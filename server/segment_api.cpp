@@ -187,8 +187,7 @@ Reply demoSegmentation(int frame_index, const std::string& method) {
   if (!segmenter) return errorReply(segmenter.error());
   const sim::Scene scene = sim::demoScene();
   const sim::RenderOptions render;
-  const auto poses = sim::orbit(Eigen::Vector3d(0.0, 1.2, 0.3), 3.0, 1.3, -M_PI / 2 - 0.5,
-                                -M_PI / 2 + 0.5, kDemoFrames);
+  const auto poses = sim::demoTrajectory(kDemoFrames);
   const auto& T_W_C = poses[static_cast<std::size_t>(frame_index)];
   const sim::RenderedFrame f =
       sim::renderFrame(scene, T_W_C, render, static_cast<std::uint64_t>(frame_index) + 1);

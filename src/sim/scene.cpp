@@ -183,6 +183,10 @@ std::vector<Eigen::Isometry3d> orbit(const Eigen::Vector3d& centre_W, double rad
   return out;
 }
 
+std::vector<Eigen::Isometry3d> demoTrajectory(int n) {
+  return orbit(Eigen::Vector3d(0.0, 1.2, 0.3), 3.0, 1.3, -M_PI / 2 - 0.5, -M_PI / 2 + 0.5, n);
+}
+
 RenderedFrame renderFrame(const Scene& scene, const Eigen::Isometry3d& T_world_camera,
                           const RenderOptions& options, std::uint64_t noise_seed) {
   const PinholeIntrinsics& K = options.intrinsics;

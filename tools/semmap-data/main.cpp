@@ -84,8 +84,7 @@ int main(int argc, char** argv) {
   semmap::sim::RenderOptions render;
   render.depth_noise = noise;
   if (!noise) render.flying_pixel_share = 0.0;
-  const auto poses = semmap::sim::orbit(Eigen::Vector3d(0.0, 1.2, 0.3), 3.0, 1.3, -M_PI / 2 - 0.5,
-                                        -M_PI / 2 + 0.5, frames);
+  const auto poses = semmap::sim::demoTrajectory(frames);
   if (semmap::Status s = semmap::sim::writeSequence(out, scene, poses, render, g, seed); !s) {
     return fail(s.error().message);
   }

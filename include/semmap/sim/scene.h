@@ -80,6 +80,10 @@ Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye_W, const Eigen::Vector3d& ta
 std::vector<Eigen::Isometry3d> orbit(const Eigen::Vector3d& centre_W, double radius_m,
                                      double height_m, double start_rad, double end_rad, int n);
 
+/// The demo's camera path: `n` poses on an arc 3 m from the middle of demoScene(), 1.3 m above
+/// the floor, spanning one radian in front of the objects.
+std::vector<Eigen::Isometry3d> demoTrajectory(int n);
+
 /// How masks are degraded, in the order applied: shift, dilation, holes.
 struct MaskDegradation {
   int shift_u_px = 0;  ///< misregistration, pixels to the right
