@@ -61,35 +61,37 @@ TEST(Expansion, KeepsTheDetectionWhenTheCentrePixelHasNoDepth) {
   EXPECT_EQ(countFar(d, 2.0f), 0u);
 }
 
-TEST(Expansion, KeepsTheObjectWhenTheCentreFallsInAHole) {
-  // A picture frame 1.5 m away whose middle shows the wall at 3 m; the mask covers the middle.
-  const OrganizedCloud cloud = makeCloud(120, 100, [](int u, int v) {
+namespace {
+
+// A picture frame 1.5 m away whose middle shows the wall at 3 m; the mask covers the middle.
+struct PictureFrame {
+  OrganizedCloud cloud = makeCloud(120, 100, [](int u, int v) {
     const bool outer = u >= 30 && u < 90 && v >= 20 && v < 80;
     const bool hole = u >= 50 && u < 70 && v >= 40 && v < 60;
     return outer && !hole ? 1.5f : 3.0f;
   });
-  const InstanceMask mask =
+  InstanceMask mask =
       makeMask(120, 100, [](int u, int v) { return u >= 28 && u < 92 && v >= 18 && v < 82; });
-  const Detection3D ref = run("expansion-reference", cloud, mask);
+};
+
+}  // namespace
+
+TEST(Expansion, KeepsTheObjectWhenTheCentreFallsInAHole) {
+  const PictureFrame s;
+  const Detection3D ref = run("expansion-reference", s.cloud, s.mask);
   EXPECT_FALSE(ref.dropped());
   EXPECT_GT(ref.points_C.size(), 200u);
   EXPECT_EQ(countFar(ref, 2.0f), ref.points_C.size());  // the paper's seed grows on the wall
-  const Detection3D d = run("expansion", cloud, mask);
+  const Detection3D d = run("expansion", s.cloud, s.mask);
   EXPECT_EQ(d.points_C.size(), 60u * 60u - 20u * 20u);
   EXPECT_EQ(countFar(d, 2.0f), 0u);
 }
 
 TEST(Expansion, CentrePixelSeedFollowsThePaperWhenItHasDepth) {
-  const OrganizedCloud cloud = makeCloud(120, 100, [](int u, int v) {
-    const bool outer = u >= 30 && u < 90 && v >= 20 && v < 80;
-    const bool hole = u >= 50 && u < 70 && v >= 40 && v < 60;
-    return outer && !hole ? 1.5f : 3.0f;
-  });
-  const InstanceMask mask =
-      makeMask(120, 100, [](int u, int v) { return u >= 28 && u < 92 && v >= 18 && v < 82; });
+  const PictureFrame s;
   SegmenterOptions o;
   o.expansion.seed = ExpansionOptions::Seed::kCentrePixel;
-  const Detection3D d = run("expansion", cloud, mask, o);
+  const Detection3D d = run("expansion", s.cloud, s.mask, o);
   EXPECT_FALSE(d.dropped());
   EXPECT_GT(d.points_C.size(), 200u);
   EXPECT_EQ(countFar(d, 2.0f), d.points_C.size());
