@@ -181,14 +181,16 @@ Reply demoSegmentation(int frame_index, const std::string& method) {
     return errorReply(makeError(ErrorCode::kNotFound,
                                 "the demo has frames 0 to " + std::to_string(kDemoFrames - 1)));
   }
-  SegmenterOptions o;
-  o.support_plane.mode = SupportPlaneOptions::Mode::kGiven;
-  auto segmenter = createSegmenter(method, o);
-  if (!segmenter) return errorReply(segmenter.error());
-  const sim::Scene scene = sim::demoScene();
-  const sim::RenderOptions render;
   const auto poses = sim::demoTrajectory(kDemoFrames);
   const auto& T_W_C = poses[static_cast<std::size_t>(frame_index)];
+  // The demo knows its floor exactly: z = 0 of the world, seen through the frame's pose.
+  SegmenterOptions o;
+  o.support_plane.mode = SupportPlaneOptions::Mode::kGiven;
+  o.support_plane.plane_C = floorPlaneInCamera(T_W_C);
+  auto s = createSegmenter(method, o);  // before rendering: a bad name costs nothing
+  if (!s) return errorReply(s.error());
+  const sim::Scene scene = sim::demoScene();
+  const sim::RenderOptions render;
   const sim::RenderedFrame f =
       sim::renderFrame(scene, T_W_C, render, static_cast<std::uint64_t>(frame_index) + 1);
   auto cloud = makeOrganizedCloud(f.depth, &f.colour, render.intrinsics);
@@ -200,11 +202,6 @@ Reply demoSegmentation(int frame_index, const std::string& method) {
                        sim::MaskDegradation{}, static_cast<std::uint64_t>(frame_index)),
       {}};
   for (const auto& obj : scene.objects) mask.instances.push_back({obj.id, obj.class_name, 0.9f});
-  // The demo knows its floor exactly: z = 0 of the world, seen through the frame's pose.
-  SegmenterOptions with_floor = (*segmenter)->options();
-  with_floor.support_plane.plane_C = floorPlaneInCamera(T_W_C);
-  auto s = createSegmenter(method, with_floor);
-  if (!s) return errorReply(s.error());
   auto frame = segmentFrame(**s, *cloud, mask, ClassRegistry{});
   if (!frame) return errorReply(frame.error());
   return segmentationReply(*frame);
