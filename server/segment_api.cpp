@@ -186,7 +186,6 @@ Reply demoSegmentation(int frame_index, const std::string& method) {
   // The demo knows its floor exactly: z = 0 of the world, seen through the frame's pose.
   SegmenterOptions o;
   o.support_plane.mode = SupportPlaneOptions::Mode::kGiven;
-  o.support_plane.plane_C = floorPlaneInCamera(T_W_C);
   auto s = createSegmenter(method, o);  // before rendering: a bad name costs nothing
   if (!s) return errorReply(s.error());
   const sim::Scene scene = sim::demoScene();
@@ -202,7 +201,7 @@ Reply demoSegmentation(int frame_index, const std::string& method) {
                        sim::MaskDegradation{}, static_cast<std::uint64_t>(frame_index)),
       {}};
   for (const auto& obj : scene.objects) mask.instances.push_back({obj.id, obj.class_name, 0.9f});
-  auto frame = segmentFrame(**s, *cloud, mask, ClassRegistry{});
+  auto frame = segmentFrame(**s, *cloud, mask, ClassRegistry{}, floorPlaneInCamera(T_W_C));
   if (!frame) return errorReply(frame.error());
   return segmentationReply(*frame);
 }

@@ -107,7 +107,14 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
   base.support_plane.mode = SupportPlaneOptions::Mode::kOff;
   std::map<std::string, std::unique_ptr<Segmenter>> segmenters;
   for (const auto& n : names) {
-    auto s = createSegmenter(n, base);
+    // Only `expansion` removes the floor; the baselines and the reference stay the paper's.
+    SegmenterOptions o = base;
+    if (n == "expansion" && options.floor == FloorSource::kPose) {
+      o.support_plane.mode = SupportPlaneOptions::Mode::kGiven;  // the plane comes per frame
+    } else if (n == "expansion" && options.floor == FloorSource::kRansac) {
+      o.support_plane.mode = SupportPlaneOptions::Mode::kRansac;
+    }
+    auto s = createSegmenter(n, o);
     if (!s) return s.error();
     segmenters[n] = std::move(*s);
   }
@@ -147,21 +154,9 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
     VoxelSet direct_true;
     std::map<std::string, VoxelSet> method_true;
     for (const auto& n : names) {
-      SegmenterOptions o = base;
-      std::unique_ptr<Segmenter> with_floor;
-      const Segmenter* s = segmenters[n].get();
-      if (n == "expansion" && options.floor != FloorSource::kOff) {
-        o.support_plane.mode = options.floor == FloorSource::kPose
-                                   ? SupportPlaneOptions::Mode::kGiven
-                                   : SupportPlaneOptions::Mode::kRansac;
-        o.support_plane.plane_C = floorPlaneInCamera(T_W_C);
-        auto created = createSegmenter(n, o);
-        if (!created) return created.error();
-        with_floor = std::move(*created);
-        s = with_floor.get();
-      }
+      const Segmenter& s = *segmenters[n];
       const auto t0 = std::chrono::steady_clock::now();
-      auto seg = segmentFrame(*s, frame->cloud, frame->mask, classes);
+      auto seg = segmentFrame(s, frame->cloud, frame->mask, classes, floorPlaneInCamera(T_W_C));
       const auto t1 = std::chrono::steady_clock::now();
       if (!seg) return seg.error();
       VoxelSet all, tv;

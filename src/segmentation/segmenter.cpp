@@ -148,7 +148,16 @@ Result<std::unique_ptr<Segmenter>> createSegmenter(std::string_view name,
 }
 
 Result<FrameSegmentation> segmentFrame(const Segmenter& segmenter, const OrganizedCloud& cloud,
-                                       const InstanceMask& mask, const ClassRegistry& classes) {
+                                       const InstanceMask& mask, const ClassRegistry& classes,
+                                       const std::optional<Plane>& support_plane_C) {
+  if (support_plane_C) {
+    const double n = support_plane_C->normal.norm();
+    if (!support_plane_C->normal.allFinite() || !std::isfinite(support_plane_C->d) ||
+        std::fabs(n - 1.0) > 1e-3) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "support plane needs a finite unit normal and a finite offset");
+    }
+  }
   if (mask.width != cloud.width || mask.height != cloud.height) {
     return makeError(ErrorCode::kInvalidArgument,
                      "mask is " + std::to_string(mask.width) + "x" + std::to_string(mask.height) +
@@ -172,7 +181,7 @@ Result<FrameSegmentation> segmentFrame(const Segmenter& segmenter, const Organiz
     case SupportPlaneOptions::Mode::kOff:
       break;
     case SupportPlaneOptions::Mode::kGiven:
-      out.support_plane_C = o.support_plane.plane_C;
+      out.support_plane_C = support_plane_C ? *support_plane_C : o.support_plane.plane_C;
       break;
     case SupportPlaneOptions::Mode::kRansac: {
       // A frame without a visible floor is not an error: segment without plane removal.

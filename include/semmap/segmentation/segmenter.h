@@ -167,9 +167,11 @@ Result<std::unique_ptr<Segmenter>> createSegmenter(std::string_view name,
                                                    const SegmenterOptions& options);
 
 /// Segments every detection of a frame. The mask must match the cloud's size. The support plane
-/// is found once for the frame (kRansac) or taken from the options (kGiven).
+/// is found once for the frame (kRansac) or, for kGiven, is `support_plane_C` when given (the
+/// floor of this frame, e.g. from its pose), else the options' plane_C.
 Result<FrameSegmentation> segmentFrame(const Segmenter& segmenter, const OrganizedCloud& cloud,
-                                       const InstanceMask& mask, const ClassRegistry& classes);
+                                       const InstanceMask& mask, const ClassRegistry& classes,
+                                       const std::optional<Plane>& support_plane_C = std::nullopt);
 
 /// Fits the support plane by RANSAC over the frame's points, keeping only planes whose normal is
 /// within options.max_tilt_deg of options.up_C; the normal is returned pointing along up_C.

@@ -182,6 +182,23 @@ TEST(Expansion, RemovesTheFloorGivenAsAPlane) {
   EXPECT_GT(d.points_C.size(), 1000u);           // the face itself
 }
 
+TEST(Expansion, TakesTheFramesFloorFromTheCall) {
+  BoxOnFloor s;
+  SegmenterOptions o;
+  o.support_plane.mode = SupportPlaneOptions::Mode::kGiven;  // plane_C left at its default
+  auto seg = createSegmenter("expansion", o);
+  ASSERT_TRUE(seg.ok());
+  const Plane floor{Eigen::Vector3d(0, -1, 0), BoxOnFloor::kCameraHeight};
+  auto frame = segmentFrame(**seg, s.cloud, s.mask, ClassRegistry{}, floor);
+  ASSERT_TRUE(frame.ok());
+  ASSERT_TRUE(frame->support_plane_C.has_value());
+  EXPECT_DOUBLE_EQ(frame->support_plane_C->d, BoxOnFloor::kCameraHeight);
+  EXPECT_EQ(BoxOnFloor::farFloorPoints(frame->detections[0]), 0u);
+  EXPECT_FALSE(
+      segmentFrame(**seg, s.cloud, s.mask, ClassRegistry{}, Plane{Eigen::Vector3d(0, -2, 0), 0.25})
+          .ok());  // not a unit normal
+}
+
 TEST(Expansion, RemovesTheFloorFoundByRansac) {
   BoxOnFloor s;
   SegmenterOptions o;
