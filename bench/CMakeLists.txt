@@ -1,3 +1,7 @@
 add_executable(semmap_bench_segmentation segmentation_bench.cpp)
 target_link_libraries(semmap_bench_segmentation PRIVATE semmap_sim semmap_dataset semmap_options
                                                         benchmark::benchmark)
+
+add_executable(semmap_bench_fusion fusion_bench.cpp)
+target_link_libraries(semmap_bench_fusion PRIVATE semmap_mapping semmap_sim semmap_dataset
+                                                  semmap_octomap semmap_options benchmark::benchmark)

@@ -6,6 +6,8 @@ find_package(octomap REQUIRED)
 find_package(MPI QUIET COMPONENTS C)
 find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree search sample_consensus segmentation)
 find_package(nlohmann_json 3 REQUIRED)
+# ROS map_server grids come with a YAML file.
+find_package(yaml-cpp REQUIRED)
 # Debian's cpp-httplib is a compiled library found through pkg-config.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)

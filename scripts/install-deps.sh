@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build ccache pkg-config git clang-format
   libeigen3-dev libpcl-dev libopencv-dev liboctomap-dev
-  libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev
+  libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

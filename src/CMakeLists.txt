@@ -1,12 +1,18 @@
 # One library per module; each links only the modules before it:
-# core -> geometry -> segmentation -> sim, dataset.
+# core -> geometry -> nav, segmentation -> mapping -> sim, dataset -> eval.
 
 add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp)
 target_include_directories(semmap_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(semmap_core PUBLIC Eigen3::Eigen PRIVATE semmap_options)
 
-add_library(semmap_geometry geometry/camera.cpp geometry/transform.cpp)
+add_library(semmap_geometry
+  geometry/camera.cpp geometry/transform.cpp geometry/frame_tree.cpp geometry/pose_noise.cpp)
 target_link_libraries(semmap_geometry PUBLIC semmap_core PRIVATE semmap_options)
+
+add_library(semmap_nav nav/occupancy_grid.cpp nav/planner.cpp)
+target_link_libraries(semmap_nav
+  PUBLIC semmap_geometry
+  PRIVATE semmap_options opencv_core opencv_imgcodecs yaml-cpp)
 
 add_library(semmap_segmentation
   segmentation/frame.cpp
@@ -24,6 +30,16 @@ target_link_libraries(semmap_segmentation
   PRIVATE semmap_options opencv_core opencv_imgproc opencv_imgcodecs semmap_pcl semmap_octomap
           nlohmann_json::nlohmann_json)
 
+add_library(semmap_mapping
+  mapping/semantic_map.cpp
+  mapping/objects.cpp
+  mapping/map_io.cpp
+  mapping/session.cpp
+  mapping/navigation.cpp)
+target_link_libraries(semmap_mapping
+  PUBLIC semmap_segmentation semmap_nav
+  PRIVATE semmap_options semmap_octomap nlohmann_json::nlohmann_json)
+
 add_library(semmap_sim sim/scene.cpp sim/sequence_writer.cpp)
 target_link_libraries(semmap_sim
   PUBLIC semmap_segmentation
@@ -34,7 +50,7 @@ target_link_libraries(semmap_dataset
   PUBLIC semmap_segmentation
   PRIVATE semmap_options nlohmann_json::nlohmann_json)
 
-add_library(semmap_eval eval/exp1.cpp)
+add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp)
 target_link_libraries(semmap_eval
-  PUBLIC semmap_dataset
+  PUBLIC semmap_dataset semmap_mapping
   PRIVATE semmap_options nlohmann_json::nlohmann_json)

@@ -16,7 +16,6 @@ semmap_add_test(semmap_unit_tests LABEL unit
   SOURCES
     unit/core/types_test.cpp
     unit/core/class_registry_test.cpp
-    unit/geometry/transform_test.cpp
     unit/segmentation/decode_test.cpp
     unit/segmentation/segmenter_test.cpp
     unit/segmentation/expansion_test.cpp
@@ -26,6 +25,31 @@ semmap_add_test(semmap_unit_tests LABEL unit
     unit/eval/exp1_test.cpp
   LIBS semmap_eval semmap_sim)
 target_link_libraries(semmap_unit_tests PRIVATE opencv_core opencv_imgcodecs semmap_octomap)
+
+# Modules without PCL get their own programs, which build in seconds.
+semmap_add_test(semmap_geometry_tests LABEL unit
+  SOURCES
+    unit/geometry/transform_test.cpp
+    unit/geometry/frame_tree_test.cpp
+    unit/geometry/pose_noise_test.cpp
+  LIBS semmap_geometry)
+
+semmap_add_test(semmap_nav_tests LABEL unit
+  SOURCES
+    unit/nav/occupancy_grid_test.cpp
+    unit/nav/planner_test.cpp
+  LIBS semmap_nav)
+target_link_libraries(semmap_nav_tests PRIVATE opencv_core opencv_imgcodecs)
+
+semmap_add_test(semmap_mapping_tests LABEL unit
+  SOURCES
+    unit/mapping/semantic_map_test.cpp
+    unit/mapping/objects_test.cpp
+    unit/mapping/map_io_test.cpp
+    unit/mapping/session_test.cpp
+    unit/mapping/navigation_test.cpp
+  LIBS semmap_mapping semmap_sim)
+target_link_libraries(semmap_mapping_tests PRIVATE semmap_octomap)
 
 semmap_add_test(semmap_integration_tests LABEL integration
   SOURCES integration/cabinet_test.cpp integration/server_test.cpp

@@ -8,7 +8,7 @@
 #include <cmath>
 
 #include "segmentation/methods.h"
-#include "segmentation/voxel_hash.h"
+#include "semmap/core/voxel_index_map.h"
 
 namespace semmap {
 

@@ -8,6 +8,7 @@
 #include "test_util.h"
 
 #include "semmap/eval/exp1.h"
+#include "semmap/eval/map_eval.h"
 #include "semmap/sim/scene.h"
 
 using namespace semmap;
@@ -88,4 +89,45 @@ TEST(Cabinet, ExpansionHoldsOnMoreDegradedMasks) {
   EXPECT_GE(expansion.precision, 0.84);
   EXPECT_GE(expansion.recall, 0.985);
   std::filesystem::remove_all(masks);
+}
+
+namespace {
+
+// The cabinet's true box (nearly axis-aligned: yaw 3.10 rad) against the map's one object.
+void expectOneCabinet(const eval::MapEvalReport& r, double max_centre_m, double max_side_m) {
+  ASSERT_EQ(r.objects.size(), 1u) << eval::toTable(r);
+  EXPECT_EQ(r.objects[0].class_name, "cabinet");
+  ASSERT_EQ(r.truth.size(), 1u);
+  ASSERT_TRUE(r.truth[0].object.has_value());
+  EXPECT_LT(r.truth[0].centre_error_m, max_centre_m) << eval::toTable(r);
+  EXPECT_LT(r.truth[0].max_side_error_m, max_side_m) << eval::toTable(r);
+}
+
+}  // namespace
+
+TEST(CabinetMap, AllFramesWithTruePosesGiveOneCabinetAtItsBox) {
+  SKIP_WITHOUT_CABINET();
+  auto seq = dataset::openSequence(cabinetDir());
+  ASSERT_TRUE(seq.ok()) << seq.error().message;
+  eval::MapEvalOptions o;  // 5 cm voxels, N = 10, every frame (the two with poor poses too)
+  auto r = eval::runMapEval(*seq, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->frames, 58u);
+  expectOneCabinet(*r, 0.05, 0.10);
+  EXPECT_EQ(r->objects[0].observations, 58u);
+}
+
+TEST(CabinetMap, PerturbedPosesWithTheirCovarianceDeclaredStillGiveOneCabinet) {
+  SKIP_WITHOUT_CABINET();
+  auto seq = dataset::openSequence(cabinetDir());
+  ASSERT_TRUE(seq.ok()) << seq.error().message;
+  eval::MapEvalOptions o;
+  o.pose_noise_m = 0.05;                // on x and y
+  o.pose_noise_rad = 2.0 * M_PI / 180;  // on yaw
+  for (std::uint64_t seed : {7u, 8u, 9u}) {
+    o.noise_seed = seed;
+    auto r = eval::runMapEval(*seq, o);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    expectOneCabinet(*r, 0.10, 0.20);
+  }
 }

@@ -1,17 +1,27 @@
 // semmap-eval: the paper's experiments on recorded sequences.
 //   semmap-eval exp1 --data DIR [--masks DIR] [--voxel-m 0.02] [--methods a,b] [--json] ...
+//   semmap-eval map --data DIR [--voxel-m 0.05] [--pose-noise-m S] [--json] ...
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "semmap/eval/exp1.h"
+#include "semmap/eval/map_eval.h"
+#include "semmap/mapping/map_io.h"
 
 namespace {
 
 constexpr const char* kUsage =
+    "usage: semmap-eval exp1 --data DIR [options]   3D segmentation precision and recall\n"
+    "       semmap-eval map --data DIR [options]    fuse a sequence, print its objects\n"
+    "       semmap-eval COMMAND --help\n";
+
+constexpr const char* kExp1Usage =
     "usage: semmap-eval exp1 --data DIR [options]\n"
     "  --data DIR          recorded sequence in the TUM layout (rgb.txt, depth.txt, TUM3.yaml, "
     "...)\n"
@@ -35,6 +45,33 @@ constexpr const char* kUsage =
     "  --json              one JSON object on stdout\n"
     "  --per-frame         with --json: per-frame voxel counts and times (figures 8-9)\n";
 
+constexpr const char* kMapUsage =
+    "usage: semmap-eval map --data DIR [options]\n"
+    "  --data DIR            recorded sequence in the TUM layout, with ground-truth poses\n"
+    "  --masks DIR           mask folder, default DIR/masks\n"
+    "  --voxel-m M           map voxel edge (default 0.05)\n"
+    "  --segment-voxel-m M   3D segmentation voxel edge (default 0.02)\n"
+    "  --method NAME         direct, erosion, expansion-reference, expansion (default)\n"
+    "  --contact-voxels N    expansion: floor voxels within N voxels of the object join it\n"
+    "  --k K                 K of equation 5 (default 0.7)\n"
+    "  --samples N           N noisy poses per frame (default 10)\n"
+    "  --min-probability P   cells of objects reach P (default 0.15)\n"
+    "  --core-probability P  an object has a cell that reaches P (default 0.3)\n"
+    "  --no-decay            seen cells without an observation keep their value\n"
+    "  --diagonal            draw the noisy poses from the covariance's diagonal (the paper)\n"
+    "  --noise-at-odom       put the noise between map->odom and odom->base (equation 4 as "
+    "printed)\n"
+    "  --pose-noise-m S      add N(0, S^2) to x and y of every ground-truth pose (m)\n"
+    "  --pose-noise-rad S    add N(0, S^2) to the yaw of every ground-truth pose (rad)\n"
+    "  --full-dof-noise      add the noise to z, roll and pitch too\n"
+    "  --declare-sigma M,R   declare this covariance instead of the added noise's (diagonal,\n"
+    "                        M for x y z, R for roll pitch yaw; 0,0 declares none)\n"
+    "  --seed S              seed of the added noise (default 7)\n"
+    "  --min-agreement A     skip frames whose gt_pose_agreement is below A (default 0: none)\n"
+    "  --max-frames N        fuse at most N frames\n"
+    "  --json                {\"objects\": [...], \"truth\": [...], ...} on stdout\n"
+    "  --export FILE         also write the map: FILE.ot, .bt, .ply or .json\n";
+
 int fail(const std::string& message) {
   std::cerr << "semmap-eval: " << message << "\n";
   return 2;
@@ -46,15 +83,7 @@ bool parseDouble(const std::string& s, double& out) {
   return end != s.c_str() && *end == '\0';
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
-    std::cout << kUsage;
-    return args.empty() ? 2 : 0;
-  }
-  if (args[0] != "exp1") return fail("unknown experiment \"" + args[0] + "\"\n" + kUsage);
+int runExp1(const std::vector<std::string>& args) {
   semmap::eval::Exp1Options options;
   std::string data, masks;
   bool json = false, per_frame = false;
@@ -130,11 +159,14 @@ int main(int argc, char** argv) {
       json = true;
     } else if (a == "--per-frame") {
       per_frame = true;
+    } else if (a == "--help" || a == "-h") {
+      std::cout << kExp1Usage;
+      return 0;
     } else {
-      return fail("unknown option \"" + a + "\"\n" + kUsage);
+      return fail("unknown option \"" + a + "\"\n" + kExp1Usage);
     }
   }
-  if (data.empty()) return fail("--data is required\n" + std::string(kUsage));
+  if (data.empty()) return fail("--data is required\n" + std::string(kExp1Usage));
   auto seq = semmap::dataset::openSequence(data, masks);
   if (!seq) return fail(seq.error().message);
   auto report = semmap::eval::runExp1(*seq, options);
@@ -145,4 +177,130 @@ int main(int argc, char** argv) {
     std::cout << semmap::eval::toTable(*report);
   }
   return 0;
+}
+
+int runMap(const std::vector<std::string>& args) {
+  semmap::eval::MapEvalOptions options;
+  std::string data, masks, export_path;
+  bool json = false;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](std::string& out) {
+      if (i + 1 >= args.size()) return false;
+      out = args[++i];
+      return true;
+    };
+    auto number = [&](double& out) {
+      std::string v;
+      return value(v) && parseDouble(v, out);
+    };
+    double x = 0.0;
+    std::string v;
+    semmap::SessionConfig& c = options.session;
+    if (a == "--data") {
+      if (!value(data)) return fail("--data needs a folder");
+    } else if (a == "--masks") {
+      if (!value(masks)) return fail("--masks needs a folder");
+    } else if (a == "--voxel-m") {
+      if (!number(c.fusion.voxel_m)) return fail("--voxel-m needs a number");
+    } else if (a == "--segment-voxel-m") {
+      if (!number(c.segmenter.voxel_m)) return fail("--segment-voxel-m needs a number");
+    } else if (a == "--method") {
+      if (!value(c.method)) return fail("--method needs a name");
+    } else if (a == "--contact-voxels") {
+      if (!number(x)) return fail("--contact-voxels needs a number");
+      c.segmenter.expansion.contact_voxels = static_cast<int>(x);
+    } else if (a == "--k") {
+      if (!number(c.fusion.k)) return fail("--k needs a number");
+    } else if (a == "--samples") {
+      if (!number(x)) return fail("--samples needs a count");
+      c.samples = static_cast<int>(x);
+    } else if (a == "--min-probability") {
+      if (!number(c.fusion.min_probability)) return fail("--min-probability needs a number");
+    } else if (a == "--core-probability") {
+      if (!number(c.fusion.core_probability)) return fail("--core-probability needs a number");
+    } else if (a == "--no-decay") {
+      c.fusion.decay = false;
+    } else if (a == "--diagonal") {
+      c.noise_model = semmap::NoiseModel::kDiagonal;
+    } else if (a == "--noise-at-odom") {
+      c.noise_at = semmap::NoiseAt::kOdomFrame;
+    } else if (a == "--pose-noise-m") {
+      if (!number(options.pose_noise_m)) return fail("--pose-noise-m needs a number");
+    } else if (a == "--pose-noise-rad") {
+      if (!number(options.pose_noise_rad)) return fail("--pose-noise-rad needs a number");
+    } else if (a == "--full-dof-noise") {
+      options.full_dof_noise = true;
+    } else if (a == "--declare-sigma") {
+      double m = 0.0, r = 0.0;
+      if (!value(v)) return fail("--declare-sigma needs M,R");
+      const auto comma = v.find(',');
+      if (comma == std::string::npos || !parseDouble(v.substr(0, comma), m) ||
+          !parseDouble(v.substr(comma + 1), r)) {
+        return fail("--declare-sigma needs M,R");
+      }
+      semmap::Covariance6d cov = semmap::Covariance6d::Zero();
+      cov.diagonal() << m * m, m * m, m * m, r * r, r * r, r * r;
+      options.declared_covariance = cov;
+    } else if (a == "--seed") {
+      if (!number(x) || x < 0) return fail("--seed needs a number");
+      options.noise_seed = static_cast<std::uint64_t>(x);
+    } else if (a == "--min-agreement") {
+      if (!number(options.min_pose_agreement)) return fail("--min-agreement needs a number");
+    } else if (a == "--max-frames") {
+      if (!number(x) || x < 0) return fail("--max-frames needs a count");
+      options.max_frames = static_cast<std::size_t>(x);
+    } else if (a == "--json") {
+      json = true;
+    } else if (a == "--export") {
+      if (!value(export_path)) return fail("--export needs a file name");
+    } else if (a == "--help" || a == "-h") {
+      std::cout << kMapUsage;
+      return 0;
+    } else {
+      return fail("unknown option \"" + a + "\"\n" + kMapUsage);
+    }
+  }
+  if (data.empty()) return fail("--data is required\n" + std::string(kMapUsage));
+  if (options.pose_noise_m < 0 || options.pose_noise_rad < 0) {
+    return fail("pose noise must not be negative");
+  }
+  auto seq = semmap::dataset::openSequence(data, masks);
+  if (!seq) return fail(seq.error().message);
+  auto report = semmap::eval::runMapEval(*seq, options);
+  if (!report) return fail(report.error().message);
+  if (!export_path.empty()) {
+    const semmap::SemanticMap& map = report->session->map();
+    const std::string ext = std::filesystem::path(export_path).extension().string();
+    semmap::ExportResult out;
+    if (ext == ".ot") {
+      out = semmap::exportColorOcTree(map);
+    } else if (ext == ".bt") {
+      out = semmap::exportBinaryOcTree(map);
+    } else if (ext == ".ply") {
+      out = semmap::exportPly(map);
+    } else if (ext == ".json") {
+      out = semmap::exportJson(map);
+    } else {
+      return fail("--export: the file must end in .ot, .bt, .ply or .json");
+    }
+    std::ofstream file(export_path, std::ios::binary);
+    if (!(file << out.bytes)) return fail("cannot write " + export_path);
+    std::cerr << "semmap-eval: wrote " << out.cells << " cells to " << export_path << "\n";
+  }
+  std::cout << (json ? semmap::eval::toJson(*report) + "\n" : semmap::eval::toTable(*report));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
+    std::cout << kUsage;
+    return args.empty() ? 2 : 0;
+  }
+  if (args[0] == "exp1") return runExp1(args);
+  if (args[0] == "map") return runMap(args);
+  return fail("unknown command \"" + args[0] + "\"\n" + kUsage);
 }

@@ -1,6 +1,7 @@
 #pragma once
 // An open-addressing hash map from packed voxel keys to dense indices (linear probing, load
-// factor at most 1/2, grows by doubling). The growth of `expansion` does all its look-ups here.
+// factor at most 1/2, grows by doubling), for the short-lived tables of one frame: the growth of
+// `expansion` and the accumulation of a frame's observations. It has no erase.
 
 #include <cstdint>
 #include <vector>
@@ -35,6 +36,8 @@ class VoxelIndexMap {
       i = (i + 1) & mask_;
     }
   }
+
+  std::size_t size() const { return size_; }
 
   /// The index of `key`, or kMissing.
   std::int32_t find(std::uint64_t key) const {

@@ -1,0 +1,136 @@
+#pragma once
+// One mapping session: the whole per-frame pipeline of the paper, from a frame's cloud, masks,
+// transforms and pose covariance to the fused map and its objects (Algorithm 1, then equations
+// 1-5). The server holds one per session; `semmap-eval map` drives one over a recorded sequence.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "semmap/core/class_registry.h"
+#include "semmap/core/result.h"
+#include "semmap/geometry/camera.h"
+#include "semmap/geometry/frame_tree.h"
+#include "semmap/geometry/pose_noise.h"
+#include "semmap/mapping/objects.h"
+#include "semmap/mapping/semantic_map.h"
+#include "semmap/nav/planner.h"
+#include "semmap/segmentation/segmenter.h"
+
+namespace semmap {
+
+/// Everything that shapes a session's map; fixed when the session is created.
+struct SessionConfig {
+  std::string method = "expansion";  ///< one of kSegmenterNames
+  /// Segmentation options; with support_plane.mode kGiven the floor is z = 0 in
+  /// base_footprint, placed in the sensor frame through the frame tree.
+  SegmenterOptions segmenter = defaultSegmenterOptions();
+  FusionOptions fusion;
+  FrameNames frames;
+  int samples = 10;  ///< N of equation 5, in [1, 1000]
+  NoiseModel noise_model = NoiseModel::kFull;
+  NoiseAt noise_at = NoiseAt::kRobotPose;
+  std::uint64_t seed = 1;  ///< the noisy poses of frame s are drawn from (seed, s): runs repeat
+
+  /// 2 cm segmentation voxels, floor removal from the frame tree.
+  static SegmenterOptions defaultSegmenterOptions();
+};
+
+/// Ok when every part is valid; the message names the field.
+Status validate(const SessionConfig& config);
+
+/// One frame as the session takes it.
+struct FrameInput {
+  double stamp = 0.0;
+  OrganizedCloud cloud;  ///< sensor frame
+  InstanceMask mask;     ///< same size as the cloud
+  /// The intrinsics the cloud was made with; without them no cell decays (see semantic_map.h).
+  std::optional<PinholeIntrinsics> intrinsics;
+  std::vector<FrameEdge> transforms;               ///< this frame's dynamic transforms
+  Covariance6d covariance = Covariance6d::Zero();  ///< of the robot's pose in the map
+};
+
+/// One detection of a frame, in the sensor and the map frame.
+struct DetectionResult {
+  std::string class_name;
+  float score = 0.0f;
+  std::uint32_t instance = 0;  ///< its id in the mask
+  std::size_t points = 0;      ///< points kept by the 3D segmentation
+  std::size_t voxels = 0;      ///< segmentation voxels
+  Aabb box_sensor;
+  Eigen::Vector3f centroid_sensor = Eigen::Vector3f::Zero();
+  Aabb box_map;  ///< the sensor box's corners in the map, boxed again
+  Eigen::Vector3f centroid_map = Eigen::Vector3f::Zero();
+  std::string dropped_reason;  ///< why nothing was kept, when nothing was
+};
+
+/// Time spent per stage of one frame (ms).
+struct StageTimes {
+  double segmentation_ms = 0.0;
+  double fusion_ms = 0.0;
+  double objects_ms = 0.0;
+};
+
+struct FrameResult {
+  std::uint32_t sequence = 0;
+  std::vector<DetectionResult> detections;
+  FusionStats fusion;
+  StageTimes times;
+  Eigen::Isometry3d T_map_sensor = Eigen::Isometry3d::Identity();
+};
+
+class MappingSession {
+ public:
+  /// Fails on an invalid configuration.
+  static Result<std::unique_ptr<MappingSession>> create(const SessionConfig& config,
+                                                        ClassRegistry classes = {});
+
+  const SessionConfig& config() const { return config_; }
+
+  /// Sets a static transform (see FrameTree::setStatic).
+  Status setStatic(const std::string& parent, const std::string& child,
+                   const Eigen::Isometry3d& T_parent_child);
+  const FrameTree& frameTree() const { return tree_; }
+
+  /// Segments, fuses and regroups one frame. Fails, changing nothing, on a mask of another
+  /// size, bad transforms (non-rigid, loops, no path from the sensor to the map), a covariance
+  /// that is not positive semi-definite, or anything integrate() rejects.
+  Result<FrameResult> ingest(const FrameInput& frame);
+
+  const SemanticMap& map() const { return map_; }
+  SemanticMap& map() { return map_; }
+  const ObjectTracker& objects() const { return objects_; }
+  ObjectTracker& objects() { return objects_; }
+  std::uint32_t frames() const { return map_.lastSequence(); }
+  /// Sets the session's 2D occupancy grid (in the map frame), replacing any earlier one; path
+  /// lengths and goals use it from then on.
+  void setGrid(OccupancyGrid grid, const NavOptions& options = {});
+  /// The planner over the session's grid, or nullptr without one.
+  const GridPlanner* planner() const { return planner_.get(); }
+
+  /// The robot's (base_footprint's) pose in the map at the last frame.
+  const std::optional<Eigen::Isometry3d>& lastRobotPose() const { return last_robot_pose_; }
+
+ private:
+  MappingSession(SessionConfig config, ClassRegistry classes, std::unique_ptr<Segmenter> segmenter);
+
+  SessionConfig config_;
+  std::unique_ptr<Segmenter> segmenter_;
+  FrameTree tree_;
+  SemanticMap map_;
+  ObjectTracker objects_;
+  std::optional<Eigen::Isometry3d> last_robot_pose_;
+  std::unique_ptr<GridPlanner> planner_;
+};
+
+/// Splits a camera pose in the world (a handheld or recorded sensor) into the robot chain:
+/// base_footprint at the camera's position on the floor z = 0 with the camera's heading, and
+/// the rest from base_footprint to the sensor. Returns {T_map_base, T_base_sensor}.
+std::pair<Eigen::Isometry3d, Eigen::Isometry3d> splitCameraPose(
+    const Eigen::Isometry3d& T_world_camera);
+
+}  // namespace semmap

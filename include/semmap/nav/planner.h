@@ -1,0 +1,75 @@
+#pragma once
+// Path lengths and goal poses on an occupancy grid, for semantic navigation: how far an object
+// is along free space, and a pose next to it from which the robot faces it.
+
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "semmap/core/result.h"
+#include "semmap/core/types.h"
+#include "semmap/nav/occupancy_grid.h"
+
+namespace semmap {
+
+struct NavOptions {
+  /// Cells closer than this to an occupied cell (or an unknown one, unless unknown_is_free)
+  /// are blocked.
+  double robot_radius_m = 0.2;
+  bool unknown_is_free = false;  ///< whether the robot may drive through unknown cells
+  double standoff_m = 0.6;       ///< goal distance from the object's footprint
+};
+
+/// Status of the options: radius in [0, 10] m, standoff in (0, 20] m.
+Status validate(const NavOptions& options);
+
+/// Path lengths over a grid's traversable cells (8-connected, diagonal steps of sqrt(2) cells),
+/// after the obstacles are inflated by the robot's radius.
+class GridPlanner {
+ public:
+  GridPlanner(OccupancyGrid grid, NavOptions options);
+
+  const OccupancyGrid& grid() const { return grid_; }
+  const NavOptions& options() const { return options_; }
+
+  /// Whether the robot's centre may be in cell (cx, cy).
+  bool traversable(int cx, int cy) const;
+
+  /// Path length (m) from `start` to the centre of every cell; infinity where unreachable.
+  /// Fails when start lies outside the grid or in a blocked cell.
+  Result<std::vector<float>> distancesFrom(const Eigen::Vector2d& start_map) const;
+
+ private:
+  OccupancyGrid grid_;
+  NavOptions options_;
+  std::vector<std::uint8_t> blocked_;
+};
+
+/// A navigation goal in the map frame: position on the floor and yaw facing the object.
+struct GoalPose {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< z = 0
+  double yaw = 0.0;
+  double path_length_m = 0.0;  ///< from the start along the grid (Euclidean without a grid)
+  double clearance_m = 0.0;    ///< distance from the goal to the object's footprint
+};
+
+/// Distance (m) from a point to the footprint (x-y projection) of a box; 0 inside it.
+double footprintDistance(const Aabb& box, const Eigen::Vector2d& p);
+
+/// Path length from `start` to the nearest traversable cell within standoff + one cell of the
+/// object's footprint and in line of sight of it (no occupied cell between, so not behind a
+/// wall), or nothing when no such cell is reachable. `distances` comes from
+/// planner.distancesFrom(start).
+std::optional<double> pathLengthToObject(const GridPlanner& planner,
+                                         const std::vector<float>& distances, const Aabb& box);
+
+/// A goal at `options.standoff_m` from the object's footprint, facing `target` (the object's
+/// centroid); which cells are blocked comes from the planner's own options. With a planner: the
+/// reachable traversable cell on that ring, in line of sight of the footprint, with the shortest
+/// path from start; kNotFound when there is none. Without: the point on the ring towards the start.
+Result<GoalPose> goalNearObject(const GridPlanner* planner, const Aabb& box,
+                                const Eigen::Vector3d& target, const Eigen::Vector2d& start,
+                                const NavOptions& options);
+
+}  // namespace semmap

@@ -1,0 +1,363 @@
+#include "semmap/mapping/map_io.h"
+
+#include <octomap/ColorOcTree.h>
+#include <octomap/OcTree.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace semmap {
+namespace {
+
+constexpr int kOctoMapHalfRange = 32768;  // octomap::OcTreeKey of coordinate 0
+constexpr double kMinExportP = 0.001;
+constexpr double kMaxExportP = 0.9999;
+
+// Calls f(key, class, p) for every cell the filter admits.
+template <typename F>
+void forEachExported(const SemanticMap& map, const ExportFilter& filter, F&& f) {
+  const double min_p = filter.min_probability.value_or(map.options().min_probability);
+  ClassId only = kNoClass;
+  if (filter.class_name) {
+    only = map.findClass(*filter.class_name);
+    if (only == kNoClass) return;  // a class the map never saw: nothing to write
+  }
+  map.forEach([&](const VoxelKey& key, const MapCell& cell) {
+    const int top = cell.topSlot();
+    if (top < 0 || cell.p[top] < min_p) return;
+    if (only != kNoClass && cell.classes[top] != only) return;
+    if (filter.region && !filter.region->contains(map.centreOf(key))) return;
+    f(key, cell.classes[top], cell.p[top]);
+  });
+}
+
+bool octoKey(const VoxelKey& k, octomap::OcTreeKey& out) {
+  auto fits = [](std::int32_t v) { return v >= -kOctoMapHalfRange && v < kOctoMapHalfRange; };
+  if (!fits(k.x) || !fits(k.y) || !fits(k.z)) return false;
+  out = octomap::OcTreeKey(static_cast<octomap::key_type>(k.x + kOctoMapHalfRange),
+                           static_cast<octomap::key_type>(k.y + kOctoMapHalfRange),
+                           static_cast<octomap::key_type>(k.z + kOctoMapHalfRange));
+  return true;
+}
+
+template <typename Tree>
+void setClamping(Tree& tree) {
+  tree.setClampingThresMin(kMinExportP);
+  tree.setClampingThresMax(kMaxExportP);
+}
+
+template <typename T>
+void appendLittleEndian(std::string& out, T value) {
+  char bytes[sizeof(T)];
+  std::memcpy(bytes, &value, sizeof(T));  // x86-64 and arm64 are little endian
+  out.append(bytes, sizeof(T));
+}
+
+// OctoMap's readers trust their input: a truncated or corrupt stream makes them recurse without
+// bound or allocate without limit. Files are therefore walked here first, in OctoMap's own
+// layout, and handed to OctoMap only when they hold one complete tree.
+struct TreeFile {
+  std::string id;
+  double resolution = 0.0;
+  unsigned long long nodes = 0;  // the header's size: 0 means an empty tree, no data is read
+  std::size_t data_offset = 0;
+};
+
+Result<TreeFile> parseTreeHeader(std::string_view bytes) {
+  TreeFile f;
+  std::size_t pos = bytes.find('\n');  // past the "# Octomap OcTree ... file" line
+  bool has_res = false;
+  while (pos != std::string_view::npos && pos + 1 < bytes.size()) {
+    const std::size_t start = pos + 1;
+    const std::size_t end = bytes.find('\n', start);
+    if (end == std::string_view::npos) break;
+    const std::string_view line = bytes.substr(start, end - start);
+    pos = end;
+    if (line.empty() || line[0] == '#') continue;
+    if (line == "data") {
+      if (f.id.empty() || !has_res) break;
+      f.data_offset = end + 1;
+      return f;
+    }
+    const std::size_t space = line.find(' ');
+    const std::string_view key = line.substr(0, space);
+    const std::string value(space == std::string_view::npos ? "" : line.substr(space + 1));
+    if (key == "id") {
+      f.id = value;
+    } else if (key == "res") {
+      char* stop = nullptr;
+      f.resolution = std::strtod(value.c_str(), &stop);
+      has_res = stop != value.c_str() && std::isfinite(f.resolution) && f.resolution > 0.0;
+      if (!has_res) break;
+    } else if (key == "size") {
+      f.nodes = std::strtoull(value.c_str(), nullptr, 10);
+    }
+  }
+  return makeError(ErrorCode::kInvalidArgument,
+                   "OctoMap header without id, a positive res, or the data line");
+}
+
+// Walks the nodes of a stream written by OcTree::writeBinary (two bytes per inner node, two
+// bits per child: 01 occupied leaf, 10 free leaf, 11 inner node) or by AbstractOcTree::write
+// (value_bytes per node, then one byte of child flags). Depth is bounded by OctoMap's 16.
+bool walkNodes(std::string_view data, std::size_t& pos, int depth, bool binary,
+               std::size_t value_bytes) {
+  constexpr int kMaxDepth = 16;
+  if (binary) {
+    if (pos + 2 > data.size()) return false;
+    int inner = 0;
+    for (int b = 0; b < 2; ++b) {
+      const auto bits = static_cast<unsigned char>(data[pos + b]);
+      for (int i = 0; i < 4; ++i) inner += ((bits >> (2 * i)) & 3u) == 3u ? 1 : 0;
+    }
+    pos += 2;
+    if (inner > 0 && depth + 1 >= kMaxDepth) return false;
+    for (int i = 0; i < inner; ++i) {
+      if (!walkNodes(data, pos, depth + 1, binary, value_bytes)) return false;
+    }
+    return true;
+  }
+  if (pos + value_bytes + 1 > data.size()) return false;
+  pos += value_bytes;
+  const auto children = static_cast<unsigned char>(data[pos++]);
+  if (children != 0 && depth >= kMaxDepth) return false;
+  for (int i = 0; i < 8; ++i) {
+    if (((children >> i) & 1u) != 0 && !walkNodes(data, pos, depth + 1, binary, value_bytes)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+Status checkTreeData(std::string_view bytes, const TreeFile& f, bool binary) {
+  std::size_t value_bytes = 0;
+  if (!binary) {
+    if (f.id == "ColorOcTree") {
+      value_bytes = sizeof(float) + 3;
+    } else if (f.id == "OcTree") {
+      value_bytes = sizeof(float);
+    } else {
+      return makeError(ErrorCode::kUnsupported,
+                       "OctoMap tree type " + f.id + " is not supported (ColorOcTree, OcTree)");
+    }
+  }
+  if (f.nodes == 0) return {};  // an empty tree: OctoMap reads no data
+  const std::string_view data = bytes.substr(f.data_offset);
+  std::size_t pos = 0;
+  if (!walkNodes(data, pos, 0, binary, value_bytes)) {
+    return makeError(ErrorCode::kInvalidArgument, "OctoMap file is truncated or corrupt");
+  }
+  for (; pos < data.size(); ++pos) {
+    if (!std::isspace(static_cast<unsigned char>(data[pos]))) {
+      return makeError(ErrorCode::kInvalidArgument, "OctoMap file has bytes after its tree");
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+ExportResult exportColorOcTree(const SemanticMap& map, const ExportFilter& filter) {
+  octomap::ColorOcTree tree(map.options().voxel_m);
+  setClamping(tree);
+  ExportResult out;
+  forEachExported(map, filter, [&](const VoxelKey& key, ClassId c, float p) {
+    octomap::OcTreeKey k;
+    if (!octoKey(key, k)) {
+      ++out.skipped;
+      return;
+    }
+    tree.setNodeValue(k, octomap::logodds(std::clamp<double>(p, kMinExportP, kMaxExportP)), true);
+    const Rgb colour = map.classColour(c);
+    tree.setNodeColor(k, colour.r, colour.g, colour.b);
+    ++out.cells;
+  });
+  // OctoMap 1.9's ColorOcTree dereferences a missing root here: an empty tree skips it.
+  if (out.cells > 0) tree.updateInnerOccupancy();
+  std::ostringstream ss;
+  tree.write(ss);
+  out.bytes = ss.str();
+  return out;
+}
+
+ExportResult exportBinaryOcTree(const SemanticMap& map, const ExportFilter& filter) {
+  octomap::OcTree tree(map.options().voxel_m);
+  ExportResult out;
+  forEachExported(map, filter, [&](const VoxelKey& key, ClassId, float) {
+    octomap::OcTreeKey k;
+    if (!octoKey(key, k)) {
+      ++out.skipped;
+      return;
+    }
+    tree.updateNode(k, true, true);
+    ++out.cells;
+  });
+  // OctoMap 1.9's ColorOcTree dereferences a missing root here: an empty tree skips it.
+  if (out.cells > 0) tree.updateInnerOccupancy();
+  std::ostringstream ss;
+  tree.writeBinary(ss);
+  out.bytes = ss.str();
+  return out;
+}
+
+ExportResult exportPly(const SemanticMap& map, const ExportFilter& filter) {
+  std::string body;
+  ExportResult out;
+  forEachExported(map, filter, [&](const VoxelKey& key, ClassId c, float p) {
+    const Eigen::Vector3f centre = map.centreOf(key);
+    for (int i = 0; i < 3; ++i) appendLittleEndian(body, centre[i]);
+    const Rgb colour = map.classColour(c);
+    appendLittleEndian(body, colour.r);
+    appendLittleEndian(body, colour.g);
+    appendLittleEndian(body, colour.b);
+    appendLittleEndian(body, static_cast<std::uint16_t>(c));
+    appendLittleEndian(body, p);
+    ++out.cells;
+  });
+  std::string names;
+  for (const std::string& n : map.classNames()) {
+    if (!names.empty()) names += ',';
+    // PLY comments end at the line; class names never hold one (normalized), commas are escaped.
+    std::string safe = n;
+    std::replace(safe.begin(), safe.end(), ',', ';');
+    names += safe;
+  }
+  std::ostringstream header;
+  header << "ply\nformat binary_little_endian 1.0\ncomment semmap voxel map, voxel_m "
+         << map.options().voxel_m << "\ncomment classes " << names << "\nelement vertex "
+         << out.cells
+         << "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
+            "property uchar green\nproperty uchar blue\nproperty ushort class\n"
+            "property float probability\nend_header\n";
+  out.bytes = header.str() + body;
+  return out;
+}
+
+ExportResult exportJson(const SemanticMap& map, const ExportFilter& filter) {
+  nlohmann::json voxels = nlohmann::json::array();
+  ExportResult out;
+  forEachExported(map, filter, [&](const VoxelKey& key, ClassId c, float p) {
+    const Eigen::Vector3f centre = map.centreOf(key);
+    voxels.push_back({centre.x(), centre.y(), centre.z(), c, p});
+    ++out.cells;
+  });
+  nlohmann::json classes = nlohmann::json::array();
+  for (std::size_t i = 0; i < map.classNames().size(); ++i) {
+    classes.push_back({{"name", map.classNames()[i]},
+                       {"colour", toHexColour(map.classColour(static_cast<ClassId>(i)))}});
+  }
+  out.bytes = nlohmann::json{{"voxel_m", map.options().voxel_m},
+                             {"classes", std::move(classes)},
+                             {"voxels", std::move(voxels)}}
+                  .dump();
+  return out;
+}
+
+Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
+                                 const std::string& default_class) {
+  const std::string data(bytes);
+  const bool is_binary = data.rfind("# Octomap OcTree binary file", 0) == 0;
+  if (is_binary || data.rfind("# Octomap OcTree file", 0) == 0) {
+    auto header = parseTreeHeader(data);
+    if (!header.ok()) return header.error();
+    if (Status s = checkTreeData(data, *header, is_binary); !s.ok()) return s.error();
+  }
+  std::unique_ptr<octomap::AbstractOcTree> tree;
+  if (is_binary) {
+    auto binary = std::make_unique<octomap::OcTree>(0.1);
+    std::istringstream ss(data);
+    if (!binary->readBinary(ss)) {
+      return makeError(ErrorCode::kInvalidArgument, "not a readable OctoMap binary (.bt) file");
+    }
+    tree = std::move(binary);
+  } else if (data.rfind("# Octomap OcTree file", 0) == 0) {
+    std::istringstream ss(data);
+    tree.reset(octomap::AbstractOcTree::read(ss));
+    if (!tree) return makeError(ErrorCode::kInvalidArgument, "not a readable OctoMap (.ot) file");
+  } else {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "not an OctoMap file: expected an .ot or .bt header");
+  }
+  const double res = tree->getResolution();
+  if (std::fabs(res - map.options().voxel_m) > 1e-6 * map.options().voxel_m) {
+    return makeError(ErrorCode::kInvalidArgument, "OctoMap resolution " + std::to_string(res) +
+                                                      " m differs from the map's voxel " +
+                                                      std::to_string(map.options().voxel_m) + " m");
+  }
+
+  // Collect first, so that a failure leaves the map as it was.
+  struct Cell {
+    VoxelKey key;
+    std::string cls;
+    float p;
+  };
+  std::vector<Cell> cells;
+  const float threshold = static_cast<float>(map.options().prune_below);
+  auto classOfColour = [&](const octomap::ColorOcTreeNode::Color& c) {
+    const Rgb rgb{c.r, c.g, c.b};
+    for (const std::string& n : map.classNames()) {
+      if (map.registry().colourOf(n) == rgb) return n;
+    }
+    for (const auto& [name, colour] : map.registry().entries()) {
+      if (colour == rgb) return name;
+    }
+    return default_class;
+  };
+  // A pruned leaf stands for (size / res)^3 cells; a small file could ask for far too many.
+  constexpr double kMaxCells = 1 << 24;
+  double total = 0.0;
+  auto addLeaf = [&](const octomap::point3d& centre, double size, float p, const std::string& cls) {
+    const int n = std::max(1, static_cast<int>(std::lround(size / res)));
+    total += static_cast<double>(n) * n * n;
+    if (total > kMaxCells) return false;
+    const double half = 0.5 * size;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) {
+        for (int k = 0; k < n; ++k) {
+          const Eigen::Vector3f q(static_cast<float>(centre.x() - half + (i + 0.5) * res),
+                                  static_cast<float>(centre.y() - half + (j + 0.5) * res),
+                                  static_cast<float>(centre.z() - half + (k + 0.5) * res));
+          cells.push_back({map.keyOf(q), cls, p});
+        }
+      }
+    }
+    return true;
+  };
+  const Error too_many = makeError(
+      ErrorCode::kOutOfRange,
+      "OctoMap file holds more than " + std::to_string(static_cast<long>(kMaxCells)) + " cells");
+  if (auto* colour_tree = dynamic_cast<octomap::ColorOcTree*>(tree.get())) {
+    for (auto it = colour_tree->begin_leafs(); it != colour_tree->end_leafs(); ++it) {
+      const auto p = static_cast<float>(it->getOccupancy());
+      if (p <= threshold) continue;
+      if (!addLeaf(it.getCoordinate(), it.getSize(), p, classOfColour(it->getColor()))) {
+        return too_many;
+      }
+    }
+  } else if (auto* occupancy = dynamic_cast<octomap::OcTree*>(tree.get())) {
+    for (auto it = occupancy->begin_leafs(); it != occupancy->end_leafs(); ++it) {
+      // A plain occupancy tree also stores the free space it saw: only occupied leaves count.
+      if (!occupancy->isNodeOccupied(*it)) continue;
+      const auto p = static_cast<float>(it->getOccupancy());
+      if (!addLeaf(it.getCoordinate(), it.getSize(), p, default_class)) return too_many;
+    }
+  } else {
+    return makeError(ErrorCode::kUnsupported,
+                     "OctoMap tree type " + tree->getTreeType() + " is not supported");
+  }
+  for (const Cell& c : cells) {
+    const ClassId id = map.classId(c.cls);
+    if (id == kNoClass) return makeError(ErrorCode::kOutOfRange, "too many classes");
+    map.setProbability(c.key, id, c.p);
+  }
+  return cells.size();
+}
+
+}  // namespace semmap

@@ -1,0 +1,257 @@
+#include "semmap/mapping/objects.h"
+
+#include <algorithm>
+#include <array>
+#include <limits>
+#include <numeric>
+#include <unordered_map>
+
+#include "semmap/core/voxel_index_map.h"
+
+namespace semmap {
+namespace {
+
+// A cell that can belong to an object.
+struct Candidate {
+  VoxelKey key;
+  ClassId cls = kNoClass;
+  float p = 0.0f;
+  std::uint32_t previous_object = 0;
+  bool observed_now = false;
+  std::uint16_t observations = 0;
+};
+
+// The object's box leaves out the outermost 1 % of its probability mass on each side of each
+// axis: the fringe that pose noise spreads around a surface would otherwise set the box.
+constexpr double kBoxTailMass = 0.01;
+
+// The [tail, 1 - tail] quantiles of coordinates weighted by probability.
+std::pair<float, float> massQuantiles(std::vector<std::pair<float, float>>& coord_p) {
+  std::sort(coord_p.begin(), coord_p.end());
+  double total = 0.0;
+  for (const auto& [c, p] : coord_p) total += p;
+  float low = coord_p.front().first, high = coord_p.back().first;
+  double cumulative = 0.0;
+  bool low_set = false;
+  for (const auto& [c, p] : coord_p) {
+    cumulative += p;
+    if (!low_set && cumulative > kBoxTailMass * total) {
+      low = c;
+      low_set = true;
+    }
+    if (cumulative >= (1.0 - kBoxTailMass) * total) {
+      high = c;
+      break;
+    }
+  }
+  return {low, high};
+}
+
+std::int32_t findRoot(std::vector<std::int32_t>& parent, std::int32_t i) {
+  while (parent[static_cast<std::size_t>(i)] != i) {
+    auto& up = parent[static_cast<std::size_t>(i)];
+    up = parent[static_cast<std::size_t>(up)];
+    i = up;
+  }
+  return i;
+}
+
+}  // namespace
+
+const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::uint32_t sequence,
+                                                         double stamp) {
+  const auto threshold = static_cast<float>(map.options().min_probability);
+  std::vector<Candidate> cells;
+  std::vector<VoxelKey> others;  // cells that belong to no object
+  map.forEach([&](const VoxelKey& key, const MapCell& cell) {
+    const int top = cell.topSlot();
+    if (top >= 0 && cell.p[top] >= threshold) {
+      cells.push_back({key, cell.classes[top], cell.p[top], cell.object,
+                       cell.last_observed == sequence, cell.observations});
+    } else if (cell.object != 0) {
+      others.push_back(key);
+    }
+  });
+
+  // 26-connected components of cells of one class (union-find over the 13 forward neighbours).
+  VoxelIndexMap index(cells.size() + 16);
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    bool inserted = false;
+    index.findOrInsert(packVoxelKey(cells[i].key), static_cast<std::int32_t>(i), inserted);
+  }
+  std::vector<std::int32_t> parent(cells.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const VoxelKey& k = cells[i].key;
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dz = -1; dz <= 1; ++dz) {
+          // Half of the 26 neighbours: the other half finds this cell.
+          if (dx < 0 || (dx == 0 && (dy < 0 || (dy == 0 && dz <= 0)))) continue;
+          const std::int32_t j = index.find(packVoxelKey(VoxelKey{k.x + dx, k.y + dy, k.z + dz}));
+          if (j == VoxelIndexMap::kMissing ||
+              cells[static_cast<std::size_t>(j)].cls != cells[i].cls) {
+            continue;
+          }
+          const std::int32_t a = findRoot(parent, static_cast<std::int32_t>(i));
+          const std::int32_t b = findRoot(parent, j);
+          if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+        }
+      }
+    }
+  }
+  std::unordered_map<std::int32_t, std::vector<std::uint32_t>> groups;
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    groups[findRoot(parent, static_cast<std::int32_t>(i))].push_back(static_cast<std::uint32_t>(i));
+  }
+  std::vector<std::vector<std::uint32_t>> components;
+  const auto core = static_cast<float>(map.options().core_probability);
+  for (auto& [root, members] : groups) {
+    float peak = 0.0f;
+    for (std::uint32_t m : members) peak = std::max(peak, cells[m].p);
+    if (static_cast<int>(members.size()) >= map.options().min_object_voxels && peak >= core) {
+      components.push_back(std::move(members));
+    } else {
+      for (std::uint32_t m : members) others.push_back(cells[m].key);
+    }
+  }
+  // Larger components choose their id first; ties by the smallest key, so the order repeats.
+  std::sort(components.begin(), components.end(), [&](const auto& a, const auto& b) {
+    if (a.size() != b.size()) return a.size() > b.size();
+    return cells[a.front()].key < cells[b.front()].key;
+  });
+
+  std::unordered_map<std::uint32_t, const SemanticObject*> previous;
+  for (const SemanticObject& o : objects_) previous[o.id] = &o;
+  std::unordered_map<std::uint32_t, bool> taken;
+  std::vector<SemanticObject> next;
+  const float voxel = static_cast<float>(map.options().voxel_m);
+  for (const auto& members : components) {
+    const ClassId cls = cells[members.front()].cls;
+    // The previous id most of the cells carried, if it is free and of the same class.
+    std::unordered_map<std::uint32_t, std::size_t> votes;
+    for (std::uint32_t m : members) {
+      if (cells[m].previous_object != 0) ++votes[cells[m].previous_object];
+    }
+    std::uint32_t id = 0;
+    std::size_t best_votes = 0;
+    for (const auto& [candidate, count] : votes) {
+      const auto it = previous.find(candidate);
+      if (it == previous.end() || taken.count(candidate) != 0 ||
+          it->second->class_name != map.className(cls)) {
+        continue;
+      }
+      if (count > best_votes || (count == best_votes && candidate < id)) {
+        id = candidate;
+        best_votes = count;
+      }
+    }
+    SemanticObject o;
+    const SemanticObject* before = nullptr;
+    if (id != 0) {
+      before = previous[id];
+    } else {
+      id = next_id_++;
+    }
+    taken[id] = true;
+    o.id = id;
+    o.class_name = map.className(cls);
+    double weight = 0.0;
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    bool observed = false;
+    std::uint32_t most_observed = 0;
+    std::array<std::vector<std::pair<float, float>>, 3> axes;
+    for (std::uint32_t m : members) {
+      const Eigen::Vector3f c = map.centreOf(cells[m].key);
+      centroid += cells[m].p * c.cast<double>();
+      weight += cells[m].p;
+      for (int a = 0; a < 3; ++a) axes[a].emplace_back(c[a], cells[m].p);
+      observed = observed || cells[m].observed_now;
+      most_observed = std::max<std::uint32_t>(most_observed, cells[m].observations);
+      map.setObject(cells[m].key, id);
+    }
+    for (int a = 0; a < 3; ++a) {
+      const auto [low, high] = massQuantiles(axes[a]);
+      o.box.min[a] = low - 0.5f * voxel;
+      o.box.max[a] = high + 0.5f * voxel;
+    }
+    o.centroid = (centroid / weight).cast<float>();
+    o.voxels = members.size();
+    o.confidence = static_cast<float>(weight / static_cast<double>(members.size()));
+    // A new object has been observed as often as its most observed cell.
+    o.observations = before != nullptr ? before->observations + (observed ? 1 : 0) : most_observed;
+    o.first_seen = before != nullptr ? before->first_seen : stamp;
+    o.last_seen = observed ? stamp : (before != nullptr ? before->last_seen : stamp);
+    next.push_back(std::move(o));
+  }
+  for (const VoxelKey& key : others) map.setObject(key, 0);
+  std::sort(next.begin(), next.end(),
+            [](const SemanticObject& a, const SemanticObject& b) { return a.id < b.id; });
+  objects_ = std::move(next);
+  return objects_;
+}
+
+const SemanticObject* ObjectTracker::find(std::uint32_t id) const {
+  for (const SemanticObject& o : objects_) {
+    if (o.id == id) return &o;
+  }
+  return nullptr;
+}
+
+void ObjectTracker::restore(std::vector<SemanticObject> objects, std::uint32_t next_id) {
+  objects_ = std::move(objects);
+  next_id_ = next_id;
+  for (const SemanticObject& o : objects_) next_id_ = std::max(next_id_, o.id + 1);
+}
+
+std::vector<SemanticObject> filterObjects(const std::vector<SemanticObject>& objects,
+                                          const ObjectFilter& filter) {
+  std::vector<SemanticObject> out;
+  const std::string wanted = filter.class_name ? normalizeClassName(*filter.class_name) : "";
+  for (const SemanticObject& o : objects) {
+    if (filter.class_name && o.class_name != wanted) continue;
+    if (o.confidence < filter.min_confidence) continue;
+    if (filter.region && ((o.box.max.array() < filter.region->min.array()).any() ||
+                          (o.box.min.array() > filter.region->max.array()).any())) {
+      continue;
+    }
+    out.push_back(o);
+  }
+  return out;
+}
+
+std::optional<std::pair<SemanticObject, double>> nearestObject(
+    const std::vector<SemanticObject>& objects, const std::string& class_name,
+    const Eigen::Vector3f& from, float min_confidence) {
+  const std::string wanted = normalizeClassName(class_name);
+  const SemanticObject* best = nullptr;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (const SemanticObject& o : objects) {
+    if (o.class_name != wanted || o.confidence < min_confidence) continue;
+    const double d = (o.centroid - from).cast<double>().norm();
+    if (d < best_d) {
+      best_d = d;
+      best = &o;
+    }
+  }
+  if (best == nullptr) return std::nullopt;
+  return std::make_pair(*best, best_d);
+}
+
+PointQuery queryPoint(const SemanticMap& map, const Eigen::Vector3f& p_map) {
+  PointQuery q;
+  q.key = map.keyOf(p_map);
+  const MapCell* cell = map.find(q.key);
+  if (cell == nullptr) return q;
+  q.occupied = true;
+  q.object = cell->object;
+  for (int s = 0; s < MapCell::kSlots; ++s) {
+    if (cell->classes[s] != kNoClass)
+      q.classes.emplace_back(map.className(cell->classes[s]), cell->p[s]);
+  }
+  std::sort(q.classes.begin(), q.classes.end(),
+            [](const auto& a, const auto& b) { return a.second > b.second; });
+  return q;
+}
+
+}  // namespace semmap
