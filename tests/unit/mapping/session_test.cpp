@@ -109,12 +109,20 @@ TEST(MappingSession, DemoSceneGivesEveryObjectWithItsClassAtItsPlace) {
   const sim::Scene scene = sim::demoScene();
   auto session = newSession();
   const auto poses = sim::demoTrajectory(12);
+  std::map<std::uint32_t, std::string> ids_at_8;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     auto r = session->ingest(frameOf(scene, poses[i], i + 1, session->config().frames));
     ASSERT_TRUE(r.ok()) << r.error().message;
     EXPECT_EQ(r->sequence, i + 1);
+    if (i + 1 == 8) {
+      for (const auto& o : session->objects().objects()) ids_at_8[o.id] = o.class_name;
+    }
   }
   const auto& objects = session->objects().objects();
+  // Ids stay stable once every object is in the map.
+  std::map<std::uint32_t, std::string> ids_at_12;
+  for (const auto& o : objects) ids_at_12[o.id] = o.class_name;
+  EXPECT_EQ(ids_at_12, ids_at_8);
   std::map<std::string, int> expected;
   for (const sim::SceneObject& o : scene.objects) ++expected[o.class_name];
   EXPECT_EQ(countByClass(objects), expected);
