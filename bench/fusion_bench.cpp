@@ -10,6 +10,7 @@
 #include <octomap/ColorOcTree.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -19,6 +20,7 @@
 
 #include "semmap/dataset/tum_sequence.h"
 #include "semmap/geometry/pose_noise.h"
+#include "semmap/mapping/objects.h"
 #include "semmap/mapping/semantic_map.h"
 #include "semmap/mapping/session.h"
 #include "semmap/segmentation/segmenter.h"
@@ -160,8 +162,10 @@ class ColorOcTreeFusion {
 
   void integrate(const PreparedFrame& f, float prune_below) {
     octomap::ColorOcTree obs(kVoxelM);
-    obs.setClampingThresMin(1e-9);  // node values hold plain sums here, not log-odds
-    obs.setClampingThresMax(1e9);
+    // Node values hold plain sums in [0, number of detections] here, not log-odds: the clamping
+    // bounds (given as probabilities) are set far outside that.
+    obs.setClampingThresMin(1e-12);
+    obs.setClampingThresMax(1.0 - 1e-12);
     const float share = 1.0f / static_cast<float>(f.samples.size());
     for (const Eigen::Isometry3d& T : f.samples) {
       const Eigen::Isometry3f Tf = T.cast<float>();
@@ -281,6 +285,46 @@ void BM_FusionColorOcTree(benchmark::State& state) {
   state.counters["cells_at_end"] = static_cast<double>(baseline.tree().getNumLeafNodes());
 }
 
+// What a frame costs once the map is large: Arg(0) cells of other objects (boxes of 5 x 5 x 5
+// cells spread over a 200 m x 200 m floor, outside the camera's view) before the cabinet frames
+// are fused with the visibility rule, and the objects regrouped after each frame. The visibility
+// rule and the regrouping visit every cell, so their cost grows with the map, not the frame.
+void BM_FusionLargeMap(benchmark::State& state) {
+  const auto& frames = cabinetFrames();
+  if (frames.empty()) return state.SkipWithError("recorded cabinet data not found");
+  SemanticMap map(fusionOptions(true));
+  const ClassId other = map.classId("box");
+  const auto cells = static_cast<std::size_t>(state.range(0));
+  std::mt19937_64 rng(3);
+  std::uniform_int_distribution<int> along(-2000, 2000);  // 5 cm cells: +-100 m
+  while (map.size() < cells) {
+    VoxelKey base{along(rng), along(rng), 0};
+    if (std::abs(base.x) < 200 && std::abs(base.y) < 200) continue;  // keep the cabinet's room free
+    for (int i = 0; i < 125 && map.size() < cells; ++i) {
+      map.setProbability({base.x + i % 5, base.y + (i / 5) % 5, i / 25}, other, 0.8f);
+    }
+  }
+  ObjectTracker objects;
+  std::uint32_t sequence = 0;
+  std::size_t i = 0;
+  double fuse_s = 0.0, objects_s = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = map.integrate(updateOf(frames[i++ % frames.size()], ++sequence));
+    benchmark::DoNotOptimize(r);
+    const auto t1 = std::chrono::steady_clock::now();
+    objects.update(map, sequence, 0.0);
+    const auto t2 = std::chrono::steady_clock::now();
+    fuse_s += std::chrono::duration<double>(t1 - t0).count();
+    objects_s += std::chrono::duration<double>(t2 - t1).count();
+  }
+  const auto n = static_cast<double>(state.iterations());
+  state.counters["fusion_ms"] = 1e3 * fuse_s / n;
+  state.counters["objects_ms"] = 1e3 * objects_s / n;
+  state.counters["objects"] = static_cast<double>(objects.objects().size());
+  state.counters["bytes_per_cell"] = static_cast<double>(map.memoryBytes()) / map.size();
+}
+
 // semmap's side also pays, inside the timed loop, the copy of the frame's detections.
 BENCHMARK(BM_FusionColorOcTree)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FusionSemanticMap)
@@ -289,6 +333,7 @@ BENCHMARK(BM_FusionSemanticMap)
     ->Args({0, 1})
     ->Args({1, 1})
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FusionLargeMap)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -66,7 +66,7 @@ void appendLittleEndian(std::string& out, T value) {
 struct TreeFile {
   std::string id;
   double resolution = 0.0;
-  unsigned long long nodes = 0;  // the header's size: 0 means an empty tree, no data is read
+  bool empty = false;  // the header's size is 0
   std::size_t data_offset = 0;
 };
 
@@ -97,7 +97,7 @@ Result<TreeFile> parseTreeHeader(std::string_view bytes) {
       has_res = stop != value.c_str() && std::isfinite(f.resolution) && f.resolution > 0.0;
       if (!has_res) break;
     } else if (key == "size") {
-      f.nodes = std::strtoull(value.c_str(), nullptr, 10);
+      f.empty = value == "0";
     }
   }
   return makeError(ErrorCode::kInvalidArgument,
@@ -136,30 +136,33 @@ bool walkNodes(std::string_view data, std::size_t& pos, int depth, bool binary,
   return true;
 }
 
-Status checkTreeData(std::string_view bytes, const TreeFile& f, bool binary) {
+// The length of the tree data after the header, once walked; an empty tree has none.
+Result<std::size_t> checkTreeData(std::string_view bytes, const TreeFile& f, bool binary) {
   std::size_t value_bytes = 0;
-  if (!binary) {
-    if (f.id == "ColorOcTree") {
-      value_bytes = sizeof(float) + 3;
-    } else if (f.id == "OcTree") {
-      value_bytes = sizeof(float);
-    } else {
+  if (binary) {
+    if (f.id != "OcTree") {
       return makeError(ErrorCode::kUnsupported,
-                       "OctoMap tree type " + f.id + " is not supported (ColorOcTree, OcTree)");
+                       "OctoMap binary tree type " + f.id + " is not supported (OcTree)");
     }
+  } else if (f.id == "ColorOcTree") {
+    value_bytes = sizeof(float) + 3;
+  } else if (f.id == "OcTree") {
+    value_bytes = sizeof(float);
+  } else {
+    return makeError(ErrorCode::kUnsupported,
+                     "OctoMap tree type " + f.id + " is not supported (ColorOcTree, OcTree)");
   }
-  if (f.nodes == 0) return {};  // an empty tree: OctoMap reads no data
   const std::string_view data = bytes.substr(f.data_offset);
   std::size_t pos = 0;
-  if (!walkNodes(data, pos, 0, binary, value_bytes)) {
+  if (!f.empty && !walkNodes(data, pos, 0, binary, value_bytes)) {
     return makeError(ErrorCode::kInvalidArgument, "OctoMap file is truncated or corrupt");
   }
-  for (; pos < data.size(); ++pos) {
-    if (!std::isspace(static_cast<unsigned char>(data[pos]))) {
+  for (std::size_t i = pos; i < data.size(); ++i) {
+    if (!std::isspace(static_cast<unsigned char>(data[i]))) {
       return makeError(ErrorCode::kInvalidArgument, "OctoMap file has bytes after its tree");
     }
   }
-  return {};
+  return pos;
 }
 
 }  // namespace
@@ -264,41 +267,52 @@ Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
                                  const std::string& default_class) {
   const std::string data(bytes);
   const bool is_binary = data.rfind("# Octomap OcTree binary file", 0) == 0;
-  if (is_binary || data.rfind("# Octomap OcTree file", 0) == 0) {
-    auto header = parseTreeHeader(data);
-    if (!header.ok()) return header.error();
-    if (Status s = checkTreeData(data, *header, is_binary); !s.ok()) return s.error();
-  }
-  std::unique_ptr<octomap::AbstractOcTree> tree;
-  if (is_binary) {
-    auto binary = std::make_unique<octomap::OcTree>(0.1);
-    std::istringstream ss(data);
-    if (!binary->readBinary(ss)) {
-      return makeError(ErrorCode::kInvalidArgument, "not a readable OctoMap binary (.bt) file");
-    }
-    tree = std::move(binary);
-  } else if (data.rfind("# Octomap OcTree file", 0) == 0) {
-    std::istringstream ss(data);
-    tree.reset(octomap::AbstractOcTree::read(ss));
-    if (!tree) return makeError(ErrorCode::kInvalidArgument, "not a readable OctoMap (.ot) file");
-  } else {
+  if (!is_binary && data.rfind("# Octomap OcTree file", 0) != 0) {
     return makeError(ErrorCode::kInvalidArgument,
                      "not an OctoMap file: expected an .ot or .bt header");
   }
-  const double res = tree->getResolution();
-  if (std::fabs(res - map.options().voxel_m) > 1e-6 * map.options().voxel_m) {
-    return makeError(ErrorCode::kInvalidArgument, "OctoMap resolution " + std::to_string(res) +
+  // OctoMap never sees the header: the tree is built here and reads only the walked nodes.
+  auto header = parseTreeHeader(data);
+  if (!header.ok()) return header.error();
+  auto length = checkTreeData(data, *header, is_binary);
+  if (!length.ok()) return length.error();
+  if (std::fabs(header->resolution - map.options().voxel_m) > 1e-6 * map.options().voxel_m) {
+    return makeError(ErrorCode::kInvalidArgument, "OctoMap resolution " +
+                                                      std::to_string(header->resolution) +
                                                       " m differs from the map's voxel " +
                                                       std::to_string(map.options().voxel_m) + " m");
   }
+  std::istringstream body(data.substr(header->data_offset, *length));
+  std::unique_ptr<octomap::AbstractOcTree> tree;
+  if (is_binary) {
+    auto t = std::make_unique<octomap::OcTree>(header->resolution);
+    if (*length > 0) t->readBinaryData(body);
+    tree = std::move(t);
+  } else if (header->id == "ColorOcTree") {
+    auto t = std::make_unique<octomap::ColorOcTree>(header->resolution);
+    if (*length > 0) t->readData(body);
+    tree = std::move(t);
+  } else {
+    auto t = std::make_unique<octomap::OcTree>(header->resolution);
+    if (*length > 0) t->readData(body);
+    tree = std::move(t);
+  }
+  const double res = header->resolution;
 
   // Collect first, so that a failure leaves the map as it was.
   struct Cell {
     VoxelKey key;
-    std::string cls;
+    std::uint32_t cls;  // index into `names`
     float p;
   };
   std::vector<Cell> cells;
+  std::vector<std::string> names;
+  auto nameIndex = [&names](const std::string& n) {
+    const auto it = std::find(names.begin(), names.end(), n);
+    if (it != names.end()) return static_cast<std::uint32_t>(it - names.begin());
+    names.push_back(n);
+    return static_cast<std::uint32_t>(names.size() - 1);
+  };
   const float threshold = static_cast<float>(map.options().prune_below);
   auto classOfColour = [&](const octomap::ColorOcTreeNode::Color& c) {
     const Rgb rgb{c.r, c.g, c.b};
@@ -313,7 +327,9 @@ Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
   // A pruned leaf stands for (size / res)^3 cells; a small file could ask for far too many.
   constexpr double kMaxCells = 1 << 24;
   double total = 0.0;
-  auto addLeaf = [&](const octomap::point3d& centre, double size, float p, const std::string& cls) {
+  auto addLeaf = [&](const octomap::point3d& centre, double size, float p,
+                     const std::string& name) {
+    const std::uint32_t cls = nameIndex(name);
     const int n = std::max(1, static_cast<int>(std::lround(size / res)));
     total += static_cast<double>(n) * n * n;
     if (total > kMaxCells) return false;
@@ -352,11 +368,14 @@ Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
     return makeError(ErrorCode::kUnsupported,
                      "OctoMap tree type " + tree->getTreeType() + " is not supported");
   }
-  for (const Cell& c : cells) {
-    const ClassId id = map.classId(c.cls);
-    if (id == kNoClass) return makeError(ErrorCode::kOutOfRange, "too many classes");
-    map.setProbability(c.key, id, c.p);
+  std::size_t new_classes = 0;
+  for (const std::string& n : names) new_classes += map.findClass(n) == kNoClass ? 1 : 0;
+  if (map.classNames().size() + new_classes >= kNoClass) {
+    return makeError(ErrorCode::kOutOfRange, "the map would hold too many classes");
   }
+  std::vector<ClassId> ids;
+  for (const std::string& n : names) ids.push_back(map.classId(n));
+  for (const Cell& c : cells) map.setProbability(c.key, ids[c.cls], c.p);
   return cells.size();
 }
 

@@ -115,7 +115,7 @@ const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::
       for (std::uint32_t m : members) others.push_back(cells[m].key);
     }
   }
-  // Larger components choose their id first; ties by the smallest key, so the order repeats.
+  // Larger components first; ties by the smallest key of their first cell.
   std::sort(components.begin(), components.end(), [&](const auto& a, const auto& b) {
     if (a.size() != b.size()) return a.size() > b.size();
     return cells[a.front()].key < cells[b.front()].key;
@@ -123,29 +123,39 @@ const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::
 
   std::unordered_map<std::uint32_t, const SemanticObject*> previous;
   for (const SemanticObject& o : objects_) previous[o.id] = &o;
-  std::unordered_map<std::uint32_t, bool> taken;
-  std::vector<SemanticObject> next;
-  const float voxel = static_cast<float>(map.options().voxel_m);
-  for (const auto& members : components) {
-    const ClassId cls = cells[members.front()].cls;
-    // The previous id most of the cells carried, if it is free and of the same class.
+  // Each previous id goes to the component (of its class) holding most of its cells; larger
+  // components win ties. A component that wins several ids keeps the one with most cells; the
+  // others have merged into it and end.
+  std::unordered_map<std::uint32_t, std::pair<std::size_t, std::size_t>> winner;  // id -> comp, n
+  for (std::size_t k = 0; k < components.size(); ++k) {
     std::unordered_map<std::uint32_t, std::size_t> votes;
-    for (std::uint32_t m : members) {
+    for (std::uint32_t m : components[k]) {
       if (cells[m].previous_object != 0) ++votes[cells[m].previous_object];
     }
-    std::uint32_t id = 0;
-    std::size_t best_votes = 0;
-    for (const auto& [candidate, count] : votes) {
-      const auto it = previous.find(candidate);
-      if (it == previous.end() || taken.count(candidate) != 0 ||
-          it->second->class_name != map.className(cls)) {
-        continue;
-      }
-      if (count > best_votes || (count == best_votes && candidate < id)) {
-        id = candidate;
-        best_votes = count;
-      }
+    const std::string& cls = map.className(cells[components[k].front()].cls);
+    for (const auto& [id, n] : votes) {
+      const auto it = previous.find(id);
+      if (it == previous.end() || it->second->class_name != cls) continue;
+      auto w = winner.find(id);
+      // Components are sorted by size, so an equal count from a later one never wins.
+      if (w == winner.end() || n > w->second.second) winner[id] = {k, n};
     }
+  }
+  std::vector<std::uint32_t> id_of(components.size(), 0);
+  std::vector<std::size_t> id_votes(components.size(), 0);
+  for (const auto& [id, w] : winner) {
+    const auto [k, n] = w;
+    if (n > id_votes[k] || (n == id_votes[k] && id < id_of[k])) {
+      id_of[k] = id;
+      id_votes[k] = n;
+    }
+  }
+  std::vector<SemanticObject> next;
+  const float voxel = static_cast<float>(map.options().voxel_m);
+  for (std::size_t k = 0; k < components.size(); ++k) {
+    const auto& members = components[k];
+    const ClassId cls = cells[members.front()].cls;
+    std::uint32_t id = id_of[k];
     SemanticObject o;
     const SemanticObject* before = nullptr;
     if (id != 0) {
@@ -153,7 +163,6 @@ const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::
     } else {
       id = next_id_++;
     }
-    taken[id] = true;
     o.id = id;
     o.class_name = map.className(cls);
     double weight = 0.0;
@@ -240,6 +249,7 @@ std::optional<std::pair<SemanticObject, double>> nearestObject(
 
 PointQuery queryPoint(const SemanticMap& map, const Eigen::Vector3f& p_map) {
   PointQuery q;
+  if (!map.inRange(p_map)) return q;
   q.key = map.keyOf(p_map);
   const MapCell* cell = map.find(q.key);
   if (cell == nullptr) return q;

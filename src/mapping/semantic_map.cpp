@@ -11,6 +11,7 @@ namespace semmap {
 namespace {
 
 constexpr std::uint32_t kEmptySlot = ~std::uint32_t{0};
+constexpr std::size_t kMaxPoses = 1000;  // also keeps the per-pose tags inside 16 bits
 
 bool finite(const Eigen::Isometry3d& T) { return T.matrix().allFinite(); }
 
@@ -379,6 +380,11 @@ void SemanticMap::eraseAt(std::uint32_t index) {
   entries_.pop_back();
 }
 
+bool SemanticMap::inRange(const Eigen::Vector3f& p_map) const {
+  const double limit = static_cast<double>((1 << 20) - 1) * options_.voxel_m;
+  return p_map.allFinite() && p_map.cast<double>().cwiseAbs().maxCoeff() < limit;
+}
+
 const MapCell* SemanticMap::find(const VoxelKey& key) const {
   const std::int64_t i = findIndex(packVoxelKey(key));
   return i < 0 ? nullptr : &entries_[static_cast<std::size_t>(i)].cell;
@@ -389,6 +395,7 @@ void SemanticMap::forEach(const std::function<void(const VoxelKey&, const MapCel
 }
 
 void SemanticMap::setProbability(const VoxelKey& key, ClassId c, float p) {
+  if (c >= class_names_.size() || !std::isfinite(p)) return;
   MapCell& cell = entries_[findOrInsert(packVoxelKey(key))].cell;
   int slot = -1;
   for (int s = 0; s < MapCell::kSlots; ++s) {
@@ -437,6 +444,20 @@ Result<FusionStats> SemanticMap::integrate(const FrameUpdate& frame) {
   for (const Eigen::Isometry3d& T : frame.samples_map_sensor) {
     if (!finite(T)) return makeError(ErrorCode::kInvalidArgument, "a noisy pose is not finite");
   }
+  if (frame.samples_map_sensor.size() > kMaxPoses) {
+    return makeError(ErrorCode::kOutOfRange, "more than 1000 noisy poses in one frame");
+  }
+  // Every moved point must stay inside the packed keys' 2^20 cells on each side of the origin:
+  // |T p| <= |t| + |p| on every axis, so the farthest pose leaves the rest for the points.
+  const double key_range = static_cast<double>((1 << 20) - 2) * options_.voxel_m;
+  double farthest = frame.T_map_sensor.translation().cwiseAbs().maxCoeff();
+  for (const Eigen::Isometry3d& T : frame.samples_map_sensor) {
+    farthest = std::max(farthest, T.translation().cwiseAbs().maxCoeff());
+  }
+  if (farthest > 0.5 * key_range) {
+    return makeError(ErrorCode::kOutOfRange, "sensor pose lies too far from the map's origin");
+  }
+  const double limit = key_range - farthest;
   for (const ObservedDetection& d : frame.detections) {
     if (!(d.score >= 0.0f && d.score <= 1.0f)) {
       return makeError(ErrorCode::kInvalidArgument, "detection score must be in [0, 1]");
@@ -447,6 +468,9 @@ Result<FusionStats> SemanticMap::integrate(const FrameUpdate& frame) {
     for (const Eigen::Vector3f& p : d.points_S) {
       if (!p.allFinite()) {
         return makeError(ErrorCode::kInvalidArgument, "detection point is not finite");
+      }
+      if (p.cast<double>().norm() > limit) {
+        return makeError(ErrorCode::kOutOfRange, "detection point lies too far from the sensor");
       }
     }
   }

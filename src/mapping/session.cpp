@@ -72,6 +72,11 @@ Status MappingSession::setStatic(const std::string& parent, const std::string& c
 Result<FrameResult> MappingSession::ingest(const FrameInput& frame) {
   const FrameNames& names = config_.frames;
   // Transforms go into a copy of the tree, which replaces ours only when the frame is fused.
+  // A robot's tree has a handful of frames; the limit keeps a hostile frame cheap to check.
+  constexpr std::size_t kMaxTransforms = 64;
+  if (frame.transforms.size() > kMaxTransforms) {
+    return makeError(ErrorCode::kOutOfRange, "more than 64 transforms in one frame");
+  }
   FrameTree tree = tree_;
   tree.clearDynamic();
   for (const FrameEdge& e : frame.transforms) {

@@ -21,6 +21,8 @@ namespace {
 
 // Images wider or taller than this are refused, before decoding when the header tells.
 constexpr int kMaxImageSide = 16384;
+// 16M cells (e.g. 4096 x 4096, 205 m square at 5 cm): the planner's arrays stay within ~200 MB.
+constexpr std::uint64_t kMaxImageCells = std::uint64_t{1} << 24;
 
 // The ROS defaults, written when a grid's own thresholds cannot describe encodePgm's pixels.
 constexpr double kDefaultOccupiedThresh = 0.65;
@@ -150,7 +152,9 @@ Result<MapHeader> parseHeader(std::string_view yaml_text) {
 
   auto resolution = numberKey(doc, "resolution");
   if (!resolution) return resolution.error();
-  if (!(*resolution > 0.0)) return bad("map YAML key 'resolution' must be > 0 m/pixel");
+  if (!(*resolution >= 1e-3 && *resolution <= 10.0)) {
+    return bad("map YAML key 'resolution' must be in [0.001, 10] m/pixel");
+  }
   h.resolution_m = *resolution;
 
   auto origin = requireKey(doc, "origin");
@@ -251,7 +255,12 @@ Result<cv::Mat> decodeImage(std::string_view bytes) {
   const std::string too_large =
       "map image is larger than " + std::to_string(kMaxImageSide) + " pixels on a side";
   std::uint64_t w = 0, h = 0;
-  if (peekSize(bytes, w, h) && (w > kMaxImageSide || h > kMaxImageSide)) return bad(too_large);
+  // Only formats whose size can be read before decoding: PNG and PGM.
+  if (!peekSize(bytes, w, h)) return bad("map image must be a PNG or a PGM");
+  if (w > kMaxImageSide || h > kMaxImageSide) return bad(too_large);
+  if (w * h > kMaxImageCells) {
+    return bad("map image has more than " + std::to_string(kMaxImageCells) + " pixels");
+  }
   cv::Mat img;
   try {
     const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8UC1,

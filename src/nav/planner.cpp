@@ -195,9 +195,9 @@ bool seesFootprint(const OccupancyGrid& g, const Aabb& box, const Eigen::Vector2
       std::clamp(p.x(), static_cast<double>(box.min.x()), static_cast<double>(box.max.x())),
       std::clamp(p.y(), static_cast<double>(box.min.y()), static_cast<double>(box.max.y())));
   const double length = (q - p).norm();
-  const double step = 0.25 * g.resolution_m;
-  for (double s = 0.0; s < length; s += step) {
-    const Eigen::Vector2d x = p + (q - p) * (s / length);
+  const auto steps = static_cast<int>(std::ceil(length / (0.25 * g.resolution_m)));
+  for (int i = 0; i < steps; ++i) {
+    const Eigen::Vector2d x = p + (q - p) * (static_cast<double>(i) / steps);
     if (footprintDistance(box, x) <= g.resolution_m) break;
     const auto cell = g.cellOf(x);
     if (cell && g.at(cell->x(), cell->y()) == CellState::kOccupied) return false;

@@ -1,6 +1,7 @@
 // semmap-eval: the paper's experiments on recorded sequences.
 //   semmap-eval exp1 --data DIR [--masks DIR] [--voxel-m 0.02] [--methods a,b] [--json] ...
 //   semmap-eval map --data DIR [--voxel-m 0.05] [--pose-noise-m S] [--json] ...
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -53,7 +54,7 @@ constexpr const char* kMapUsage =
     "  --segment-voxel-m M   3D segmentation voxel edge (default 0.02)\n"
     "  --method NAME         direct, erosion, expansion-reference, expansion (default)\n"
     "  --contact-voxels N    expansion: floor voxels within N voxels of the object join it\n"
-    "  --k K                 K of equation 5 (default 0.7)\n"
+    "  --k K                 K of equation 5 (default 0.85)\n"
     "  --samples N           N noisy poses per frame (default 10)\n"
     "  --min-probability P   cells of objects reach P (default 0.15)\n"
     "  --core-probability P  an object has a cell that reaches P (default 0.3)\n"
@@ -80,7 +81,8 @@ int fail(const std::string& message) {
 bool parseDouble(const std::string& s, double& out) {
   char* end = nullptr;
   out = std::strtod(s.c_str(), &end);
-  return end != s.c_str() && *end == '\0';
+  // Finite and not absurd, so that counts cast to integers stay defined.
+  return end != s.c_str() && *end == '\0' && std::isfinite(out) && std::fabs(out) <= 1e12;
 }
 
 int runExp1(const std::vector<std::string>& args) {

@@ -26,7 +26,7 @@ struct MapEvalOptions {
   std::size_t max_frames = 0;       ///< 0 = all
   double min_pose_agreement = 0.0;  ///< frames of masks.json below this are skipped
 
-  /// 5 cm map voxels, N = 10, K = 0.7, expansion at 2 cm with the floor from the pose.
+  /// 5 cm map voxels, N = 10, K = 0.85, expansion at 2 cm with the floor from the pose.
   static SessionConfig defaultSession();
 };
 

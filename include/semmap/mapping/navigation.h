@@ -19,7 +19,8 @@ struct NearestQuery {
   Eigen::Vector3f from = Eigen::Vector3f::Zero();  ///< map frame
   float min_confidence = 0.0f;
   /// With a planner, objects are ranked by path length from `from` to the free cells within the
-  /// planner's standoff of their footprint, and unreachable ones are left out.
+  /// planner's standoff (its NavOptions) of their footprint, and unreachable ones are left out;
+  /// goalNear with the same options then finds a goal for the answer.
   const GridPlanner* planner = nullptr;
 };
 

@@ -2,8 +2,9 @@
 // Object instances of a session map: the cells whose most likely class reaches the map's
 // min_probability, grouped per class into 26-connected components; a component is an object when
 // it has min_object_voxels cells and one of them reaches core_probability. Ids stay stable from
-// frame to frame: a component takes the id most of its cells had before (the larger component wins
-// when two claim one id); a component without a previous id gets a new one.
+// frame to frame: each previous id goes to the component of its class that holds most of the
+// cells that carried it (the larger component on a tie); a component that gets several keeps the
+// one with most cells (the others merged into it), and one that gets none gets a new id.
 
 #include <cstdint>
 #include <optional>

@@ -121,8 +121,9 @@ class SemanticMap {
   ClassRegistry& registry() { return registry_; }
 
   /// Fuses one frame. Fails, changing nothing, on a sequence number not above the last one, a
-  /// non-finite pose or point, a score outside [0, 1], or a cloud that does not fit the
-  /// intrinsics.
+  /// non-finite pose or point, a pose beyond 2^19 cells of the origin or points that it would
+  /// move beyond the packed keys' 2^20, more than 1000 noisy poses, a score outside [0, 1], or a
+  /// cloud that does not fit the intrinsics.
   Result<FusionStats> integrate(const FrameUpdate& frame);
 
   /// The id of class `name` in this map, adding it when new (kNoClass past 65534 classes).
@@ -139,8 +140,12 @@ class SemanticMap {
 
   /// The cell at `key`, or nullptr.
   const MapCell* find(const VoxelKey& key) const;
-  /// The cell holding map point p, or nullptr.
-  const MapCell* at(const Eigen::Vector3f& p_map) const { return find(keyOf(p_map)); }
+  /// Whether p is finite and within the map's 2^20 cells of the origin on every axis.
+  bool inRange(const Eigen::Vector3f& p_map) const;
+  /// The cell holding map point p, or nullptr (also when p is not inRange).
+  const MapCell* at(const Eigen::Vector3f& p_map) const {
+    return inRange(p_map) ? find(keyOf(p_map)) : nullptr;
+  }
   VoxelKey keyOf(const Eigen::Vector3f& p_map) const {
     return voxelKeyOf(p_map, static_cast<float>(options_.voxel_m));
   }
@@ -151,7 +156,8 @@ class SemanticMap {
   /// Calls f(key, cell) for every cell, in storage order.
   void forEach(const std::function<void(const VoxelKey&, const MapCell&)>& f) const;
 
-  /// Sets class `c`'s probability in the cell at `key` (creating it), e.g. when importing.
+  /// Sets class `c`'s probability in the cell at `key` (creating it), e.g. when importing; p is
+  /// clamped to [0, 1]. Does nothing for a class the map does not have or a NaN p.
   void setProbability(const VoxelKey& key, ClassId c, float p);
   /// Sets the object id of an existing cell (objects are kept by ObjectTracker).
   void setObject(const VoxelKey& key, std::uint32_t object);

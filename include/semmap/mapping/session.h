@@ -97,7 +97,8 @@ class MappingSession {
   const FrameTree& frameTree() const { return tree_; }
 
   /// Segments, fuses and regroups one frame. Fails, changing nothing, on a mask of another
-  /// size, bad transforms (non-rigid, loops, no path from the sensor to the map), a covariance
+  /// size, bad transforms (non-rigid, loops, no path from the sensor to the map, more than 64),
+  /// a covariance
   /// that is not positive semi-definite, or anything integrate() rejects.
   Result<FrameResult> ingest(const FrameInput& frame);
 

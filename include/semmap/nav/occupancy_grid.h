@@ -43,7 +43,9 @@ struct OccupancyGrid {
 /// Parses a map_server YAML document and decodes its image (PGM or PNG bytes; the YAML's
 /// `image` key is not opened, the caller brings the bytes). Required keys: image, resolution,
 /// origin, negate, occupied_thresh, free_thresh; mode is trinary (default), scale or raw (which
-/// ignores negate, as ROS does). Fails with a message naming the key or the image problem.
+/// ignores negate, as ROS does). Resolution in [0.001, 10] m; the image a PNG or PGM of at most
+/// 16384 pixels on a side and 2^24 pixels in all. Fails with a message naming the key or the
+/// image problem.
 Result<OccupancyGrid> parseMapServer(std::string_view yaml_text, std::string_view image_bytes);
 
 /// Reads `yaml_path` and the image it names, relative to the YAML's folder.

@@ -950,3 +950,17 @@ TEST(MapIoImport, ALeafStandingForTooManyCellsFailsAndChangesNothing) {
   EXPECT_EQ(r.error().code, ErrorCode::kOutOfRange);
   EXPECT_EQ(contents(map), before);
 }
+
+TEST(MapIoImport, HeadersOctoMapWouldReadDifferentlyCannotSmuggleData) {
+  // A size hidden from a line-based reader, with a partial node after "data": the walk of the
+  // data decides, whatever the header says.
+  for (const std::string header :
+       {"# Octomap OcTree file\n size 5\nid ColorOcTree\nres 0.05\ndata\n",
+        "# Octomap OcTree file\nid ColorOcTree\nres 0.05 size 5\ndata\n",
+        "# Octomap OcTree file\nid ColorOcTree\nsize 0\nres 0.05\ndata\n"}) {
+    SemanticMap map(testOptions());
+    const auto r = importOcTree(map, header + std::string("\x01\x02\x03", 3));
+    EXPECT_FALSE(r.ok()) << header;
+    EXPECT_EQ(map.size(), 0u);
+  }
+}

@@ -1,5 +1,7 @@
 #include "semmap/mapping/objects.h"
 
+#include <limits>
+
 #include <gtest/gtest.h>
 
 #include "semmap/mapping/semantic_map.h"
@@ -201,4 +203,35 @@ TEST(ObjectQueries, WhatIsAtAPoint) {
   EXPECT_EQ(q.classes[1].first, "bowl");
   EXPECT_EQ(q.object, tracker.objects().at(0).id);
   EXPECT_FALSE(queryPoint(map, Eigen::Vector3f(1, 1, 1)).occupied);
+}
+
+TEST(ObjectTracker, AnIdGoesToTheGroupHoldingMostOfItsCells) {
+  SemanticMap map(fiveCm());
+  const ClassId chair = map.classId("chair");
+  fill(map, chair, 0.8f, {0, 0, 0}, {5, 4, 4});    // C1: 150 cells that were object 1
+  fill(map, chair, 0.8f, {10, 0, 0}, {13, 4, 4});  // C2: 100 cells of object 1 ...
+  fill(map, chair, 0.8f, {14, 0, 0}, {14, 0, 0});  // ... and one of object 2
+  fill(map, chair, 0.8f, {20, 0, 0}, {21, 1, 1});  // C3: 8 cells of object 2
+  map.forEach([&](const VoxelKey& k, const MapCell&) { map.setObject(k, k.x >= 14 ? 2u : 1u); });
+  SemanticObject one, two;
+  one.id = 1;
+  one.class_name = "chair";
+  two.id = 2;
+  two.class_name = "chair";
+  ObjectTracker tracker;
+  tracker.restore({one, two}, 3);
+  tracker.update(map, 1, 0.0);
+  EXPECT_EQ(map.find({0, 0, 0})->object, 1u);
+  EXPECT_EQ(map.find({20, 0, 0})->object, 2u);  // not taken by C2 through its one cell
+  EXPECT_EQ(map.find({10, 0, 0})->object, 3u);  // the split-off part is a new object
+}
+
+TEST(ObjectQueries, PointsOutsideTheMapsRangeHoldNothing) {
+  SemanticMap map(fiveCm());
+  map.setProbability({0, 0, 0}, map.classId("cup"), 0.7f);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE(queryPoint(map, Eigen::Vector3f(nan, 0, 0)).occupied);
+  EXPECT_FALSE(queryPoint(map, Eigen::Vector3f(1e9f, 0, 0)).occupied);
+  EXPECT_EQ(map.at(Eigen::Vector3f(0, nan, 0)), nullptr);
+  EXPECT_NE(map.at(Eigen::Vector3f(0.01f, 0.01f, 0.01f)), nullptr);
 }

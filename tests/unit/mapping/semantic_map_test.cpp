@@ -1263,3 +1263,26 @@ TEST(SemanticMapMemory, GrowsWithSizeAndStaysCompact) {
 }
 
 }  // namespace
+
+TEST_F(SemanticMapRejects, PosesAndPointsBeyondTheKeysRangeOrTooManyPoses) {
+  FrameUpdate far_pose = validNext();
+  far_pose.T_map_sensor.translation() = Eigen::Vector3d(1e5, 0, 0);  // limit: 26 km at 5 cm
+  FrameUpdate far_point = validNext();
+  far_point.detections[0].points_S.push_back(Eigen::Vector3f(0, 0, 6e4f));
+  FrameUpdate far_sample = validNext();
+  Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
+  far.translation() = Eigen::Vector3d(0, -1e6, 0);
+  far_sample.samples_map_sensor = {Eigen::Isometry3d::Identity(), far};
+  FrameUpdate many = validNext();
+  many.samples_map_sensor.assign(1001, Eigen::Isometry3d::Identity());
+  for (const auto& [f, what] : {std::pair{far_pose, "far pose"},
+                                {far_point, "far point"},
+                                {far_sample, "far sample"},
+                                {many, "1001 poses"}}) {
+    const auto r = map_.integrate(f);
+    ASSERT_FALSE(r.ok()) << what;
+    EXPECT_EQ(r.error().code, ErrorCode::kOutOfRange) << what;
+    EXPECT_TRUE(snapshot(map_) == before_) << what;
+    EXPECT_EQ(map_.lastSequence(), 5u) << what;
+  }
+}

@@ -282,6 +282,12 @@ TEST(MappingSession, BadFramesAreRejectedAndChangeNothing) {
   f = frameOf(scene, T, 2, names);
   f.mask.instances[0].score = 1.5f;
   bad.emplace_back("score above 1", f);
+  f = frameOf(scene, T, 2, names);
+  for (int i = 0; i < 63; ++i) {
+    f.transforms.push_back({"link" + std::to_string(i), "link" + std::to_string(i + 1),
+                            Eigen::Isometry3d::Identity(), false});
+  }
+  bad.emplace_back("65 transforms", f);
 
   for (const auto& [what, frame] : bad) {
     const auto r = session->ingest(frame);

@@ -309,7 +309,7 @@ TEST(OccupancyGrid, BadImagesAreRejected) {
   const std::string png = encode(".png", cv::Mat(16, 16, CV_8UC1, cv::Scalar(254)));
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"", "empty"},
-      {"this is not an image", "not a readable"},
+      {"this is not an image", "PNG or a PGM"},
       {png.substr(0, png.size() / 2), "not a readable"},
       {encode(".png", cv::Mat(1, 16385, CV_8UC1, cv::Scalar(254))), "16384"},
       {"P5\n20000 2\n255\n\x01\x02", "16384"},
@@ -375,4 +375,22 @@ TEST(OccupancyGrid, LoadReportsMissingAndBrokenFiles) {
   EXPECT_EQ(bad_image.error().code, ErrorCode::kInvalidArgument);
   EXPECT_NE(bad_image.error().message.find("bad.png"), std::string::npos);
   std::filesystem::remove_all(dir);
+}
+
+TEST(OccupancyGridLimits, ResolutionAndImageFormatAreBounded) {
+  const std::string png = [] {
+    std::vector<uchar> out;
+    cv::imencode(".png", cv::Mat(4, 4, CV_8UC1, cv::Scalar(254)), out);
+    return std::string(out.begin(), out.end());
+  }();
+  const std::string yaml =
+      "image: m.png\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  EXPECT_TRUE(parseMapServer(yaml + "resolution: 0.05\n", png).ok());
+  EXPECT_FALSE(parseMapServer(yaml + "resolution: 1e-30\n", png).ok());
+  EXPECT_FALSE(parseMapServer(yaml + "resolution: 100\n", png).ok());
+  std::vector<uchar> jpg;
+  cv::imencode(".jpg", cv::Mat(4, 4, CV_8UC1, cv::Scalar(254)), jpg);
+  const auto r = parseMapServer(yaml + "resolution: 0.05\n", std::string(jpg.begin(), jpg.end()));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("PNG or a PGM"), std::string::npos) << r.error().message;
 }
