@@ -288,7 +288,7 @@ void BM_FusionColorOcTree(benchmark::State& state) {
 // What a frame costs once the map is large: Arg(0) cells of other objects (boxes of 5 x 5 x 5
 // cells spread over a 200 m x 200 m floor, outside the camera's view) before the cabinet frames
 // are fused with the visibility rule, and the objects regrouped after each frame. The visibility
-// rule and the regrouping visit every cell, so their cost grows with the map, not the frame.
+// rule visits every cell, so its cost grows with the map; the regrouping follows the changes.
 void BM_FusionLargeMap(benchmark::State& state) {
   const auto& frames = cabinetFrames();
   if (frames.empty()) return state.SkipWithError("recorded cabinet data not found");
@@ -307,6 +307,12 @@ void BM_FusionLargeMap(benchmark::State& state) {
   ObjectTracker objects;
   std::uint32_t sequence = 0;
   std::size_t i = 0;
+  // The first grouping covers the whole map, as after a restart; it is timed on its own.
+  (void)map.integrate(updateOf(frames[i++ % frames.size()], ++sequence));
+  const auto g0 = std::chrono::steady_clock::now();
+  objects.update(map, sequence, 0.0);
+  state.counters["first_grouping_ms"] =
+      1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - g0).count();
   double fuse_s = 0.0, objects_s = 0.0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <limits>
-#include <numeric>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "semmap/core/voxel_index_map.h"
 
@@ -47,66 +47,88 @@ std::pair<float, float> massQuantiles(std::vector<std::pair<float, float>>& coor
   return {low, high};
 }
 
-std::int32_t findRoot(std::vector<std::int32_t>& parent, std::int32_t i) {
-  while (parent[static_cast<std::size_t>(i)] != i) {
-    auto& up = parent[static_cast<std::size_t>(i)];
-    up = parent[static_cast<std::size_t>(up)];
-    i = up;
-  }
-  return i;
-}
-
 }  // namespace
 
 const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::uint32_t sequence,
                                                          double stamp) {
   const auto threshold = static_cast<float>(map.options().min_probability);
-  std::vector<Candidate> cells;
-  std::vector<VoxelKey> others;  // cells that belong to no object
-  map.forEach([&](const VoxelKey& key, const MapCell& cell) {
-    const int top = cell.topSlot();
-    if (top >= 0 && cell.p[top] >= threshold) {
-      cells.push_back({key, cell.classes[top], cell.p[top], cell.object,
-                       cell.last_observed == sequence, cell.observations});
-    } else if (cell.object != 0) {
-      others.push_back(key);
-    }
-  });
+  const MapChanges changes = map.takeChanges();
+  const bool full = !synced_ || changes.all;
+  synced_ = true;
 
-  // 26-connected components of cells of one class (union-find over the 13 forward neighbours).
-  VoxelIndexMap index(cells.size() + 16);
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    bool inserted = false;
-    index.findOrInsert(packVoxelKey(cells[i].key), static_cast<std::int32_t>(i), inserted);
+  // The objects to regroup, and the cells to start from: everything after a restore or a large
+  // change; else the changed cells and every cell of an object one of them belonged to.
+  std::unordered_set<std::uint32_t> affected;
+  std::vector<std::uint64_t> starts;
+  auto affect = [&](std::uint32_t id) {
+    if (id == 0 || !affected.insert(id).second) return;
+    const auto it = members_.find(id);
+    if (it != members_.end()) starts.insert(starts.end(), it->second.begin(), it->second.end());
+  };
+  if (full) {
+    for (const SemanticObject& o : objects_) affected.insert(o.id);
+    map.forEach([&](const VoxelKey& k, const MapCell&) { starts.push_back(packVoxelKey(k)); });
+  } else {
+    for (const auto& [key, object] : changes.cells) {
+      starts.push_back(key);
+      affect(object);
+    }
   }
-  std::vector<std::int32_t> parent(cells.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    const VoxelKey& k = cells[i].key;
-    for (int dx = -1; dx <= 1; ++dx) {
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dz = -1; dz <= 1; ++dz) {
-          // Half of the 26 neighbours: the other half finds this cell.
-          if (dx < 0 || (dx == 0 && (dy < 0 || (dy == 0 && dz <= 0)))) continue;
-          const std::int32_t j = index.find(packVoxelKey(VoxelKey{k.x + dx, k.y + dy, k.z + dz}));
-          if (j == VoxelIndexMap::kMissing ||
-              cells[static_cast<std::size_t>(j)].cls != cells[i].cls) {
-            continue;
+
+  // 26-connected components of candidate cells of one class, grown from the starts. A grown
+  // component that reaches a cell of an unaffected object makes that object affected too.
+  auto candidate = [&](std::uint64_t key, Candidate& out) {
+    const MapCell* cell = map.find(unpackVoxelKey(key));
+    if (cell == nullptr) return false;
+    const int top = cell->topSlot();
+    if (top < 0 || cell->p[top] < threshold) return false;
+    out = {unpackVoxelKey(key),
+           cell->classes[top],
+           cell->p[top],
+           cell->object,
+           cell->last_observed == sequence,
+           cell->observations};
+    return true;
+  };
+  VoxelIndexMap visited(starts.size() + 16);
+  std::vector<Candidate> cells;
+  std::vector<std::vector<std::uint32_t>> groups;
+  for (std::size_t s = 0; s < starts.size(); ++s) {
+    Candidate first;
+    bool inserted = false;
+    if (!candidate(starts[s], first)) continue;
+    visited.findOrInsert(starts[s], 0, inserted);
+    if (!inserted) continue;
+    std::vector<std::uint32_t> members{static_cast<std::uint32_t>(cells.size())};
+    cells.push_back(first);
+    affect(first.previous_object);
+    for (std::size_t q = 0; q < members.size(); ++q) {
+      const VoxelKey k = cells[members[q]].key;
+      const ClassId cls = cells[members[q]].cls;
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dz = -1; dz <= 1; ++dz) {
+            if (dx == 0 && dy == 0 && dz == 0) continue;
+            const std::uint64_t n = packVoxelKey(VoxelKey{k.x + dx, k.y + dy, k.z + dz});
+            Candidate c;
+            if (visited.find(n) != VoxelIndexMap::kMissing || !candidate(n, c) || c.cls != cls) {
+              continue;
+            }
+            visited.findOrInsert(n, 0, inserted);
+            members.push_back(static_cast<std::uint32_t>(cells.size()));
+            cells.push_back(c);
+            affect(c.previous_object);
           }
-          const std::int32_t a = findRoot(parent, static_cast<std::int32_t>(i));
-          const std::int32_t b = findRoot(parent, j);
-          if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
         }
       }
     }
+    groups.push_back(std::move(members));
   }
-  std::unordered_map<std::int32_t, std::vector<std::uint32_t>> groups;
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    groups[findRoot(parent, static_cast<std::int32_t>(i))].push_back(static_cast<std::uint32_t>(i));
-  }
+
   std::vector<std::vector<std::uint32_t>> components;
+  std::vector<VoxelKey> others;  // grouped cells that belong to no object
   const auto core = static_cast<float>(map.options().core_probability);
-  for (auto& [root, members] : groups) {
+  for (auto& members : groups) {
     float peak = 0.0f;
     for (std::uint32_t m : members) peak = std::max(peak, cells[m].p);
     if (static_cast<int>(members.size()) >= map.options().min_object_voxels && peak >= core) {
@@ -122,7 +144,9 @@ const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::
   });
 
   std::unordered_map<std::uint32_t, const SemanticObject*> previous;
-  for (const SemanticObject& o : objects_) previous[o.id] = &o;
+  for (const SemanticObject& o : objects_) {
+    if (affected.count(o.id) != 0) previous[o.id] = &o;
+  }
   // Each previous id goes to the component (of its class) holding most of its cells; larger
   // components win ties. A component that wins several ids keeps the one with most cells; the
   // others have merged into it and end.
@@ -150,7 +174,20 @@ const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::
       id_votes[k] = n;
     }
   }
+
+  // Cells of affected objects that no component holds any more leave their object.
+  for (std::uint32_t id : affected) {
+    const auto it = members_.find(id);
+    if (it == members_.end()) continue;
+    for (std::uint64_t key : it->second) {
+      if (visited.find(key) == VoxelIndexMap::kMissing) map.setObject(unpackVoxelKey(key), 0);
+    }
+    members_.erase(it);
+  }
   std::vector<SemanticObject> next;
+  for (const SemanticObject& o : objects_) {
+    if (affected.count(o.id) == 0) next.push_back(o);
+  }
   const float voxel = static_cast<float>(map.options().voxel_m);
   for (std::size_t k = 0; k < components.size(); ++k) {
     const auto& members = components[k];
@@ -170,6 +207,7 @@ const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::
     bool observed = false;
     std::uint32_t most_observed = 0;
     std::array<std::vector<std::pair<float, float>>, 3> axes;
+    std::vector<std::uint64_t>& keys = members_[id];
     for (std::uint32_t m : members) {
       const Eigen::Vector3f c = map.centreOf(cells[m].key);
       centroid += cells[m].p * c.cast<double>();
@@ -178,6 +216,7 @@ const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::
       observed = observed || cells[m].observed_now;
       most_observed = std::max<std::uint32_t>(most_observed, cells[m].observations);
       map.setObject(cells[m].key, id);
+      keys.push_back(packVoxelKey(cells[m].key));
     }
     for (int a = 0; a < 3; ++a) {
       const auto [low, high] = massQuantiles(axes[a]);
@@ -209,6 +248,8 @@ const SemanticObject* ObjectTracker::find(std::uint32_t id) const {
 
 void ObjectTracker::restore(std::vector<SemanticObject> objects, std::uint32_t next_id) {
   objects_ = std::move(objects);
+  members_.clear();
+  synced_ = false;  // the next update regroups the whole map
   next_id_ = next_id;
   for (const SemanticObject& o : objects_) next_id_ = std::max(next_id_, o.id + 1);
 }

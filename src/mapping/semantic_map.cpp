@@ -394,9 +394,29 @@ void SemanticMap::forEach(const std::function<void(const VoxelKey&, const MapCel
   for (const Entry& e : entries_) f(unpackVoxelKey(e.key), e.cell);
 }
 
+void SemanticMap::noteChange(std::uint64_t key, std::uint32_t object) {
+  if (all_changed_) return;
+  // Past half the map a full regrouping is cheaper than following the changes.
+  if (changes_.size() > 1024 && changes_.size() > entries_.size() / 2) {
+    all_changed_ = true;
+    changes_.clear();
+    return;
+  }
+  changes_.push_back({key, object});
+}
+
+MapChanges SemanticMap::takeChanges() {
+  MapChanges out{all_changed_, {}};
+  out.cells.swap(changes_);
+  all_changed_ = false;
+  return out;
+}
+
 void SemanticMap::setProbability(const VoxelKey& key, ClassId c, float p) {
   if (c >= class_names_.size() || !std::isfinite(p)) return;
-  MapCell& cell = entries_[findOrInsert(packVoxelKey(key))].cell;
+  const std::uint64_t packed = packVoxelKey(key);
+  MapCell& cell = entries_[findOrInsert(packed)].cell;
+  noteChange(packed, cell.object);
   int slot = -1;
   for (int s = 0; s < MapCell::kSlots; ++s) {
     if (cell.classes[s] == c) slot = s;
@@ -422,6 +442,8 @@ void SemanticMap::setObject(const VoxelKey& key, std::uint32_t object) {
 void SemanticMap::clear() {
   entries_.clear();
   rehash(1024);
+  changes_.clear();
+  all_changed_ = true;
 }
 
 std::size_t SemanticMap::memoryBytes() const {
@@ -528,6 +550,7 @@ Result<FusionStats> SemanticMap::integrate(const FrameUpdate& frame) {
     }
     const std::uint32_t i = findOrInsert(a.key);
     MapCell& cell = entries_[i].cell;
+    noteChange(a.key, cell.object);
     blend(cell, k, a.classes, a.o, prune);
     cell.last_observed = frame.sequence;
     if (cell.observations < 0xFFFF) ++cell.observations;
@@ -555,6 +578,7 @@ Result<FusionStats> SemanticMap::integrate(const FrameUpdate& frame) {
       const Visibility seen = visibility(c_M, o_M, T_S_M * c_M, *frame.cloud, *frame.intrinsics,
                                          voxel, band, max_depth);
       if (seen != Visibility::kFree && seen != Visibility::kSurface) continue;
+      noteChange(entries_[i].key, cell.object);
       blend(cell, k, none, zero, prune);
       ++stats.decayed_cells;
       if (empty(cell)) {

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -38,7 +39,10 @@ struct SemanticObject {
 class ObjectTracker {
  public:
   /// Regroups the map's cells into objects after frame (`sequence`, `stamp`) was fused, writes
-  /// each cell's object id back into the map, and returns the objects, sorted by id.
+  /// each cell's object id back into the map, and returns the objects, sorted by id. Only the
+  /// objects the frame's changed cells touch are regrouped (the first update, one after
+  /// restore() and one after a change of more than half the map regroup everything), so the
+  /// cost follows what the frame changed, not the map's size. One tracker per map.
   const std::vector<SemanticObject>& update(SemanticMap& map, std::uint32_t sequence, double stamp);
 
   const std::vector<SemanticObject>& objects() const { return objects_; }
@@ -52,7 +56,9 @@ class ObjectTracker {
 
  private:
   std::vector<SemanticObject> objects_;
+  std::unordered_map<std::uint32_t, std::vector<std::uint64_t>> members_;  // id -> packed keys
   std::uint32_t next_id_ = 1;
+  bool synced_ = false;
 };
 
 /// Filters of an object query; unset fields match everything.

@@ -111,6 +111,13 @@ struct FusionStats {
   std::size_t cells = 0;  ///< cells in the map afterwards
 };
 
+/// The cells a map changed since they were last taken: each packed key with the object id the
+/// cell had before the change; `all` when too many changed to list (regroup everything).
+struct MapChanges {
+  bool all = false;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> cells;
+};
+
 /// The semantic voxel map of one session. Not thread-safe: one writer, or readers under a lock.
 class SemanticMap {
  public:
@@ -164,6 +171,10 @@ class SemanticMap {
   /// Removes every cell.
   void clear();
 
+  /// The cells changed (updated, decayed, removed, or set) since the last call, so that objects
+  /// are regrouped only around them; clears the list.
+  MapChanges takeChanges();
+
   /// Bytes held by the cells and the hash index.
   std::size_t memoryBytes() const;
 
@@ -176,6 +187,7 @@ class SemanticMap {
   std::uint32_t findOrInsert(std::uint64_t key);
   void eraseAt(std::uint32_t index);
   void rehash(std::size_t capacity);
+  void noteChange(std::uint64_t key, std::uint32_t object);
   std::size_t slotOf(std::uint64_t key) const;
 
   FusionOptions options_;
@@ -185,6 +197,8 @@ class SemanticMap {
   std::vector<std::uint32_t> index_;  // open addressing: slot -> entries_ index, or kEmptySlot
   int shift_ = 60;
   std::uint32_t last_sequence_ = 0;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> changes_;
+  bool all_changed_ = true;  // a new map: nothing has been grouped yet
 };
 
 }  // namespace semmap

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <set>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -315,4 +317,35 @@ TEST(MappingSession, RejectsInvalidConfigurations) {
   c = config();
   c.frames.sensor = c.frames.map;
   EXPECT_FALSE(MappingSession::create(c).ok());
+}
+
+TEST(MappingSession, IncrementalRegroupingMatchesAFullOne) {
+  sim::Scene scene;
+  scene.objects.push_back(boxObject(1, "suitcase", {-0.5, 1.2, 0}, {0.2, 0.12, 0.3}));
+  scene.objects.push_back(boxObject(2, "oven", {0.6, 1.4, 0}, {0.3, 0.28, 0.25}));
+  scene.objects.push_back(boxObject(3, "suitcase", {0.0, 1.3, 0}, {0.15, 0.12, 0.2}));
+  auto session = newSession();
+  const auto poses = sim::orbit(Eigen::Vector3d(0, 1.2, 0), 2.0, 1.3, -2.0, -1.1, 6);
+  std::uint64_t seed = 1;
+  auto summary = [](const std::vector<SemanticObject>& objects) {
+    std::multiset<std::tuple<std::string, std::size_t, int, int, int>> out;
+    for (const auto& o : objects) {
+      out.insert({o.class_name, o.voxels, static_cast<int>(std::lround(o.centroid.x() * 1000)),
+                  static_cast<int>(std::lround(o.centroid.y() * 1000)),
+                  static_cast<int>(std::lround(o.centroid.z() * 1000))});
+    }
+    return out;
+  };
+  for (int phase = 0; phase < 3; ++phase) {
+    if (phase == 1) scene.objects[0] = boxObject(1, "suitcase", {-1.5, 1.2, 0}, {0.2, 0.12, 0.3});
+    if (phase == 2) scene.objects.pop_back();
+    for (const auto& T : poses) {
+      ASSERT_TRUE(session->ingest(frameOf(scene, T, seed++, session->config().frames)).ok());
+      SemanticMap copy = session->map();
+      ObjectTracker fresh;
+      EXPECT_EQ(summary(fresh.update(copy, session->frames(), 0.0)),
+                summary(session->objects().objects()))
+          << "frame " << session->frames();
+    }
+  }
 }
