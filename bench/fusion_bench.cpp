@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_data.h"
 #include "semmap/dataset/tum_sequence.h"
 #include "semmap/geometry/pose_noise.h"
 #include "semmap/mapping/objects.h"
@@ -45,14 +46,7 @@ struct PreparedFrame {
   PinholeIntrinsics intrinsics;
 };
 
-std::string cabinetDir() {
-  if (const char* env = std::getenv("SEMMAP_CABINET_DIR")) return env;
-  for (const char* p : {"../shared/data/tum-fr3-cabinet", "../../shared/data/tum-fr3-cabinet",
-                        "../../../shared/data/tum-fr3-cabinet"}) {
-    if (std::filesystem::exists(p)) return p;
-  }
-  return "";
-}
+using bench::cabinetDir;
 
 PreparedFrame prepare(const OrganizedCloud& cloud, const InstanceMask& mask,
                       const PinholeIntrinsics& K, const Eigen::Isometry3d& T_W_C,

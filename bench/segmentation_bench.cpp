@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_data.h"
 #include "semmap/dataset/tum_sequence.h"
 #include "semmap/segmentation/segmenter.h"
 #include "semmap/sim/scene.h"
@@ -26,14 +27,7 @@ struct BenchFrame {
   InstanceMask mask;
 };
 
-std::string cabinetDir() {
-  if (const char* env = std::getenv("SEMMAP_CABINET_DIR")) return env;
-  for (const char* p : {"../shared/data/tum-fr3-cabinet", "../../shared/data/tum-fr3-cabinet",
-                        "../../../shared/data/tum-fr3-cabinet"}) {
-    if (std::filesystem::exists(p)) return p;
-  }
-  return "";
-}
+using bench::cabinetDir;
 
 // Every 4th cabinet keyframe with a trusted pose: 14 frames.
 const std::vector<BenchFrame>& cabinetFrames() {

@@ -1,7 +1,7 @@
 # One library per module; each links only the modules before it:
 # core -> geometry -> nav, segmentation -> mapping -> sim, dataset -> eval.
 
-add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp)
+add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp core/image_size.cpp)
 target_include_directories(semmap_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(semmap_core PUBLIC Eigen3::Eigen PRIVATE semmap_options)
 

@@ -202,7 +202,7 @@ ExportResult exportBinaryOcTree(const SemanticMap& map, const ExportFilter& filt
     tree.updateNode(k, true, true);
     ++out.cells;
   });
-  // OctoMap 1.9's ColorOcTree dereferences a missing root here: an empty tree skips it.
+  // As above: OctoMap 1.9 dereferences a missing root here.
   if (out.cells > 0) tree.updateInnerOccupancy();
   std::ostringstream ss;
   tree.writeBinary(ss);

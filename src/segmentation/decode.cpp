@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "semmap/core/class_registry.h"
+#include "semmap/core/image_size.h"
 
 namespace semmap {
 
@@ -22,24 +23,10 @@ using nlohmann::json;
 constexpr int kMaxImageSide = 16384;
 constexpr std::uint64_t kMaxPixels = std::uint64_t{4096} * 4096;
 
-// Width and height from a PNG's IHDR chunk, when `bytes` is a PNG.
-bool pngSize(std::string_view bytes, std::uint64_t& width, std::uint64_t& height) {
-  static const char kSignature[] = "\x89PNG\r\n\x1a\n";
-  if (bytes.size() < 24 || bytes.substr(0, 8) != std::string_view(kSignature, 8)) return false;
-  auto be32 = [&bytes](std::size_t at) {
-    std::uint64_t v = 0;
-    for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<std::uint8_t>(bytes[at + i]);
-    return v;
-  };
-  width = be32(16);
-  height = be32(20);
-  return true;
-}
-
 Result<cv::Mat> decodeAny(std::string_view bytes, int flags, const char* what) {
   if (bytes.empty()) return makeError(ErrorCode::kInvalidArgument, std::string(what) + " is empty");
   std::uint64_t png_w = 0, png_h = 0;
-  if (pngSize(bytes, png_w, png_h) && png_w * png_h > kMaxPixels) {
+  if (peekImageSize(bytes, png_w, png_h) && png_w * png_h > kMaxPixels) {
     return makeError(ErrorCode::kOutOfRange,
                      std::string(what) + " is larger than 4096 x 4096 pixels");
   }
