@@ -85,21 +85,26 @@ bool parseDouble(const std::string& s, double& out) {
   return end != s.c_str() && *end == '\0' && std::isfinite(out) && std::fabs(out) <= 1e12;
 }
 
+// The value after option args[i], advancing i past it.
+bool nextValue(const std::vector<std::string>& args, std::size_t& i, std::string& out) {
+  if (i + 1 >= args.size()) return false;
+  out = args[++i];
+  return true;
+}
+
+bool nextNumber(const std::vector<std::string>& args, std::size_t& i, double& out) {
+  std::string v;
+  return nextValue(args, i, v) && parseDouble(v, out);
+}
+
 int runExp1(const std::vector<std::string>& args) {
   semmap::eval::Exp1Options options;
   std::string data, masks;
   bool json = false, per_frame = false;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
-    auto value = [&](std::string& out) {
-      if (i + 1 >= args.size()) return false;
-      out = args[++i];
-      return true;
-    };
-    auto number = [&](double& out) {
-      std::string v;
-      return value(v) && parseDouble(v, out);
-    };
+    auto value = [&](std::string& out) { return nextValue(args, i, out); };
+    auto number = [&](double& out) { return nextNumber(args, i, out); };
     double x = 0.0;
     std::string v;
     if (a == "--data") {
@@ -187,15 +192,8 @@ int runMap(const std::vector<std::string>& args) {
   bool json = false;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
-    auto value = [&](std::string& out) {
-      if (i + 1 >= args.size()) return false;
-      out = args[++i];
-      return true;
-    };
-    auto number = [&](double& out) {
-      std::string v;
-      return value(v) && parseDouble(v, out);
-    };
+    auto value = [&](std::string& out) { return nextValue(args, i, out); };
+    auto number = [&](double& out) { return nextNumber(args, i, out); };
     double x = 0.0;
     std::string v;
     semmap::SessionConfig& c = options.session;

@@ -23,6 +23,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "unit/mapping/mapping_test_util.h"
+
 using namespace semmap;
 
 namespace {
@@ -40,20 +42,7 @@ void capChildResources() {
   alarm(30);
 }
 
-/// The options every number below is derived with, spelled out: the defaults may be retuned.
-FusionOptions testOptions() {
-  FusionOptions o;
-  o.voxel_m = 0.05;
-  o.k = 0.85;
-  o.min_probability = 0.2;
-  o.core_probability = 0.5;
-  o.prune_below = 0.02;
-  o.surface_band_m = 0.03;
-  o.max_view_depth_m = 6.0;
-  o.decay = true;
-  o.min_object_voxels = 3;
-  return o;
-}
+using test::testOptions;
 
 struct Expected {
   std::string cls;

@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "test_util.h"
+#include "unit/mapping/mapping_test_util.h"
 
 using namespace semmap;
 
@@ -24,20 +25,7 @@ namespace {
 constexpr float kNan = std::numeric_limits<float>::quiet_NaN();
 constexpr double kPi = 3.14159265358979323846;
 
-/// The options every number below is derived with, spelled out: the defaults may be retuned.
-FusionOptions testOptions() {
-  FusionOptions o;
-  o.voxel_m = 0.05;
-  o.k = 0.85;
-  o.min_probability = 0.2;
-  o.core_probability = 0.5;
-  o.prune_below = 0.02;
-  o.surface_band_m = 0.03;
-  o.max_view_depth_m = 6.0;
-  o.decay = true;
-  o.min_object_voxels = 3;
-  return o;
-}
+using test::testOptions;
 
 /// Intrinsics matching test::makeCloud: fx = fy = 500, principal point at the image centre.
 PinholeIntrinsics intrinsicsFor(int width, int height) {
