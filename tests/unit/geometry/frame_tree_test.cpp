@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "unit/geometry/geometry_test_util.h"
+
 using namespace semmap;
 
 namespace {
@@ -20,15 +22,8 @@ Eigen::Isometry3d pose(double x, double y, double z, double angle, const Eigen::
   return T;
 }
 
-void expectNear(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double tol = 1e-12) {
-  EXPECT_LE((a.matrix() - b.matrix()).cwiseAbs().maxCoeff(), tol) << "a =\n"
-                                                                  << a.matrix() << "\nb =\n"
-                                                                  << b.matrix();
-}
-
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
+using test::contains;
+using test::expectNear;
 
 /// map -> odom -> base_footprint -> base_link -> camera_optical_frame, plus base_link -> laser.
 struct Robot {
