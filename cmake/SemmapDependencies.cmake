@@ -11,6 +11,8 @@ find_package(yaml-cpp REQUIRED)
 # Debian's cpp-httplib is a compiled library found through pkg-config.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# Sessions, maps and the frame log are kept in SQLite.
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 find_package(Threads REQUIRED)
 
 # OctoMap 1.9 exports variables, not targets; wrap them so that targets link it like the rest.

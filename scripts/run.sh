@@ -6,4 +6,4 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSEMMAP_BUILD_TESTS=OFF
 cmake --build build -j2
-exec build/bin/semmap-server "$@"
+exec build/bin/semmapd "$@"

@@ -1,8 +1,11 @@
-add_library(semmap_server_http segment_api.cpp http_server.cpp)
-target_include_directories(semmap_server_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(semmap_server_http
-  PUBLIC semmap_sim PkgConfig::HTTPLIB Threads::Threads
-  PRIVATE semmap_options nlohmann_json::nlohmann_json)
+# The service: routes, sessions, store. A library, so that tests and benchmarks link it.
+add_library(semmap_service
+  segment_api.cpp wire.cpp store.cpp metrics.cpp frame_request.cpp service.cpp http_server.cpp
+  config.cpp)
+target_include_directories(semmap_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(semmap_service
+  PUBLIC semmap_mapping semmap_sim PkgConfig::HTTPLIB Threads::Threads nlohmann_json::nlohmann_json
+  PRIVATE semmap_options PkgConfig::SQLITE3)
 
-add_executable(semmap-server main.cpp)
-target_link_libraries(semmap-server PRIVATE semmap_server_http semmap_options nlohmann_json::nlohmann_json)
+add_executable(semmapd main.cpp)
+target_link_libraries(semmapd PRIVATE semmap_service semmap_options)

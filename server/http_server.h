@@ -1,8 +1,10 @@
 #pragma once
-// The HTTP routes of semmap-server, registered on a cpp-httplib server by registerRoutes().
+// The HTTP routes of semmapd (proto/openapi.yaml), registered on a cpp-httplib server.
 
 #include <cstddef>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace httplib {
 class Server;
@@ -10,14 +12,21 @@ class Server;
 
 namespace semmap::server {
 
+class Service;
+
 /// Settings of the HTTP layer.
 struct HttpOptions {
   std::string token;                       ///< bearer token; empty = no authentication
   std::size_t max_body_bytes = 64u << 20;  ///< larger bodies get 413
   bool log_requests = true;                ///< one JSON line per request on stdout
+  int threads = 16;                        ///< request threads (event streams hold one each)
 };
 
-/// Registers every route of the API (see proto/openapi.yaml) and the error handlers.
-void registerRoutes(httplib::Server& server, const HttpOptions& options);
+/// Every route: (method, path template as in proto/openapi.yaml).
+std::vector<std::pair<std::string, std::string>> routeTable();
+
+/// Registers every route, the authentication check, the error handlers, TCP_NODELAY and
+/// keep-alive settings. `service` must outlive the server.
+void registerRoutes(httplib::Server& server, Service& service, const HttpOptions& options);
 
 }  // namespace semmap::server

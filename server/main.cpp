@@ -1,74 +1,92 @@
-// semmap-server: the HTTP service. This version serves 3D segmentation of posted frames and of
-// the built-in synthetic demo (routes in proto/openapi.yaml).
-//   semmap-server [--host 127.0.0.1] [--port 8080] [--token TOKEN] [--max-body-mb 64]
-#include <csignal>
+// semmapd: the semantic mapping service (routes in proto/openapi.yaml, options in the README).
+#include <pthread.h>
+#include <signal.h>
+
+#include <chrono>
 #include <cstdlib>
 #include <iostream>
 #include <string>
+#include <thread>
 
 // Eigen first: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen's headers.
+#include "config.h"
 #include "http_server.h"
-#include "segment_api.h"
+#include "service.h"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
 namespace {
 
-httplib::Server* g_server = nullptr;
-
-void onSignal(int) {
-  if (g_server != nullptr) g_server->stop();
-}
+void log(const nlohmann::json& line) { std::cout << line.dump() << std::endl; }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string host = "127.0.0.1";
-  int port = 8080;
-  std::string token;
-  long max_body_mb = 64;
-  if (const char* env = std::getenv("SEMMAP_TOKEN")) token = env;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const bool has = i + 1 < argc;
-    if (a == "--host" && has) {
-      host = argv[++i];
-    } else if (a == "--port" && has) {
-      port = std::atoi(argv[++i]);
-    } else if (a == "--token" && has) {
-      token = argv[++i];
-    } else if (a == "--max-body-mb" && has) {
-      max_body_mb = std::atol(argv[++i]);
-    } else {
-      std::cerr << "usage: semmap-server [--host 127.0.0.1] [--port 8080] [--token TOKEN] "
-                   "[--max-body-mb 64]\n";
-      return 2;
-    }
-  }
-  if (port <= 0 || port > 65535 || max_body_mb <= 0 || max_body_mb > 4096) {
-    std::cerr << "semmap-server: --port must be in [1, 65535] and --max-body-mb in [1, 4096]\n";
+  bool help = false;
+  auto config = semmap::server::parseConfig(std::vector<std::string>(argv + 1, argv + argc), help);
+  if (!config.ok()) {
+    std::cerr << "semmapd: " << config.error().message << "\n\n" << semmap::server::usage();
     return 2;
   }
+  if (help) {
+    std::cout << semmap::server::usage();
+    return 0;
+  }
 
-  httplib::Server server;
-  g_server = &server;
-  semmap::server::HttpOptions http;
-  http.token = token;
-  http.max_body_bytes = static_cast<std::size_t>(max_body_mb) * 1024 * 1024;
-  semmap::server::registerRoutes(server, http);
+  // SIGTERM and SIGINT are taken by one thread with sigwait, never by a handler, so that the
+  // shutdown may lock and log. Blocked before any other thread starts, so all inherit the mask.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
 
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
-  if (!server.bind_to_port(host, port)) {
-    std::cerr << nlohmann::json{{"msg", "cannot listen"}, {"host", host}, {"port", port}}.dump()
-              << std::endl;
+  const auto opened_at = std::chrono::steady_clock::now();
+  auto service = semmap::server::Service::open(config->service);
+  if (!service.ok()) {
+    log({{"msg", "cannot start"}, {"error", service.error().message}});
     return 1;
   }
-  std::cout << nlohmann::json{{"msg", "listening"},
-                              {"url", "http://" + host + ":" + std::to_string(port) + "/"}}
-                   .dump()
-            << std::endl;
+  const auto sessions = (*service)->listSessions()["sessions"].size();
+  log({{"msg", "store opened"},
+       {"data_dir", config->service.data_dir},
+       {"sessions", sessions},
+       {"ms",
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - opened_at)
+            .count()}});
+
+  httplib::Server server;
+  semmap::server::registerRoutes(server, **service, config->http);
+  int port = config->port;
+  if (port == 0) {
+    port = server.bind_to_any_port(config->host);
+  } else if (!server.bind_to_port(config->host, port)) {
+    port = -1;
+  }
+  if (port <= 0) {
+    log({{"msg", "cannot listen"}, {"host", config->host}, {"port", config->port}});
+    return 1;
+  }
+
+  std::thread stopper([&] {
+    int sig = 0;
+    sigwait(&stop_signals, &sig);
+    log({{"msg", "stopping"}, {"signal", sig == SIGTERM ? "SIGTERM" : "SIGINT"}});
+    // New frames get 503 and event streams end; frames already admitted finish and are stored.
+    (*service)->stop();
+    (*service)->drain(std::chrono::seconds(30));
+    server.stop();
+  });
+  log({{"msg", "listening"},
+       {"url", "http://" + config->host + ":" + std::to_string(port) + "/"},
+       {"auth", config->http.token.empty() ? "none" : "bearer"}});
   server.listen_after_bind();
+  if (server.is_running()) server.stop();
+  // listen_after_bind() returns only after stop(); if it failed on its own, wake the stopper.
+  pthread_kill(stopper.native_handle(), SIGTERM);
+  stopper.join();
+  log({{"msg", "stopped"}});
   return 0;
 }

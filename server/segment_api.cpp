@@ -22,6 +22,12 @@ int httpStatus(ErrorCode code) {
       return 404;
     case ErrorCode::kUnsupported:
       return 415;
+    case ErrorCode::kConflict:
+      return 409;
+    case ErrorCode::kTooLarge:
+      return 413;
+    case ErrorCode::kUnavailable:
+      return 503;
     case ErrorCode::kIo:
     case ErrorCode::kInternal:
       return 500;

@@ -45,9 +45,9 @@ target_link_libraries(semmap_sim
   PUBLIC semmap_segmentation
   PRIVATE semmap_options opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 
-add_library(semmap_dataset dataset/tum_sequence.cpp dataset/ground_truth.cpp)
+add_library(semmap_dataset dataset/tum_sequence.cpp dataset/ground_truth.cpp dataset/frame_message.cpp)
 target_link_libraries(semmap_dataset
-  PUBLIC semmap_segmentation
+  PUBLIC semmap_segmentation semmap_mapping
   PRIVATE semmap_options nlohmann_json::nlohmann_json)
 
 add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp)

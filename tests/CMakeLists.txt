@@ -52,6 +52,18 @@ semmap_add_test(semmap_mapping_tests LABEL unit
 target_link_libraries(semmap_mapping_tests PRIVATE semmap_octomap)
 
 semmap_add_test(semmap_integration_tests LABEL integration
-  SOURCES integration/cabinet_test.cpp integration/server_test.cpp
-  LIBS semmap_eval semmap_sim semmap_server_http nlohmann_json::nlohmann_json)
+  SOURCES integration/cabinet_test.cpp
+  LIBS semmap_eval semmap_sim nlohmann_json::nlohmann_json)
+
+# The service over HTTP: in this process, and as the real semmapd process.
+semmap_add_test(semmap_server_tests LABEL integration
+  SOURCES
+    integration/server_test.cpp
+    integration/server_process_test.cpp
+    integration/bad_input_test.cpp
+  LIBS semmap_service semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
+target_link_libraries(semmap_server_tests PRIVATE PkgConfig::SQLITE3 semmap_octomap)
+target_compile_definitions(semmap_server_tests PRIVATE
+  SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>")
+add_dependencies(semmap_server_tests semmapd)
 target_compile_definitions(semmap_integration_tests PRIVATE SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

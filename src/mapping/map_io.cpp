@@ -20,7 +20,8 @@ constexpr int kOctoMapHalfRange = 32768;  // octomap::OcTreeKey of coordinate 0
 constexpr double kMinExportP = 0.001;
 constexpr double kMaxExportP = 0.9999;
 
-// Calls f(key, class, p) for every cell the filter admits.
+// Calls f(key, class, p) for every cell the filter admits, in the order of the packed keys, so
+// that equal maps export equal bytes whatever order their cells are stored in.
 template <typename F>
 void forEachExported(const SemanticMap& map, const ExportFilter& filter, F&& f) {
   const double min_p = filter.min_probability.value_or(map.options().min_probability);
@@ -29,13 +30,22 @@ void forEachExported(const SemanticMap& map, const ExportFilter& filter, F&& f) 
     only = map.findClass(*filter.class_name);
     if (only == kNoClass) return;  // a class the map never saw: nothing to write
   }
+  struct Exported {
+    std::uint64_t key;
+    ClassId c;
+    float p;
+  };
+  std::vector<Exported> cells;
   map.forEach([&](const VoxelKey& key, const MapCell& cell) {
     const int top = cell.topSlot();
     if (top < 0 || cell.p[top] < min_p) return;
     if (only != kNoClass && cell.classes[top] != only) return;
     if (filter.region && !filter.region->contains(map.centreOf(key))) return;
-    f(key, cell.classes[top], cell.p[top]);
+    cells.push_back({packVoxelKey(key), cell.classes[top], cell.p[top]});
   });
+  std::sort(cells.begin(), cells.end(),
+            [](const Exported& a, const Exported& b) { return a.key < b.key; });
+  for (const Exported& e : cells) f(unpackVoxelKey(e.key), e.c, e.p);
 }
 
 bool octoKey(const VoxelKey& k, octomap::OcTreeKey& out) {

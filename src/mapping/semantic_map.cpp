@@ -395,6 +395,7 @@ void SemanticMap::forEach(const std::function<void(const VoxelKey&, const MapCel
 }
 
 void SemanticMap::noteChange(std::uint64_t key, std::uint32_t object) {
+  touched_.push_back(key);
   if (all_changed_) return;
   // Past half the map a full regrouping is cheaper than following the changes.
   if (changes_.size() > 1024 && changes_.size() > entries_.size() / 2) {
@@ -435,8 +436,13 @@ void SemanticMap::setProbability(const VoxelKey& key, ClassId c, float p) {
 }
 
 void SemanticMap::setObject(const VoxelKey& key, std::uint32_t object) {
-  const std::int64_t i = findIndex(packVoxelKey(key));
-  if (i >= 0) entries_[static_cast<std::size_t>(i)].cell.object = object;
+  const std::uint64_t packed = packVoxelKey(key);
+  const std::int64_t i = findIndex(packed);
+  if (i < 0) return;
+  MapCell& cell = entries_[static_cast<std::size_t>(i)].cell;
+  if (cell.object == object) return;
+  cell.object = object;
+  touched_.push_back(packed);
 }
 
 void SemanticMap::clear() {
@@ -444,6 +450,21 @@ void SemanticMap::clear() {
   rehash(1024);
   changes_.clear();
   all_changed_ = true;
+  touched_.clear();
+  all_touched_ = true;
+}
+
+SemanticMap::Touched SemanticMap::takeTouched() {
+  Touched out{all_touched_, {}};
+  out.keys.swap(touched_);
+  all_touched_ = false;
+  return out;
+}
+
+void SemanticMap::restoreCell(const VoxelKey& key, const MapCell& cell) {
+  entries_[findOrInsert(packVoxelKey(key))].cell = cell;
+  all_changed_ = true;
+  all_touched_ = true;
 }
 
 std::size_t SemanticMap::memoryBytes() const {

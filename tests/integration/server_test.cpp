@@ -1,5 +1,5 @@
-// The HTTP API on loopback: every route of proto/openapi.yaml answers, bad input gets a 4xx with
-// the documented error shape, the bearer token and the body limit hold.
+// The segmentation routes on loopback: bad input gets a 4xx with the documented error shape, the
+// bearer token and the body limit hold.
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -10,10 +10,9 @@
 
 #include "test_util.h"
 
-// Eigen first: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen's headers.
-#include "http_server.h"
 #include "semmap/dataset/tum_sequence.h"
 #include "semmap/sim/scene.h"
+#include "server_fixture.h"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -23,29 +22,10 @@ using nlohmann::json;
 
 namespace {
 
-class Server {
+// The segmentation routes need no session; the server runs in this process.
+class Server : public test::InProcessServer {
  public:
-  explicit Server(server::HttpOptions options) {
-    options.log_requests = false;
-    server::registerRoutes(server_, options);
-    port_ = server_.bind_to_any_port("127.0.0.1");
-    thread_ = std::thread([this] { server_.listen_after_bind(); });
-    while (!server_.is_running()) std::this_thread::yield();
-  }
-  ~Server() {
-    server_.stop();
-    thread_.join();
-  }
-  httplib::Client client() const {
-    httplib::Client c("127.0.0.1", port_);
-    c.set_read_timeout(30, 0);
-    return c;
-  }
-
- private:
-  httplib::Server server_;
-  int port_ = 0;
-  std::thread thread_;
+  explicit Server(server::HttpOptions options) : InProcessServer(std::move(options)) {}
 };
 
 bool isError(const httplib::Result& r) {
@@ -94,40 +74,6 @@ httplib::MultipartFormDataItems replaced(httplib::MultipartFormDataItems items,
 }
 
 }  // namespace
-
-TEST(Server, AnswersEveryDocumentedRoute) {
-  Server s({});
-  auto c = s.client();
-  std::ifstream f(std::string(SEMMAP_SOURCE_DIR) + "/proto/openapi.yaml");
-  ASSERT_TRUE(f) << "proto/openapi.yaml not found";
-  std::stringstream text;
-  text << f.rdbuf();
-  // Paths are the two-space-indented keys under "paths:".
-  const std::string doc = text.str();
-  const auto paths_at = doc.find("\npaths:\n");
-  ASSERT_NE(paths_at, std::string::npos);
-  std::istringstream in(doc.substr(paths_at));
-  std::string line;
-  std::set<std::string> paths;
-  while (std::getline(in, line)) {
-    // std::regex is avoided: GCC 12 warns inside it under the sanitizers.
-    if (line.size() > 4 && line.compare(0, 3, "  /") == 0 && line.back() == ':') {
-      paths.insert(line.substr(2, line.size() - 3));
-    }
-  }
-  EXPECT_EQ(paths, (std::set<std::string>{"/healthz", "/v1/classes", "/v1/methods", "/v1/segment",
-                                          "/v1/demo/frames/{frame}/segmentation"}));
-  for (const auto& p : paths) {
-    std::string concrete = p;
-    if (const auto at = concrete.find("{frame}"); at != std::string::npos)
-      concrete.replace(at, 7, "3");
-    auto r =
-        p == "/v1/segment" ? c.Post(concrete.c_str(), Frame().items()) : c.Get(concrete.c_str());
-    ASSERT_TRUE(r) << p;
-    EXPECT_EQ(r->status, 200) << p << ": " << r->body.substr(0, 200);
-    EXPECT_TRUE(json::parse(r->body, nullptr, false).is_object()) << p;
-  }
-}
 
 TEST(Server, SegmentsAPostedFrame) {
   Server s({});

@@ -17,6 +17,9 @@ enum class ErrorCode {
   kIo,               ///< a file or stream could not be read or written (HTTP 500)
   kUnsupported,      ///< a valid request the library cannot serve (HTTP 501/415)
   kInternal,         ///< a bug or an unexpected dependency failure (HTTP 500)
+  kConflict,         ///< the request contradicts the current state, e.g. a taken name (409)
+  kTooLarge,         ///< a body, image or list beyond a configured limit (HTTP 413)
+  kUnavailable,      ///< overloaded or stopping; the same request may succeed later (HTTP 503)
 };
 
 /// Stable lower-case name of an error code, e.g. "invalid_argument".

@@ -175,6 +175,21 @@ class SemanticMap {
   /// are regrouped only around them; clears the list.
   MapChanges takeChanges();
 
+  /// Packed keys of every cell changed (updated, decayed, removed, set, object id changed) since
+  /// the last call, for a store that writes only what a frame changed; duplicates possible.
+  /// `all` is set after clear() or restore: everything must be rewritten.
+  struct Touched {
+    bool all = false;
+    std::vector<std::uint64_t> keys;
+  };
+  Touched takeTouched();
+
+  /// Puts back a cell saved earlier, exactly (class ids are this map's, see classNames()); no
+  /// change is noted for the objects, whose tracker regroups after a restore anyway.
+  void restoreCell(const VoxelKey& key, const MapCell& cell);
+  /// Sets the sequence number of the last fused frame, when a saved map is restored.
+  void restoreSequence(std::uint32_t sequence) { last_sequence_ = sequence; }
+
   /// Bytes held by the cells and the hash index.
   std::size_t memoryBytes() const;
 
@@ -199,6 +214,8 @@ class SemanticMap {
   std::uint32_t last_sequence_ = 0;
   std::vector<std::pair<std::uint64_t, std::uint32_t>> changes_;
   bool all_changed_ = true;  // a new map: nothing has been grouped yet
+  std::vector<std::uint64_t> touched_;
+  bool all_touched_ = false;
 };
 
 }  // namespace semmap

@@ -112,9 +112,13 @@ class MappingSession {
   void setGrid(OccupancyGrid grid, const NavOptions& options = {});
   /// The planner over the session's grid, or nullptr without one.
   const GridPlanner* planner() const { return planner_.get(); }
+  /// The same planner, shared, for readers that outlive a later setGrid().
+  std::shared_ptr<const GridPlanner> sharedPlanner() const { return planner_; }
 
   /// The robot's (base_footprint's) pose in the map at the last frame.
   const std::optional<Eigen::Isometry3d>& lastRobotPose() const { return last_robot_pose_; }
+  /// Puts back the robot's pose of a saved session.
+  void restoreRobotPose(const Eigen::Isometry3d& T_map_base) { last_robot_pose_ = T_map_base; }
 
  private:
   MappingSession(SessionConfig config, ClassRegistry classes, std::unique_ptr<Segmenter> segmenter);
@@ -125,7 +129,7 @@ class MappingSession {
   SemanticMap map_;
   ObjectTracker objects_;
   std::optional<Eigen::Isometry3d> last_robot_pose_;
-  std::unique_ptr<GridPlanner> planner_;
+  std::shared_ptr<const GridPlanner> planner_;
 };
 
 /// Splits a camera pose in the world (a handheld or recorded sensor) into the robot chain:

@@ -1,0 +1,201 @@
+#include "config.h"
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace semmap::server {
+
+namespace {
+
+Error bad(const std::string& m) { return makeError(ErrorCode::kInvalidArgument, m); }
+
+// One option: its flag (without --), the JSON key, and how to set it from text.
+struct Option {
+  const char* name;
+  const char* help;
+  std::function<Status(ServerConfig&, const std::string&)> set;
+};
+
+Status toLong(const std::string& text, long lo, long hi, const char* name, long& out) {
+  char* end = nullptr;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || end != text.c_str() + text.size() || v < lo || v > hi) {
+    return bad(std::string(name) + " must be an integer in [" + std::to_string(lo) + ", " +
+               std::to_string(hi) + "]");
+  }
+  out = v;
+  return {};
+}
+
+const std::vector<Option>& options() {
+  static const std::vector<Option> o = {
+      {"host", "address to listen on (default 127.0.0.1: this machine only)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         if (v.empty()) return bad("host must not be empty");
+         c.host = v;
+         return {};
+       }},
+      {"port", "TCP port (default 8080; 0 = any free port, logged at start)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long p = 0;
+         if (Status s = toLong(v, 0, 65535, "port", p); !s.ok()) return s;
+         c.port = static_cast<int>(p);
+         return {};
+       }},
+      {"token",
+       "bearer token every request but /healthz must carry (default: none; also "
+       "SEMMAP_TOKEN)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         c.http.token = v;
+         return {};
+       }},
+      {"data-dir", "directory of the SQLite database semmap.db (default ./semmap-data)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         if (v.empty()) return bad("data-dir must not be empty");
+         c.service.data_dir = v;
+         return {};
+       }},
+      {"sync",
+       "full (survives power loss) or normal (survives a crash of the process); "
+       "default full",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         if (v == "full") {
+           c.service.sync = SyncMode::kFull;
+         } else if (v == "normal") {
+           c.service.sync = SyncMode::kNormal;
+         } else {
+           return bad("sync must be full or normal");
+         }
+         return {};
+       }},
+      {"max-body-mb", "largest request body in MiB (default 64)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long mb = 0;
+         if (Status s = toLong(v, 1, 4096, "max-body-mb", mb); !s.ok()) return s;
+         c.http.max_body_bytes = static_cast<std::size_t>(mb) << 20;
+         return {};
+       }},
+      {"max-image-pixels", "largest posted image in pixels (default 16777216 = 4096 x 4096)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long px = 0;
+         if (Status s = toLong(v, 1, 1L << 28, "max-image-pixels", px); !s.ok()) return s;
+         c.service.limits.max_image_pixels = static_cast<std::uint64_t>(px);
+         return {};
+       }},
+      {"max-instances", "most instances in one frame (default 256)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long n = 0;
+         if (Status s = toLong(v, 1, 65535, "max-instances", n); !s.ok()) return s;
+         c.service.limits.max_instances = static_cast<std::size_t>(n);
+         return {};
+       }},
+      {"queue-frames",
+       "frames accepted but not yet answered before new ones get 503 "
+       "(default 16)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long n = 0;
+         if (Status s = toLong(v, 1, 4096, "queue-frames", n); !s.ok()) return s;
+         c.service.queue_frames = static_cast<int>(n);
+         return {};
+       }},
+      {"threads", "HTTP request threads; each open event stream holds one (default 16)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long n = 0;
+         if (Status s = toLong(v, 4, 1024, "threads", n); !s.ok()) return s;
+         c.http.threads = static_cast<int>(n);
+         return {};
+       }},
+      {"log-requests", "true or false: one JSON line per request on stdout (default true)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         if (v != "true" && v != "false") return bad("log-requests must be true or false");
+         c.http.log_requests = v == "true";
+         return {};
+       }},
+  };
+  return o;
+}
+
+const Option* findOption(const std::string& name) {
+  for (const Option& o : options()) {
+    if (name == o.name) return &o;
+  }
+  return nullptr;
+}
+
+Status readFile(const std::string& path, ServerConfig& c) {
+  std::ifstream in(path);
+  if (!in) return makeError(ErrorCode::kIo, "cannot read the configuration file " + path);
+  std::stringstream text;
+  text << in.rdbuf();
+  const nlohmann::json j = nlohmann::json::parse(text.str(), nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return bad(path + " is not a JSON object");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    // JSON keys use underscores: "data_dir" for --data-dir.
+    std::string name = it.key();
+    for (char& ch : name) ch = ch == '_' ? '-' : ch;
+    const Option* o = findOption(name);
+    if (o == nullptr || name == "config") return bad(path + ": unknown key \"" + it.key() + "\"");
+    std::string value;
+    if (it->is_string()) {
+      value = it->get<std::string>();
+    } else if (it->is_number_integer() || it->is_boolean()) {
+      value = it->dump();
+    } else {
+      return bad(path + ": \"" + it.key() + "\" must be a string, an integer or a boolean");
+    }
+    if (Status s = o->set(c, value); !s.ok()) return bad(path + ": " + s.error().message);
+  }
+  return {};
+}
+
+}  // namespace
+
+std::string usage() {
+  std::string u =
+      "usage: semmapd [--config FILE.json] [--OPTION VALUE]...\n"
+      "The JSON file holds the same options with underscores (\"data_dir\": \"/var/lib/semmap\");\n"
+      "flags given after it override it.\n\noptions:\n";
+  u += "  --config FILE          JSON configuration file\n";
+  for (const Option& o : options()) {
+    std::string flag = std::string("  --") + o.name + " VALUE";
+    flag.resize(std::max<std::size_t>(flag.size() + 1, 25), ' ');
+    u += flag + o.help + "\n";
+  }
+  return u;
+}
+
+Result<ServerConfig> parseConfig(const std::vector<std::string>& args, bool& help) {
+  ServerConfig c;
+  help = false;
+  if (const char* env = std::getenv("SEMMAP_TOKEN")) c.http.token = env;
+  // The file first, wherever --config stands, so that flags override it.
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--config") {
+      if (i + 1 >= args.size()) return bad("--config needs a file");
+      if (Status s = readFile(args[i + 1], c); !s.ok()) return s.error();
+    }
+  }
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--help" || a == "-h") {
+      help = true;
+      return c;
+    }
+    if (a.rfind("--", 0) != 0) return bad("unexpected argument \"" + a + "\"");
+    if (i + 1 >= args.size()) return bad(a + " needs a value");
+    const std::string name = a.substr(2);
+    if (name == "config") {
+      ++i;
+      continue;
+    }
+    const Option* o = findOption(name);
+    if (o == nullptr) return bad("unknown option " + a);
+    if (Status s = o->set(c, args[++i]); !s.ok()) return s.error();
+  }
+  return c;
+}
+
+}  // namespace semmap::server

@@ -1,0 +1,27 @@
+#pragma once
+// semmapd's configuration: embedded defaults, then a JSON file (--config), then flags.
+
+#include <string>
+#include <vector>
+
+#include "http_server.h"
+#include "semmap/core/result.h"
+#include "service.h"
+
+namespace semmap::server {
+
+struct ServerConfig {
+  std::string host = "127.0.0.1";
+  int port = 8080;
+  HttpOptions http;
+  ServiceOptions service;
+};
+
+/// The usage text, with every option and its default.
+std::string usage();
+
+/// Reads the configuration from argv (and the JSON file --config names). Fails on unknown
+/// options or keys and on values out of range. `help` is set for --help.
+Result<ServerConfig> parseConfig(const std::vector<std::string>& args, bool& help);
+
+}  // namespace semmap::server

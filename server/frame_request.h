@@ -1,0 +1,40 @@
+#pragma once
+// A posted frame (the parts of POST /v1/sessions/{id}/frames) decoded into the session's input.
+//
+// Parts: `meta` (JSON, required), `color` or `colour` (PNG/JPEG, optional), `depth` (16-bit PNG
+// with meta.depth_scale, or 32-bit float TIFF in metres) or `cloud` (organized PCD), and `masks`
+// (an instance-id PNG; omitted when the instances carry COCO RLE masks or there are none).
+// meta: {"stamp": s, "intrinsics": {"width", "height", "fx", "fy", "cx", "cy"},
+//        "depth_scale": 5000, "transforms": [{"parent", "child", "translation", "rotation"}],
+//        "covariance": [36 numbers, row-major, x y z roll pitch yaw],
+//        "instances": [{"id", "class", "score", "rle"?}]}
+
+#include <cstddef>
+#include <string>
+
+#include "semmap/core/result.h"
+#include "semmap/mapping/session.h"
+
+namespace semmap::server {
+
+struct FrameParts {
+  std::string meta;
+  std::string colour;
+  std::string depth;
+  std::string cloud;
+  std::string masks;
+};
+
+struct FrameLimits {
+  std::uint64_t max_image_pixels = 4096ull * 4096ull;  ///< per image, checked before decoding
+  std::size_t max_instances = 256;
+  std::string temp_dir = ".";  ///< where a posted PCD is written for PCL to read
+};
+
+/// Decodes and checks every part; fails without side effects on anything malformed: bad JSON,
+/// missing parts, images whose size disagrees with the intrinsics or is beyond the limits,
+/// masks naming unlisted instances, non-finite or non-unit transforms, a covariance that is not
+/// 36 finite numbers (positive semi-definiteness is checked by the session).
+Result<FrameInput> decodeFrame(const FrameParts& parts, const FrameLimits& limits);
+
+}  // namespace semmap::server

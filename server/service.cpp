@@ -1,0 +1,920 @@
+#include "service.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "semmap/mapping/navigation.h"
+#include "semmap/nav/occupancy_grid.h"
+
+namespace semmap::server {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+double unixNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+Error notFound(const std::string& what) { return makeError(ErrorCode::kNotFound, what); }
+
+std::string newSessionId() {
+  static std::mutex m;
+  static std::mt19937_64 rng(std::random_device{}() ^
+                             static_cast<std::uint64_t>(Clock::now().time_since_epoch().count()));
+  std::lock_guard lock(m);
+  static const char* hex = "0123456789abcdef";
+  std::string id;
+  std::uint64_t v = rng();
+  for (int i = 0; i < 12; ++i) {
+    id += hex[v & 15];
+    v >>= 4;
+  }
+  return id;
+}
+
+// Changes of one session apply in the order their tickets were taken.
+class Turnstile {
+ public:
+  std::uint64_t take() {
+    std::lock_guard lock(mutex_);
+    return next_++;
+  }
+  void wait(std::uint64_t ticket) {
+    std::unique_lock lock(mutex_);
+    cv_.wait(lock, [&] { return serving_ == ticket; });
+  }
+  void done() {
+    {
+      std::lock_guard lock(mutex_);
+      ++serving_;
+    }
+    cv_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::uint64_t next_ = 0;
+  std::uint64_t serving_ = 0;
+};
+
+// One ticket: wait() for the turn; the destructor waits too if needed, then passes the turn on.
+class Turn {
+ public:
+  explicit Turn(Turnstile& t) : t_(t), ticket_(t.take()) {}
+  ~Turn() {
+    wait();
+    t_.done();
+  }
+  Turn(const Turn&) = delete;
+  Turn& operator=(const Turn&) = delete;
+  void wait() {
+    if (!waited_) t_.wait(ticket_);
+    waited_ = true;
+  }
+
+ private:
+  Turnstile& t_;
+  std::uint64_t ticket_;
+  bool waited_ = false;
+};
+
+}  // namespace
+
+// What queries read without waiting for a frame: replaced as a whole after every change.
+struct Snapshot {
+  std::vector<SemanticObject> objects;
+  std::optional<Eigen::Isometry3d> robot_pose;
+  std::shared_ptr<const GridPlanner> planner;
+  std::uint32_t frames = 0;
+  std::size_t cells = 0;
+  double last_stamp = 0.0;
+};
+
+struct Service::Session {
+  std::string id;
+  std::string name;
+  double created = 0.0;
+  SessionSpec spec;
+  json spec_json;
+  std::unique_ptr<MappingSession> mapping;
+  mutable std::shared_mutex map_mutex;
+  Turnstile turns;
+  std::shared_ptr<const Snapshot> snapshot_;
+  std::shared_ptr<EventLog> events = std::make_shared<EventLog>();
+  std::atomic<bool> deleted{false};
+  double last_stamp = 0.0;
+
+  std::shared_ptr<const Snapshot> snapshot() const { return std::atomic_load(&snapshot_); }
+  // Call with map_mutex held (shared is enough).
+  void publish() {
+    auto s = std::make_shared<Snapshot>();
+    s->objects = mapping->objects().objects();
+    s->robot_pose = mapping->lastRobotPose();
+    s->planner = mapping->sharedPlanner();
+    s->frames = mapping->frames();
+    s->cells = mapping->map().size();
+    s->last_stamp = last_stamp;
+    std::atomic_store(&snapshot_, std::shared_ptr<const Snapshot>(std::move(s)));
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+// Events
+
+void EventLog::publish(const std::string& type, const json& data) {
+  {
+    std::lock_guard lock(mutex_);
+    events_.push_back({next_id_++, type, data.dump()});
+    if (events_.size() > kKept) events_.pop_front();
+  }
+  cv_.notify_all();
+}
+
+std::vector<EventLog::Event> EventLog::waitAfter(std::uint64_t after,
+                                                 std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  cv_.wait_for(lock, timeout, [&] { return closed_ || next_id_ - 1 > after; });
+  std::vector<Event> out;
+  if (!events_.empty() && after + 1 < events_.front().id) {
+    out.push_back({events_.front().id - 1, "resync",
+                   json{{"reason", "events were missed; fetch the session's state again"}}.dump()});
+  }
+  for (const Event& e : events_) {
+    if (e.id > after) out.push_back(e);
+  }
+  return out;
+}
+
+std::uint64_t EventLog::lastId() const {
+  std::lock_guard lock(mutex_);
+  return next_id_ - 1;
+}
+
+void EventLog::close() {
+  {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+  }
+  cv_.notify_all();
+}
+
+bool EventLog::closed() const {
+  std::lock_guard lock(mutex_);
+  return closed_;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Opening and loading
+
+Result<std::unique_ptr<Service>> Service::open(const ServiceOptions& options) {
+  std::unique_ptr<Service> service(new Service(options));
+  ::mkdir(options.data_dir.c_str(), 0750);
+  struct stat st {};
+  if (::stat(options.data_dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+    return makeError(ErrorCode::kIo, "the data directory " + options.data_dir +
+                                         " does not exist and cannot be created");
+  }
+  if (service->options_.limits.temp_dir == ".")
+    service->options_.limits.temp_dir = options.data_dir;
+  auto store = Store::open(options.data_dir + "/semmap.db", options.sync);
+  if (!store.ok()) return store.error();
+  service->store_ = std::move(*store);
+  auto rows = service->store_->sessions();
+  if (!rows.ok()) return rows.error();
+  for (const SessionRow& row : *rows) {
+    auto s = service->load(row);
+    if (!s.ok()) {
+      return makeError(ErrorCode::kIo,
+                       "cannot restore session " + row.id + ": " + s.error().message);
+    }
+    service->sessions_[row.id] = *s;
+  }
+  Metrics& m = service->metrics_;
+  m.describe("semmap_frames_total", "counter", "Frames posted, by result (ok, rejected, failed).");
+  m.describe("semmap_frame_stage_seconds", "histogram", "Time per stage of an accepted frame.");
+  m.describe("semmap_http_requests_total", "counter", "HTTP requests by route and status.");
+  m.describe("semmap_http_request_seconds", "histogram", "HTTP request latency by route.");
+  m.describe("semmap_errors_total", "counter", "Error answers by error code.");
+  m.describe("semmap_queue_rejections_total", "counter", "Frames refused with 503 (queue full).");
+  m.add("semmap_frames_total", "result=\"ok\"", 0.0);
+  m.add("semmap_queue_rejections_total", "", 0.0);
+  return service;
+}
+
+Service::~Service() { stop(); }
+
+Result<std::shared_ptr<Service::Session>> Service::load(const SessionRow& row) {
+  const json spec_json = json::parse(row.spec, nullptr, false);
+  auto spec = parseSessionSpec(spec_json);
+  if (!spec.ok()) return spec.error();
+  auto s = std::make_shared<Session>();
+  s->id = row.id;
+  s->name = row.name;
+  s->created = row.created;
+  s->spec = *spec;
+  s->spec_json = toJson(*spec);
+  auto mapping = MappingSession::create(spec->config, registryOf(*spec));
+  if (!mapping.ok()) return mapping.error();
+  s->mapping = std::move(*mapping);
+  auto statics = store_->statics(row.id);
+  if (!statics.ok()) return statics.error();
+  for (const FrameEdge& e : *statics) {
+    if (Status st = s->mapping->setStatic(e.parent, e.child, e.T_parent_child); !st.ok()) {
+      return st.error();
+    }
+  }
+  auto grid = store_->grid(row.id);
+  if (!grid.ok()) return grid.error();
+  if (*grid) {
+    auto g = parseMapServer((*grid)->first, (*grid)->second);
+    if (!g.ok()) return g.error();
+    s->mapping->setGrid(std::move(*g), spec->nav);
+  }
+  SemanticMap& map = s->mapping->map();
+  if (Status st = store_->loadMap(row.id, map); !st.ok()) return st.error();
+  map.restoreSequence(row.frames);
+  auto objects = store_->objects(row.id);
+  if (!objects.ok()) return objects.error();
+  s->mapping->objects().restore(std::move(*objects), row.next_object_id);
+  if (!row.robot_pose.empty()) {
+    auto T = parseMatrix(json::parse(row.robot_pose, nullptr, false));
+    if (!T.ok()) return T.error();
+    s->mapping->restoreRobotPose(*T);
+  }
+  auto log = store_->frames(row.id, row.frames > 0 ? row.frames - 1 : 0, 1);
+  if (log.ok() && !log->empty()) s->last_stamp = log->back().stamp;
+  s->publish();
+  return s;
+}
+
+Result<std::shared_ptr<Service::Session>> Service::find(const std::string& id) const {
+  std::shared_lock lock(sessions_mutex_);
+  const auto it = sessions_.find(id);
+  if (it == sessions_.end()) return notFound("no session with id \"" + id + "\"");
+  return it->second;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sessions
+
+namespace {
+
+json summary(const std::string& id, const std::string& name, double created, const Snapshot& s) {
+  return {{"id", id},
+          {"name", name},
+          {"created", created},
+          {"frames", s.frames},
+          {"cells", s.cells},
+          {"objects", s.objects.size()},
+          {"last_stamp", s.last_stamp}};
+}
+
+}  // namespace
+
+Result<json> Service::createSession(const json& body) {
+  auto spec = parseSessionSpec(body);
+  if (!spec.ok()) return spec.error();
+  auto mapping = MappingSession::create(spec->config, registryOf(*spec));
+  if (!mapping.ok()) return mapping.error();
+  auto s = std::make_shared<Session>();
+  s->id = newSessionId();
+  s->name = spec->name;
+  s->created = unixNow();
+  s->spec = *spec;
+  s->spec_json = toJson(*spec);
+  s->mapping = std::move(*mapping);
+  s->publish();
+  {
+    // Under the lock, so that two creations of one name cannot both pass the store's check.
+    std::unique_lock lock(sessions_mutex_);
+    SessionRow row{s->id, s->name, s->created, s->spec_json.dump(), 0, 1, ""};
+    if (Status st = store_->createSession(row); !st.ok()) return st.error();
+    sessions_[s->id] = s;
+  }
+  auto out = session(s->id);
+  return out;
+}
+
+json Service::listSessions() const {
+  json list = json::array();
+  std::shared_lock lock(sessions_mutex_);
+  std::vector<std::shared_ptr<Session>> all;
+  for (const auto& [id, s] : sessions_) all.push_back(s);
+  std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) {
+    return a->created != b->created ? a->created < b->created : a->id < b->id;
+  });
+  for (const auto& s : all) list.push_back(summary(s->id, s->name, s->created, *s->snapshot()));
+  return {{"sessions", list}};
+}
+
+Result<json> Service::session(const std::string& id) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  const Session& session = **s;
+  const auto snap = session.snapshot();
+  json out = summary(session.id, session.name, session.created, *snap);
+  out["spec"] = session.spec_json;
+  out["grid"] = snap->planner != nullptr;
+  out["robot_pose"] = snap->robot_pose ? toJson(*snap->robot_pose) : json(nullptr);
+  // Per-class counts for the legend: cells whose most likely class it is, at the export
+  // threshold, and objects.
+  std::map<std::string, std::pair<std::size_t, std::size_t>> counts;
+  {
+    std::shared_lock lock(session.map_mutex);
+    const SemanticMap& map = session.mapping->map();
+    std::vector<std::size_t> per_class(map.classNames().size(), 0);
+    const auto threshold = static_cast<float>(map.options().min_probability);
+    map.forEach([&](const VoxelKey&, const MapCell& c) {
+      const int top = c.topSlot();
+      if (top >= 0 && c.p[top] >= threshold) ++per_class[c.classes[top]];
+    });
+    for (std::size_t i = 0; i < per_class.size(); ++i) {
+      if (per_class[i] > 0) counts[map.classNames()[i]].first = per_class[i];
+    }
+  }
+  for (const SemanticObject& o : snap->objects) ++counts[o.class_name].second;
+  json classes = json::array();
+  const ClassRegistry registry = registryOf(session.spec);
+  for (const auto& [name, c] : counts) {
+    classes.push_back({{"name", name},
+                       {"colour", toHexColour(registry.colourOf(name))},
+                       {"voxels", c.first},
+                       {"objects", c.second}});
+  }
+  out["classes"] = classes;
+  return out;
+}
+
+Status Service::deleteSession(const std::string& id) {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  Turn turn((*s)->turns);
+  turn.wait();
+  if ((*s)->deleted) return notFound("no session with id \"" + id + "\"");
+  if (Status st = store_->deleteSession(id); !st.ok()) return st;
+  (*s)->deleted = true;
+  {
+    std::unique_lock lock(sessions_mutex_);
+    sessions_.erase(id);
+  }
+  (*s)->events->publish("deleted", json{{"session", id}});
+  (*s)->events->close();
+  return {};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Static transforms and grid
+
+Result<json> Service::putStatics(const std::string& id, const json& body) {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  if (!body.is_object() || !body.contains("transforms") || !body["transforms"].is_array()) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "the body must be {\"transforms\": [{\"parent\", \"child\", "
+                     "\"translation\", \"rotation\"}, ...]}");
+  }
+  const json& list = body["transforms"];
+  if (list.size() > 64) return makeError(ErrorCode::kTooLarge, "more than 64 static transforms");
+  std::vector<FrameEdge> edges;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    auto e = parseEdge(list[i], "transforms[" + std::to_string(i) + "]");
+    if (!e.ok()) return e.error();
+    edges.push_back(*e);
+  }
+  Session& session = **s;
+  Turn turn(session.turns);
+  turn.wait();
+  if (session.deleted) return notFound("no session with id \"" + id + "\"");
+  {
+    // All or nothing: the edges go into a copy of the tree first.
+    std::shared_lock lock(session.map_mutex);
+    FrameTree trial = session.mapping->frameTree();
+    for (const FrameEdge& e : edges) {
+      if (Status st = trial.setStatic(e.parent, e.child, e.T_parent_child); !st.ok()) {
+        return st.error();
+      }
+    }
+  }
+  if (Status st = store_->putStatics(id, edges); !st.ok()) return st.error();
+  {
+    std::unique_lock lock(session.map_mutex);
+    for (const FrameEdge& e : edges) {
+      session.mapping->setStatic(e.parent, e.child, e.T_parent_child);
+    }
+  }
+  return statics(id);
+}
+
+Result<json> Service::statics(const std::string& id) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  json list = json::array();
+  std::shared_lock lock((*s)->map_mutex);
+  for (const FrameEdge& e : (*s)->mapping->frameTree().edges()) {
+    if (e.is_static) list.push_back(toJson(e));
+  }
+  return json{{"transforms", list}};
+}
+
+Result<json> Service::putGrid(const std::string& id, const std::string& yaml,
+                              const std::string& image) {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  auto grid = parseMapServer(yaml, image);
+  if (!grid.ok()) return makeError(ErrorCode::kInvalidArgument, "grid: " + grid.error().message);
+  Session& session = **s;
+  Turn turn(session.turns);
+  turn.wait();
+  if (session.deleted) return notFound("no session with id \"" + id + "\"");
+  if (Status st = store_->putGrid(id, yaml, image); !st.ok()) return st.error();
+  const json out = {{"width", grid->width},
+                    {"height", grid->height},
+                    {"resolution", grid->resolution_m},
+                    {"origin", {grid->origin.x(), grid->origin.y(), grid->origin.z()}}};
+  {
+    std::unique_lock lock(session.map_mutex);
+    session.mapping->setGrid(std::move(*grid), session.spec.nav);
+    session.publish();
+  }
+  session.events->publish("grid", out);
+  return out;
+}
+
+Result<std::pair<std::string, std::string>> Service::grid(const std::string& id) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  const auto snap = (*s)->snapshot();
+  if (!snap->planner) return notFound("session " + id + " has no occupancy grid");
+  return std::pair(mapServerYaml(snap->planner->grid(), "grid.pgm"),
+                   encodePgm(snap->planner->grid()));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Frames
+
+namespace {
+
+// Decrements a counter on scope exit.
+struct InFlight {
+  std::atomic<int>& n;
+  ~InFlight() { --n; }
+};
+
+json frameEvent(const FrameResult& r, double stamp, const Snapshot& snap) {
+  json detections = json::array();
+  for (const DetectionResult& d : r.detections) {
+    if (!d.dropped_reason.empty()) continue;
+    detections.push_back({{"class", d.class_name},
+                          {"score", d.score},
+                          {"centroid", toJson(d.centroid_map)},
+                          {"box", toJson(d.box_map)}});
+  }
+  return {{"sequence", r.sequence},
+          {"stamp", stamp},
+          {"robot_pose", snap.robot_pose ? toJson(*snap.robot_pose) : json(nullptr)},
+          {"T_map_sensor", toJson(r.T_map_sensor)},
+          {"detections", detections},
+          {"cells", snap.cells},
+          {"objects", snap.objects.size()}};
+}
+
+// The cells a change touched, as the viewer draws them: set (at or above the export threshold)
+// or removed.
+json mapEvent(const SemanticMap& map, std::vector<std::uint64_t> keys, std::uint32_t sequence) {
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  json set = json::array();
+  json removed = json::array();
+  const auto threshold = static_cast<float>(map.options().min_probability);
+  for (std::uint64_t packed : keys) {
+    const VoxelKey k = unpackVoxelKey(packed);
+    const MapCell* c = map.find(k);
+    const int top = c ? c->topSlot() : -1;
+    if (top >= 0 && c->p[top] >= threshold) {
+      set.push_back({k.x, k.y, k.z, map.className(c->classes[top]), c->p[top]});
+    } else {
+      removed.push_back({k.x, k.y, k.z});
+    }
+  }
+  return {{"sequence", sequence},
+          {"voxel_m", map.options().voxel_m},
+          {"set", set},
+          {"removed", removed}};
+}
+
+json objectsJson(const std::vector<SemanticObject>& objects) {
+  json list = json::array();
+  for (const SemanticObject& o : objects) list.push_back(toJson(o));
+  return list;
+}
+
+// A pose as the store keeps it, in the API's form.
+json storedPose(const std::string& text) {
+  auto T = parseMatrix(json::parse(text, nullptr, false));
+  return T.ok() ? toJson(*T) : json(nullptr);
+}
+
+}  // namespace
+
+Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) {
+  const auto start = Clock::now();
+  auto reject = [&](const Error& e) {
+    metrics_.add("semmap_frames_total", "result=\"rejected\"");
+    return e;
+  };
+  auto s = find(id);
+  if (!s.ok()) return reject(s.error());
+  if (stopping_) return reject(makeError(ErrorCode::kUnavailable, "the server is stopping"));
+  if (in_flight_.fetch_add(1) >= options_.queue_frames) {
+    --in_flight_;
+    metrics_.add("semmap_queue_rejections_total", "");
+    return reject(makeError(ErrorCode::kUnavailable, "the frame queue is full (" +
+                                                         std::to_string(options_.queue_frames) +
+                                                         " frames); retry later"));
+  }
+  InFlight in_flight{in_flight_};
+  Session& session = **s;
+  Turn turn(session.turns);
+
+  // Decoding runs in parallel with the frames ahead of this one.
+  auto input = decodeFrame(parts, options_.limits);
+  const double decode_ms = msSince(start);
+  if (!input.ok()) return reject(input.error());
+  turn.wait();
+  if (session.deleted) return reject(notFound("no session with id \"" + id + "\""));
+
+  std::unique_lock write(session.map_mutex);
+  auto result = session.mapping->ingest(*input);
+  if (!result.ok()) {
+    // A frame naming frames the tree does not have is a bad frame, not a missing resource.
+    Error e = result.error();
+    if (e.code == ErrorCode::kNotFound) e.code = ErrorCode::kInvalidArgument;
+    return reject(e);
+  }
+  const SemanticMap::Touched touched = session.mapping->map().takeTouched();
+  write.unlock();
+
+  // The store reads the map: shared, so that queries go on; no other change can start, as this
+  // one still holds the session's turn.
+  std::shared_lock read(session.map_mutex);
+  json answer = toJson(*result);
+  answer["stamp"] = input->stamp;
+  answer["times_ms"] = {{"decode", decode_ms},
+                        {"segmentation", result->times.segmentation_ms},
+                        {"fusion", result->times.fusion_ms},
+                        {"objects", result->times.objects_ms}};
+  FrameRecord record;
+  record.sequence = result->sequence;
+  record.stamp = input->stamp;
+  record.received = unixNow();
+  record.meta = parts.meta;
+  record.result = answer.dump();
+  record.robot_pose = matrixJson(*session.mapping->lastRobotPose()).dump();
+  if (session.spec.keep_raw_frames) {
+    for (const auto& [name, bytes] :
+         {std::pair{"meta", &parts.meta}, std::pair{"color", &parts.colour},
+          std::pair{"depth", &parts.depth}, std::pair{"cloud", &parts.cloud},
+          std::pair{"masks", &parts.masks}}) {
+      if (!bytes->empty()) record.raw_parts.emplace_back(name, *bytes);
+    }
+  }
+  const auto store_start = Clock::now();
+  const ObjectTracker& tracker = session.mapping->objects();
+  Status stored = store_->commitFrame(id, record, session.mapping->map(), touched,
+                                      tracker.objects(), tracker.nextId());
+  const double store_ms = msSince(store_start);
+  if (!stored.ok()) {
+    // The map in memory is ahead of the disk: bring the session back as stored.
+    read.unlock();
+    metrics_.add("semmap_frames_total", "result=\"failed\"");
+    auto rows = store_->sessions();
+    if (rows.ok()) {
+      for (const SessionRow& row : *rows) {
+        if (row.id != id) continue;
+        auto again = load(row);
+        if (!again.ok()) break;
+        std::unique_lock lock(session.map_mutex);
+        session.mapping = std::move((*again)->mapping);
+        session.last_stamp = (*again)->last_stamp;
+        session.publish();
+      }
+    }
+    return makeError(ErrorCode::kIo, "the frame could not be stored: " + stored.error().message);
+  }
+  session.last_stamp = input->stamp;
+  session.publish();
+  const auto snap = session.snapshot();
+  if (session.events->listeners > 0) {
+    session.events->publish("frame", frameEvent(*result, input->stamp, *snap));
+    session.events->publish("map",
+                            mapEvent(session.mapping->map(), touched.keys, result->sequence));
+    session.events->publish(
+        "objects", json{{"sequence", result->sequence}, {"objects", objectsJson(snap->objects)}});
+  }
+  read.unlock();
+
+  const double total_ms = msSince(start);
+  answer["times_ms"]["store"] = store_ms;
+  answer["times_ms"]["total"] = total_ms;
+  answer["objects"] = snap->objects.size();
+  metrics_.add("semmap_frames_total", "result=\"ok\"");
+  for (const auto& [stage, ms] :
+       {std::pair{"decode", decode_ms}, std::pair{"segmentation", result->times.segmentation_ms},
+        std::pair{"fusion", result->times.fusion_ms},
+        std::pair{"objects", result->times.objects_ms}, std::pair{"store", store_ms},
+        std::pair{"total", total_ms}}) {
+    metrics_.observe("semmap_frame_stage_seconds", std::string("stage=\"") + stage + "\"",
+                     ms / 1000.0);
+  }
+  return answer;
+}
+
+Result<json> Service::frames(const std::string& id, std::uint32_t after,
+                             std::uint32_t limit) const {
+  if (!find(id).ok()) return find(id).error();
+  auto log = store_->frames(id, after, std::min<std::uint32_t>(limit, 1000));
+  if (!log.ok()) return log.error();
+  json list = json::array();
+  for (const Store::FrameLogEntry& e : *log) {
+    list.push_back({{"sequence", e.sequence},
+                    {"stamp", e.stamp},
+                    {"received", e.received},
+                    {"robot_pose", storedPose(e.robot_pose)},
+                    {"raw", e.has_raw}});
+  }
+  return json{{"frames", list}};
+}
+
+Result<json> Service::frame(const std::string& id, std::uint32_t sequence) const {
+  if (!find(id).ok()) return find(id).error();
+  auto log = store_->frames(id, sequence - 1, 1);
+  if (!log.ok()) return log.error();
+  if (sequence == 0 || log->empty() || log->front().sequence != sequence) {
+    return notFound("session " + id + " has no frame " + std::to_string(sequence));
+  }
+  const Store::FrameLogEntry& e = log->front();
+  return json{{"sequence", e.sequence},
+              {"stamp", e.stamp},
+              {"received", e.received},
+              {"meta", json::parse(e.meta, nullptr, false)},
+              {"result", json::parse(e.result, nullptr, false)},
+              {"robot_pose", storedPose(e.robot_pose)},
+              {"raw", e.has_raw}};
+}
+
+Result<json> Service::trajectory(const std::string& id) const {
+  if (!find(id).ok()) return find(id).error();
+  auto poses = store_->trajectory(id);
+  if (!poses.ok()) return poses.error();
+  json list = json::array();
+  for (const Store::Pose& p : *poses) {
+    json pose = storedPose(p.robot_pose);
+    pose["sequence"] = p.sequence;
+    pose["stamp"] = p.stamp;
+    list.push_back(pose);
+  }
+  return json{{"frame_id", "map"}, {"poses", list}};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Map export and import
+
+Result<MapExport> Service::exportMap(const std::string& id, const std::string& format,
+                                     const ExportFilter& filter) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  ExportResult (*exporter)(const SemanticMap&, const ExportFilter&) = nullptr;
+  std::string type = "application/octet-stream";
+  if (format == "ot") {
+    exporter = exportColorOcTree;
+  } else if (format == "bt") {
+    exporter = exportBinaryOcTree;
+  } else if (format == "ply") {
+    exporter = exportPly;
+  } else if (format == "json") {
+    exporter = exportJson;
+    type = "application/json";
+  } else {
+    return makeError(ErrorCode::kInvalidArgument, "format must be ot, bt, ply or json");
+  }
+  std::shared_lock lock((*s)->map_mutex);
+  ExportResult r = exporter((*s)->mapping->map(), filter);
+  return MapExport{std::move(r.bytes), type, r.cells};
+}
+
+Result<json> Service::importMap(const std::string& id, const std::string& bytes,
+                                const std::string& default_class) {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  Session& session = **s;
+  Turn turn(session.turns);
+  turn.wait();
+  if (session.deleted) return notFound("no session with id \"" + id + "\"");
+  SemanticMap fresh = [&] {
+    std::shared_lock lock(session.map_mutex);
+    const SemanticMap& old = session.mapping->map();
+    return SemanticMap(old.options(), old.registry());
+  }();
+  auto cells = importOcTree(fresh, bytes, default_class);
+  if (!cells.ok()) return cells.error();
+  std::unique_lock write(session.map_mutex);
+  // The old state, kept until the store has the new one.
+  SemanticMap old_map = session.mapping->map();
+  const std::vector<SemanticObject> old_objects = session.mapping->objects().objects();
+  const std::uint32_t old_next = session.mapping->objects().nextId();
+  const std::uint32_t sequence = session.mapping->frames();
+  fresh.restoreSequence(sequence);
+  session.mapping->map() = std::move(fresh);
+  session.mapping->objects().restore({}, old_next);
+  session.mapping->objects().update(session.mapping->map(), sequence, session.last_stamp);
+  session.mapping->map().takeTouched();
+  const ObjectTracker& tracker = session.mapping->objects();
+  if (Status st =
+          store_->replaceMap(id, session.mapping->map(), tracker.objects(), tracker.nextId());
+      !st.ok()) {
+    session.mapping->map() = std::move(old_map);
+    session.mapping->objects().restore(old_objects, old_next);
+    session.mapping->map().takeTouched();
+    return st.error();
+  }
+  session.publish();
+  const auto snap = session.snapshot();
+  write.unlock();
+  session.events->publish("reset", json{{"reason", "map imported"}, {"cells", snap->cells}});
+  session.events->publish("objects",
+                          json{{"sequence", sequence}, {"objects", objectsJson(snap->objects)}});
+  return json{{"cells", *cells}, {"objects", snap->objects.size()}};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Queries
+
+Result<json> Service::objects(const std::string& id, const ObjectFilter& filter) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  const auto snap = (*s)->snapshot();
+  return json{{"frame_id", "map"},
+              {"sequence", snap->frames},
+              {"objects", objectsJson(filterObjects(snap->objects, filter))}};
+}
+
+Result<json> Service::object(const std::string& id, std::uint32_t object) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  const auto snap = (*s)->snapshot();
+  for (const SemanticObject& o : snap->objects) {
+    if (o.id == object) return toJson(o);
+  }
+  return notFound("session " + id + " has no object " + std::to_string(object));
+}
+
+namespace {
+
+Result<Eigen::Vector3f> startPoint(const Snapshot& snap,
+                                   const std::optional<Eigen::Vector3f>& from) {
+  if (from) return *from;
+  if (!snap.robot_pose) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "the session has no robot pose yet; give from=x,y,z");
+  }
+  return Eigen::Vector3f(snap.robot_pose->translation().cast<float>());
+}
+
+}  // namespace
+
+Result<json> Service::nearest(const std::string& id, const std::string& class_name,
+                              const std::optional<Eigen::Vector3f>& from,
+                              float min_confidence) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  const auto snap = (*s)->snapshot();
+  auto start = startPoint(*snap, from);
+  if (!start.ok()) return start.error();
+  NearestQuery q;
+  q.class_name = class_name;
+  q.from = *start;
+  q.min_confidence = min_confidence;
+  q.planner = snap->planner.get();
+  auto answer = semmap::nearest(snap->objects, q);
+  if (!answer.ok()) return answer.error();
+  if (!*answer) {
+    return notFound("no " + std::string(q.planner ? "reachable " : "") + "object of class \"" +
+                    normalizeClassName(class_name) + "\" in session " + id);
+  }
+  json out = {{"frame_id", "map"},
+              {"from", toJson(*start)},
+              {"object", toJson((*answer)->object)},
+              {"distance_m", (*answer)->distance_m},
+              {"metric", q.planner ? "path" : "euclidean"}};
+  if ((*answer)->path_length_m) out["path_length_m"] = *(*answer)->path_length_m;
+  return out;
+}
+
+Result<json> Service::goal(const std::string& id, const std::string& class_name,
+                           std::uint32_t object, const std::optional<Eigen::Vector3f>& from) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  const auto snap = (*s)->snapshot();
+  auto start = startPoint(*snap, from);
+  if (!start.ok()) return start.error();
+  std::optional<SemanticObject> target;
+  if (object != 0) {
+    for (const SemanticObject& o : snap->objects) {
+      if (o.id == object) target = o;
+    }
+    if (!target) return notFound("session " + id + " has no object " + std::to_string(object));
+  } else {
+    NearestQuery q;
+    q.class_name = class_name;
+    q.from = *start;
+    q.planner = snap->planner.get();
+    auto answer = semmap::nearest(snap->objects, q);
+    if (!answer.ok()) return answer.error();
+    if (!*answer) {
+      return notFound("no " + std::string(q.planner ? "reachable " : "") + "object of class \"" +
+                      normalizeClassName(class_name) + "\" in session " + id);
+    }
+    target = (*answer)->object;
+  }
+  auto g = goalNear(*target, start->head<2>().cast<double>(), snap->planner.get(), (*s)->spec.nav);
+  if (!g.ok()) return g.error();
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(g->yaw, Eigen::Vector3d::UnitZ()));
+  return json{{"frame_id", "map"},
+              {"object", toJson(*target)},
+              {"goal",
+               {{"position", {g->position.x(), g->position.y(), g->position.z()}},
+                {"yaw", g->yaw},
+                {"orientation", {q.x(), q.y(), q.z(), q.w()}},
+                {"path_length_m", g->path_length_m},
+                {"clearance_m", g->clearance_m}}},
+              {"checked_against_grid", snap->planner != nullptr}};
+}
+
+Result<json> Service::at(const std::string& id, const Eigen::Vector3f& p) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  std::shared_lock lock((*s)->map_mutex);
+  const PointQuery q = queryPoint((*s)->mapping->map(), p);
+  json classes = json::array();
+  for (const auto& [name, prob] : q.classes) classes.push_back({{"class", name}, {"p", prob}});
+  json out = {{"frame_id", "map"},      {"point", toJson(p)}, {"key", {q.key.x, q.key.y, q.key.z}},
+              {"occupied", q.occupied}, {"classes", classes}, {"object", nullptr}};
+  if (q.object != 0) {
+    if (const SemanticObject* o = (*s)->mapping->objects().find(q.object))
+      out["object"] = toJson(*o);
+  }
+  return out;
+}
+
+std::shared_ptr<EventLog> Service::events(const std::string& id) const {
+  auto s = find(id);
+  return s.ok() ? (*s)->events : nullptr;
+}
+
+std::string Service::renderMetrics() {
+  std::size_t cells = 0;
+  std::size_t objects = 0;
+  std::size_t sessions = 0;
+  {
+    std::shared_lock lock(sessions_mutex_);
+    sessions = sessions_.size();
+    for (const auto& [id, s] : sessions_) {
+      const auto snap = s->snapshot();
+      cells += snap->cells;
+      objects += snap->objects.size();
+    }
+  }
+  metrics_.set("semmap_sessions", "", static_cast<double>(sessions));
+  metrics_.set("semmap_map_cells", "", static_cast<double>(cells));
+  metrics_.set("semmap_objects", "", static_cast<double>(objects));
+  metrics_.set("semmap_frames_in_flight", "", in_flight_.load());
+  metrics_.set("semmap_frame_queue_limit", "", options_.queue_frames);
+  return metrics_.render();
+}
+
+void Service::stop() {
+  stopping_ = true;
+  std::shared_lock lock(sessions_mutex_);
+  for (const auto& [id, s] : sessions_) s->events->close();
+}
+
+void Service::drain(std::chrono::milliseconds timeout) {
+  const auto until = Clock::now() + timeout;
+  while (in_flight_ > 0 && Clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+}  // namespace semmap::server

@@ -1,0 +1,61 @@
+#pragma once
+// The JSON forms of the API (proto/openapi.yaml): session specifications, transforms, objects,
+// frame results. The server writes what it reads, so a spec or an object read back from the
+// store or a response is exactly the one written.
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "semmap/core/result.h"
+#include "semmap/geometry/frame_tree.h"
+#include "semmap/mapping/objects.h"
+#include "semmap/mapping/session.h"
+#include "semmap/nav/planner.h"
+
+namespace semmap::server {
+
+using nlohmann::json;
+
+/// What a client asks for when it creates a session.
+struct SessionSpec {
+  std::string name;
+  SessionConfig config;
+  std::vector<std::pair<std::string, Rgb>> colours;  ///< configured class colours
+  NavOptions nav;
+  bool keep_raw_frames = false;  ///< store the posted parts of every frame with the frame log
+};
+
+/// Parses a session specification; missing fields take their defaults, unknown ones are errors.
+Result<SessionSpec> parseSessionSpec(const json& j);
+/// The full specification, every default written out.
+json toJson(const SessionSpec& spec);
+/// The session's class registry: the defaults with the spec's colours.
+ClassRegistry registryOf(const SessionSpec& spec);
+
+/// {"translation": [x, y, z], "rotation": [x, y, z, w]}; fails on NaN, a zero quaternion, or
+/// missing fields (the quaternion is normalized when its norm is within 1e-3 of 1).
+Result<Eigen::Isometry3d> parseTransform(const json& j, const std::string& where);
+json toJson(const Eigen::Isometry3d& T);
+/// The 3 x 4 matrix, row-major: how the store keeps poses, so that they come back bit for bit.
+json matrixJson(const Eigen::Isometry3d& T);
+Result<Eigen::Isometry3d> parseMatrix(const json& j);
+/// {"parent", "child", "translation", "rotation"}.
+Result<FrameEdge> parseEdge(const json& j, const std::string& where);
+json toJson(const FrameEdge& e);
+
+json toJson(const Eigen::Vector3f& v);
+json toJson(const Aabb& box);
+json toJson(const SemanticObject& o);
+Result<SemanticObject> parseObject(const json& j);
+json toJson(const DetectionResult& d);
+json toJson(const FrameResult& r);
+
+/// "x,y,z" (a query parameter) as a point.
+Result<Eigen::Vector3f> parsePoint(const std::string& text, const std::string& name);
+/// "minx,miny,minz,maxx,maxy,maxz" as a box.
+Result<Aabb> parseBox(const std::string& text, const std::string& name);
+
+}  // namespace semmap::server

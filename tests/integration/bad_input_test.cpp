@@ -1,0 +1,234 @@
+// Bad input over HTTP: every case gets its 4xx and a JSON error, and the session's map, objects,
+// frame log and counters are exactly what they were before.
+#include <functional>
+
+#include "semmap/nav/occupancy_grid.h"
+#include "server_fixture.h"
+
+using namespace semmap;
+using nlohmann::json;
+
+namespace {
+
+constexpr const char* kToken = "test-token";
+
+// A grey PGM image of w x h pixels: a valid image of another size than the frame's.
+std::string pgm(int w, int h) {
+  OccupancyGrid g;
+  g.width = w;
+  g.height = h;
+  g.cells.assign(static_cast<std::size_t>(w) * h, CellState::kFree);
+  return encodePgm(g);
+}
+
+std::string withMeta(const std::string& meta, const std::function<void(json&)>& edit) {
+  json j = json::parse(meta);
+  edit(j);
+  return j.dump();
+}
+
+struct Case {
+  std::string name;
+  int status;
+  std::function<httplib::Result(httplib::Client&)> send;
+};
+
+}  // namespace
+
+TEST(BadInput, EveryCaseGetsA4xxAndChangesNothing) {
+  server::HttpOptions http;
+  http.token = kToken;
+  http.max_body_bytes = 8u << 20;
+  server::ServiceOptions service;
+  service.limits.max_instances = 16;
+  service.limits.max_image_pixels = 320 * 240;
+  test::InProcessServer server(http, service);
+  auto c = server.client();
+  c.set_bearer_token_auth(kToken);
+
+  const dataset::Sequence& seq = test::syntheticSequence();
+  auto first = dataset::frameMessage(seq, 0, {}, 0.1);
+  auto second = dataset::frameMessage(seq, 1, {}, 0.1);
+  ASSERT_TRUE(first.ok() && second.ok());
+  auto r = c.Post("/v1/sessions", R"({"name": "kitchen"})", "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 201) << r->body;
+  const std::string id = json::parse(r->body)["id"];
+  const std::string frames = "/v1/sessions/" + id + "/frames";
+  for (const auto* m : {&*first, &*second}) {
+    r = c.Post(frames.c_str(), test::frameForm(*m));
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 201) << r->body;
+  }
+
+  const auto form = test::frameForm(*second);
+  const std::string meta = second->meta;
+  auto post = [&](const httplib::MultipartFormDataItems& items) {
+    return [items, frames](httplib::Client& cl) { return cl.Post(frames.c_str(), items); };
+  };
+  auto postMeta = [&](const std::function<void(json&)>& edit) {
+    const std::string m = withMeta(meta, edit);
+    return post(test::withPart(form, "meta", &m));
+  };
+  auto part = [&](const std::string& name, const std::string& content) {
+    return post(test::withPart(form, name, &content));
+  };
+  auto without = [&](const std::string& name) { return post(test::withPart(form, name, nullptr)); };
+  auto identity = [](const std::string& parent, const std::string& child) {
+    return json{{"parent", parent},
+                {"child", child},
+                {"translation", {0, 0, 0}},
+                {"rotation", {0, 0, 0, 1}}};
+  };
+  const std::string truncated = second->depth.substr(0, second->depth.size() / 2);
+  // JSON has no NaN; a number too large for a double is the nearest a client can send.
+  std::string infinite = meta;
+  {
+    const std::size_t at = infinite.find("\"translation\":[") + 15;
+    infinite.replace(at, infinite.find(',', at) - at, "1e999");
+  }
+
+  std::vector<Case> cases = {
+      {"malformed meta JSON", 400, part("meta", "{\"stamp\": 1,")},
+      {"meta missing", 400, without("meta")},
+      {"meta not an object", 400, part("meta", "[1, 2]")},
+      {"unknown meta field", 400, postMeta([](json& j) { j["stmp"] = 1; })},
+      {"stamp missing", 400, postMeta([](json& j) { j.erase("stamp"); })},
+      {"depth missing", 400, without("depth")},
+      {"depth and cloud", 400, part("cloud", "VERSION .7\n")},
+      {"depth not an image", 400, part("depth", "not a png")},
+      {"truncated depth PNG", 400, part("depth", truncated)},
+      {"truncated masks PNG", 400, part("masks", second->masks.substr(0, 100))},
+      {"intrinsics of another size", 400,
+       postMeta([](json& j) { j["intrinsics"]["width"] = 321; })},
+      {"negative focal length", 400, postMeta([](json& j) { j["intrinsics"]["fx"] = -1.0; })},
+      {"colour of another size", 400, part("color", pgm(200, 100))},
+      {"depth_scale 0", 400, postMeta([](json& j) { j["depth_scale"] = 0; })},
+      {"mask id not listed", 400, postMeta([](json& j) { j["instances"] = json::array(); })},
+      {"instances without masks", 400, without("masks")},
+      {"score above 1", 400, postMeta([](json& j) { j["instances"][0]["score"] = 1.5; })},
+      {"duplicate instance ids", 400,
+       postMeta([](json& j) { j["instances"].push_back(j["instances"][0]); })},
+      {"too many instances", 413, postMeta([](json& j) {
+         for (int i = 100; i < 120; ++i) j["instances"].push_back({{"id", i}, {"class", "cup"}});
+       })},
+      {"image beyond the pixel limit", 413, part("color", pgm(400, 300))},
+      {"infinite translation", 400, part("meta", infinite)},
+      {"NaN-free but non-unit quaternion", 400, postMeta([](json& j) {
+         j["transforms"][0]["rotation"] = {0, 0, 0, 2};
+       })},
+      {"transform without rotation", 400,
+       postMeta([](json& j) { j["transforms"][0].erase("rotation"); })},
+      {"loop in the frame tree", 400, postMeta([&](json& j) {
+         j["transforms"].push_back(identity("camera_optical_frame", "map"));
+       })},
+      {"no path from the sensor to the map", 400,
+       postMeta([](json& j) { j["transforms"].erase(1); })},
+      {"covariance not positive semi-definite", 400,
+       postMeta([](json& j) { j["covariance"][0] = -0.01; })},
+      {"asymmetric covariance", 400, postMeta([](json& j) { j["covariance"][1] = 0.5; })},
+      {"covariance of 35 numbers", 400, postMeta([](json& j) { j["covariance"].erase(35); })},
+      {"cloud that is not a PCD", 400,
+       [&](httplib::Client& cl) {
+         auto items = test::withPart(form, "depth", nullptr);
+         const std::string junk = "# not a pcd\nFIELDS x";
+         items = test::withPart(items, "cloud", &junk);
+         return cl.Post(frames.c_str(), items);
+       }},
+      {"frame as JSON, not multipart", 415,
+       [&](httplib::Client& cl) { return cl.Post(frames.c_str(), meta, "application/json"); }},
+      {"unknown session", 404,
+       [&](httplib::Client& cl) { return cl.Post("/v1/sessions/ffffffffffff/frames", form); }},
+      {"oversized body", 413,
+       [&](httplib::Client& cl) {
+         return cl.Post(frames.c_str(), std::string(9u << 20, 'x'),
+                        "multipart/form-data; boundary=x");
+       }},
+      {"no token", 401,
+       [&](httplib::Client&) {
+         httplib::Client bare = server.client();
+         return bare.Post(frames.c_str(), form);
+       }},
+      {"wrong token", 401,
+       [&](httplib::Client&) {
+         httplib::Client wrong = server.client();
+         wrong.set_bearer_token_auth("guess");
+         return wrong.Get(("/v1/sessions/" + id).c_str());
+       }},
+      {"session spec malformed", 400,
+       [](httplib::Client& cl) {
+         return cl.Post("/v1/sessions", "{\"name\":", "application/json");
+       }},
+      {"session spec with unknown field", 400,
+       [](httplib::Client& cl) {
+         return cl.Post("/v1/sessions", R"({"name": "x", "voxel": 0.05})", "application/json");
+       }},
+      {"session name taken", 409,
+       [](httplib::Client& cl) {
+         return cl.Post("/v1/sessions", R"({"name": "kitchen"})", "application/json");
+       }},
+      {"session with K = 1", 400,
+       [](httplib::Client& cl) {
+         return cl.Post("/v1/sessions", R"({"name": "y", "fusion": {"k": 1.0}})",
+                        "application/json");
+       }},
+      {"static transforms forming a loop", 400,
+       [&](httplib::Client& cl) {
+         const json body = {
+             {"transforms",
+              {identity("base_footprint", "base_link"), identity("base_link", "base_footprint")}}};
+         return cl.Put(("/v1/sessions/" + id + "/transforms").c_str(), body.dump(),
+                       "application/json");
+       }},
+      {"grid YAML malformed", 400,
+       [&](httplib::Client& cl) {
+         const httplib::MultipartFormDataItems items = {{"yaml", "resolution: [", "", ""},
+                                                        {"image", pgm(10, 10), "g.pgm", ""}};
+         return cl.Put(("/v1/sessions/" + id + "/grid").c_str(), items);
+       }},
+      {"map import of garbage", 400,
+       [&](httplib::Client& cl) {
+         return cl.Put(("/v1/sessions/" + id + "/map").c_str(), "# Octomap OcTree file\n???",
+                       "application/octet-stream");
+       }},
+      {"nearest without a class", 400,
+       [&](httplib::Client& cl) { return cl.Get(("/v1/sessions/" + id + "/nearest").c_str()); }},
+      {"nearest from a malformed point", 400,
+       [&](httplib::Client& cl) {
+         return cl.Get(("/v1/sessions/" + id + "/nearest?class=cup&from=1,2").c_str());
+       }},
+      {"export in an unknown format", 400,
+       [&](httplib::Client& cl) {
+         return cl.Get(("/v1/sessions/" + id + "/map?format=obj").c_str());
+       }},
+  };
+  ASSERT_GE(cases.size(), 25u);
+
+  auto state = [&] {
+    json s;
+    s["session"] = json::parse(c.Get(("/v1/sessions/" + id).c_str())->body);
+    s["objects"] = json::parse(c.Get(("/v1/sessions/" + id + "/objects").c_str())->body);
+    s["frames"] = json::parse(c.Get((frames + "?limit=1000").c_str())->body);
+    s["map"] = c.Get(("/v1/sessions/" + id + "/map?format=json").c_str())->body;
+    s["transforms"] = json::parse(c.Get(("/v1/sessions/" + id + "/transforms").c_str())->body);
+    s["sessions"] = json::parse(c.Get("/v1/sessions")->body)["sessions"].size();
+    return s;
+  };
+  const json before = state();
+  ASSERT_EQ(before["session"]["frames"], 2);
+  ASSERT_GT(before["session"]["cells"].get<int>(), 0);
+  for (const Case& k : cases) {
+    auto res = k.send(c);
+    ASSERT_TRUE(res) << k.name << ": no answer";
+    EXPECT_EQ(res->status, k.status) << k.name << ": " << res->body.substr(0, 300);
+    EXPECT_TRUE(test::isApiError(res->body)) << k.name << ": " << res->body.substr(0, 300);
+    EXPECT_EQ(state(), before) << k.name << " changed the session";
+  }
+  // The session still takes frames.
+  auto third = dataset::frameMessage(seq, 2, {}, 0.1);
+  ASSERT_TRUE(third.ok());
+  r = c.Post(frames.c_str(), test::frameForm(*third));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 201) << r->body;
+  EXPECT_EQ(json::parse(r->body)["sequence"], 3);
+}
