@@ -5,3 +5,8 @@ target_link_libraries(semmap_bench_segmentation PRIVATE semmap_sim semmap_datase
 add_executable(semmap_bench_fusion fusion_bench.cpp)
 target_link_libraries(semmap_bench_fusion PRIVATE semmap_mapping semmap_sim semmap_dataset
                                                   semmap_octomap semmap_options benchmark::benchmark)
+
+# The service over HTTP: frames/s end to end and nearest-query latency under ingest.
+add_executable(semmap_bench_server server_bench.cpp)
+target_link_libraries(semmap_bench_server PRIVATE semmap_service semmap_dataset semmap_sim
+                                                  semmap_options nlohmann_json::nlohmann_json)

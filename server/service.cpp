@@ -1,10 +1,13 @@
 #include "service.h"
 
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -91,6 +94,58 @@ class Turn {
 };
 
 }  // namespace
+
+// The threads frames are processed on, at a lower CPU priority than the request threads, so that
+// queries are answered at once even when frames keep every core busy.
+class FramePool {
+ public:
+  FramePool(int threads, int nice) {
+    for (int i = 0; i < threads; ++i) {
+      workers_.emplace_back([this, nice] {
+        // Per thread on Linux; a failure (not permitted) leaves the default priority.
+        if (nice != 0) ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), nice);
+        run();
+      });
+    }
+  }
+  ~FramePool() {
+    {
+      std::lock_guard lock(mutex_);
+      stopping_ = true;
+    }
+    cv_.notify_all();
+    for (std::thread& t : workers_) t.join();
+  }
+  /// Queues `job`; `on_start` runs under the queue's lock just before the job, in queue order.
+  void post(std::function<void()> on_start, std::function<void()> job) {
+    {
+      std::lock_guard lock(mutex_);
+      jobs_.push_back({std::move(on_start), std::move(job)});
+    }
+    cv_.notify_one();
+  }
+
+ private:
+  void run() {
+    for (;;) {
+      std::function<void()> job;
+      {
+        std::unique_lock lock(mutex_);
+        cv_.wait(lock, [&] { return stopping_ || !jobs_.empty(); });
+        if (jobs_.empty()) return;
+        jobs_.front().first();
+        job = std::move(jobs_.front().second);
+        jobs_.pop_front();
+      }
+      job();
+    }
+  }
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<std::pair<std::function<void()>, std::function<void()>>> jobs_;
+  std::vector<std::thread> workers_;
+  bool stopping_ = false;
+};
 
 // What queries read without waiting for a frame: replaced as a whole after every change.
 struct Snapshot {
@@ -191,6 +246,7 @@ Result<std::unique_ptr<Service>> Service::open(const ServiceOptions& options) {
   auto store = Store::open(options.data_dir + "/semmap.db", options.sync);
   if (!store.ok()) return store.error();
   service->store_ = std::move(*store);
+  service->pool_ = std::make_unique<FramePool>(options.frame_workers, options.frame_nice);
   auto rows = service->store_->sessions();
   if (!rows.ok()) return rows.error();
   for (const SessionRow& row : *rows) {
@@ -213,7 +269,12 @@ Result<std::unique_ptr<Service>> Service::open(const ServiceOptions& options) {
   return service;
 }
 
-Service::~Service() { stop(); }
+Service::Service(ServiceOptions options) : options_(std::move(options)) {}
+
+Service::~Service() {
+  stop();
+  pool_.reset();  // finishes the frames already admitted, before the store closes
+}
 
 Result<std::shared_ptr<Service::Session>> Service::load(const SessionRow& row) {
   const json spec_json = json::parse(row.spec, nullptr, false);
@@ -411,7 +472,10 @@ Result<json> Service::putStatics(const std::string& id, const json& body) {
   {
     std::unique_lock lock(session.map_mutex);
     for (const FrameEdge& e : edges) {
-      session.mapping->setStatic(e.parent, e.child, e.T_parent_child);
+      // Checked on the trial tree above; the same edges cannot fail here.
+      if (Status st = session.mapping->setStatic(e.parent, e.child, e.T_parent_child); !st.ok()) {
+        return st.error();
+      }
     }
   }
   return statics(id);
@@ -546,99 +610,106 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
   }
   InFlight in_flight{in_flight_};
   Session& session = **s;
-  Turn turn(session.turns);
+  // The frame runs on a frame worker: its ticket is taken in the order the workers start jobs,
+  // so that no worker waits for a frame still queued behind it.
+  std::unique_ptr<Turn> turn;
+  std::promise<Result<json>> promise;
+  auto work = [&]() -> Result<json> {
+    // Decoding runs in parallel with the frames ahead of this one.
+    auto input = decodeFrame(parts, options_.limits);
+    const double decode_ms = msSince(start);
+    if (!input.ok()) return reject(input.error());
+    turn->wait();
+    if (session.deleted) return reject(notFound("no session with id \"" + id + "\""));
 
-  // Decoding runs in parallel with the frames ahead of this one.
-  auto input = decodeFrame(parts, options_.limits);
-  const double decode_ms = msSince(start);
-  if (!input.ok()) return reject(input.error());
-  turn.wait();
-  if (session.deleted) return reject(notFound("no session with id \"" + id + "\""));
-
-  std::unique_lock write(session.map_mutex);
-  auto result = session.mapping->ingest(*input);
-  if (!result.ok()) {
-    // A frame naming frames the tree does not have is a bad frame, not a missing resource.
-    Error e = result.error();
-    if (e.code == ErrorCode::kNotFound) e.code = ErrorCode::kInvalidArgument;
-    return reject(e);
-  }
-  const SemanticMap::Touched touched = session.mapping->map().takeTouched();
-  write.unlock();
-
-  // The store reads the map: shared, so that queries go on; no other change can start, as this
-  // one still holds the session's turn.
-  std::shared_lock read(session.map_mutex);
-  json answer = toJson(*result);
-  answer["stamp"] = input->stamp;
-  answer["times_ms"] = {{"decode", decode_ms},
-                        {"segmentation", result->times.segmentation_ms},
-                        {"fusion", result->times.fusion_ms},
-                        {"objects", result->times.objects_ms}};
-  FrameRecord record;
-  record.sequence = result->sequence;
-  record.stamp = input->stamp;
-  record.received = unixNow();
-  record.meta = parts.meta;
-  record.result = answer.dump();
-  record.robot_pose = matrixJson(*session.mapping->lastRobotPose()).dump();
-  if (session.spec.keep_raw_frames) {
-    for (const auto& [name, bytes] :
-         {std::pair{"meta", &parts.meta}, std::pair{"color", &parts.colour},
-          std::pair{"depth", &parts.depth}, std::pair{"cloud", &parts.cloud},
-          std::pair{"masks", &parts.masks}}) {
-      if (!bytes->empty()) record.raw_parts.emplace_back(name, *bytes);
+    std::unique_lock write(session.map_mutex);
+    auto result = session.mapping->ingest(*input);
+    if (!result.ok()) {
+      // A frame naming frames the tree does not have is a bad frame, not a missing resource.
+      Error e = result.error();
+      if (e.code == ErrorCode::kNotFound) e.code = ErrorCode::kInvalidArgument;
+      return reject(e);
     }
-  }
-  const auto store_start = Clock::now();
-  const ObjectTracker& tracker = session.mapping->objects();
-  Status stored = store_->commitFrame(id, record, session.mapping->map(), touched,
-                                      tracker.objects(), tracker.nextId());
-  const double store_ms = msSince(store_start);
-  if (!stored.ok()) {
-    // The map in memory is ahead of the disk: bring the session back as stored.
-    read.unlock();
-    metrics_.add("semmap_frames_total", "result=\"failed\"");
-    auto rows = store_->sessions();
-    if (rows.ok()) {
-      for (const SessionRow& row : *rows) {
-        if (row.id != id) continue;
-        auto again = load(row);
-        if (!again.ok()) break;
-        std::unique_lock lock(session.map_mutex);
-        session.mapping = std::move((*again)->mapping);
-        session.last_stamp = (*again)->last_stamp;
-        session.publish();
+    const SemanticMap::Touched touched = session.mapping->map().takeTouched();
+    write.unlock();
+
+    // The store reads the map: shared, so that queries go on; no other change can start, as this
+    // one still holds the session's turn.
+    std::shared_lock read(session.map_mutex);
+    json answer = toJson(*result);
+    answer["stamp"] = input->stamp;
+    answer["times_ms"] = {{"decode", decode_ms},
+                          {"segmentation", result->times.segmentation_ms},
+                          {"fusion", result->times.fusion_ms},
+                          {"objects", result->times.objects_ms}};
+    FrameRecord record;
+    record.sequence = result->sequence;
+    record.stamp = input->stamp;
+    record.received = unixNow();
+    record.meta = parts.meta;
+    record.result = answer.dump();
+    record.robot_pose = matrixJson(*session.mapping->lastRobotPose()).dump();
+    if (session.spec.keep_raw_frames) {
+      for (const auto& [name, bytes] :
+           {std::pair{"meta", &parts.meta}, std::pair{"color", &parts.colour},
+            std::pair{"depth", &parts.depth}, std::pair{"cloud", &parts.cloud},
+            std::pair{"masks", &parts.masks}}) {
+        if (!bytes->empty()) record.raw_parts.emplace_back(name, *bytes);
       }
     }
-    return makeError(ErrorCode::kIo, "the frame could not be stored: " + stored.error().message);
-  }
-  session.last_stamp = input->stamp;
-  session.publish();
-  const auto snap = session.snapshot();
-  if (session.events->listeners > 0) {
-    session.events->publish("frame", frameEvent(*result, input->stamp, *snap));
-    session.events->publish("map",
-                            mapEvent(session.mapping->map(), touched.keys, result->sequence));
-    session.events->publish(
-        "objects", json{{"sequence", result->sequence}, {"objects", objectsJson(snap->objects)}});
-  }
-  read.unlock();
+    const auto store_start = Clock::now();
+    const ObjectTracker& tracker = session.mapping->objects();
+    Status stored = store_->commitFrame(id, record, session.mapping->map(), touched,
+                                        tracker.objects(), tracker.nextId());
+    const double store_ms = msSince(store_start);
+    if (!stored.ok()) {
+      // The map in memory is ahead of the disk: bring the session back as stored.
+      read.unlock();
+      metrics_.add("semmap_frames_total", "result=\"failed\"");
+      auto rows = store_->sessions();
+      if (rows.ok()) {
+        for (const SessionRow& row : *rows) {
+          if (row.id != id) continue;
+          auto again = load(row);
+          if (!again.ok()) break;
+          std::unique_lock lock(session.map_mutex);
+          session.mapping = std::move((*again)->mapping);
+          session.last_stamp = (*again)->last_stamp;
+          session.publish();
+        }
+      }
+      return makeError(ErrorCode::kIo, "the frame could not be stored: " + stored.error().message);
+    }
+    session.last_stamp = input->stamp;
+    session.publish();
+    const auto snap = session.snapshot();
+    if (session.events->listeners > 0) {
+      session.events->publish("frame", frameEvent(*result, input->stamp, *snap));
+      session.events->publish("map",
+                              mapEvent(session.mapping->map(), touched.keys, result->sequence));
+      session.events->publish(
+          "objects", json{{"sequence", result->sequence}, {"objects", objectsJson(snap->objects)}});
+    }
+    read.unlock();
 
-  const double total_ms = msSince(start);
-  answer["times_ms"]["store"] = store_ms;
-  answer["times_ms"]["total"] = total_ms;
-  answer["objects"] = snap->objects.size();
-  metrics_.add("semmap_frames_total", "result=\"ok\"");
-  for (const auto& [stage, ms] :
-       {std::pair{"decode", decode_ms}, std::pair{"segmentation", result->times.segmentation_ms},
-        std::pair{"fusion", result->times.fusion_ms},
-        std::pair{"objects", result->times.objects_ms}, std::pair{"store", store_ms},
-        std::pair{"total", total_ms}}) {
-    metrics_.observe("semmap_frame_stage_seconds", std::string("stage=\"") + stage + "\"",
-                     ms / 1000.0);
-  }
-  return answer;
+    const double total_ms = msSince(start);
+    answer["times_ms"]["store"] = store_ms;
+    answer["times_ms"]["total"] = total_ms;
+    answer["objects"] = snap->objects.size();
+    metrics_.add("semmap_frames_total", "result=\"ok\"");
+    for (const auto& [stage, ms] :
+         {std::pair{"decode", decode_ms}, std::pair{"segmentation", result->times.segmentation_ms},
+          std::pair{"fusion", result->times.fusion_ms},
+          std::pair{"objects", result->times.objects_ms}, std::pair{"store", store_ms},
+          std::pair{"total", total_ms}}) {
+      metrics_.observe("semmap_frame_stage_seconds", std::string("stage=\"") + stage + "\"",
+                       ms / 1000.0);
+    }
+    return answer;
+  };
+  pool_->post([&] { turn = std::make_unique<Turn>(session.turns); },
+              [&] { promise.set_value(work()); });
+  return promise.get_future().get();
 }
 
 Result<json> Service::frames(const std::string& id, std::uint32_t after,

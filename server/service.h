@@ -36,6 +36,10 @@ struct ServiceOptions {
   std::string data_dir = "semmap-data";  ///< holds semmap.db
   SyncMode sync = SyncMode::kFull;
   int queue_frames = 16;  ///< frames accepted but not answered, over all sessions
+  int frame_workers = 2;  ///< threads that decode and fuse frames (sessions run in parallel)
+  /// Nice value of the frame workers: above the request threads', so that queries never wait
+  /// for a core while frames are being fused.
+  int frame_nice = 10;
   FrameLimits limits;
 };
 
@@ -73,6 +77,8 @@ struct MapExport {
   std::string content_type;
   std::size_t cells = 0;
 };
+
+class FramePool;
 
 class Service {
  public:
@@ -137,12 +143,13 @@ class Service {
   struct Session;
 
  private:
-  explicit Service(ServiceOptions options) : options_(std::move(options)) {}
+  explicit Service(ServiceOptions options);
   Result<std::shared_ptr<Session>> find(const std::string& id) const;
   Result<std::shared_ptr<Session>> load(const SessionRow& row);
 
   ServiceOptions options_;
   std::unique_ptr<Store> store_;
+  std::unique_ptr<FramePool> pool_;  // after store_: stops first
   mutable std::shared_mutex sessions_mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
   std::atomic<int> in_flight_{0};
