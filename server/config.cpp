@@ -101,6 +101,24 @@ const std::vector<Option>& options() {
          c.service.queue_frames = static_cast<int>(n);
          return {};
        }},
+      {"frame-workers",
+       "threads that decode and fuse frames; sessions run in parallel on them "
+       "(default 2)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long n = 0;
+         if (Status s = toLong(v, 1, 256, "frame-workers", n); !s.ok()) return s;
+         c.service.frame_workers = static_cast<int>(n);
+         return {};
+       }},
+      {"frame-nice",
+       "nice value of the frame workers, 0 to 19: higher keeps queries fast while "
+       "frames are fused (default 10)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long n = 0;
+         if (Status s = toLong(v, 0, 19, "frame-nice", n); !s.ok()) return s;
+         c.service.frame_nice = static_cast<int>(n);
+         return {};
+       }},
       {"threads", "HTTP request threads; each open event stream holds one (default 16)",
        [](ServerConfig& c, const std::string& v) -> Status {
          long n = 0;

@@ -348,12 +348,17 @@ std::vector<Route> routes(Service* svc) {
                      last.find_first_not_of("0123456789") == std::string::npos) {
                    after = std::stoull(last);
                  }
-                 ++log->listeners;
+                 // Counted while the stream is open: frames build their larger events only then.
                  struct Listener {
-                   std::shared_ptr<EventLog> log;
+                   explicit Listener(std::shared_ptr<EventLog> l) : log(std::move(l)) {
+                     ++log->listeners;
+                   }
                    ~Listener() { --log->listeners; }
+                   Listener(const Listener&) = delete;
+                   Listener& operator=(const Listener&) = delete;
+                   std::shared_ptr<EventLog> log;
                  };
-                 auto listener = std::make_shared<Listener>(Listener{log});
+                 auto listener = std::make_shared<Listener>(log);
                  res.set_header("Cache-Control", "no-cache");
                  res.set_chunked_content_provider(
                      "text/event-stream",

@@ -1,7 +1,11 @@
-// The segmentation routes on loopback: bad input gets a 4xx with the documented error shape, the
-// bearer token and the body limit hold.
+// The service in this process over loopback. The segmentation routes: bad input gets a 4xx with
+// the documented error shape, the bearer token and the body limit hold. The session routes: the
+// event stream, the metrics, the queue limit and sessions ingesting in parallel.
+#include <algorithm>
+#include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -162,4 +166,181 @@ TEST(Server, RefusesBodiesOverTheLimit) {
   auto r = c.Post("/v1/segment", std::string(5000, 'x'), "multipart/form-data; boundary=x");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 413);
+}
+
+// The session routes in process: events, metrics, the queue limit, sessions in parallel.
+namespace {
+
+std::string newSession(httplib::Client& c, const std::string& name) {
+  auto r = c.Post("/v1/sessions", json{{"name", name}}.dump(), "application/json");
+  EXPECT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
+  return r ? json::parse(r->body)["id"].get<std::string>() : "";
+}
+
+httplib::MultipartFormDataItems syntheticForm(std::size_t i) {
+  auto m = dataset::frameMessage(test::syntheticSequence(), i, {}, 0.1);
+  EXPECT_TRUE(m.ok());
+  return test::frameForm(*m);
+}
+
+}  // namespace
+
+TEST(Service, StreamsFrameMapAndObjectEvents) {
+  test::InProcessServer s;
+  auto c = s.client();
+  const std::string id = newSession(c, "live");
+  std::string stream;
+  std::thread listener([&] {
+    auto lc = s.client();
+    lc.set_read_timeout(20, 0);
+    auto res =
+        lc.Get(("/v1/sessions/" + id + "/events").c_str(), [&](const char* data, std::size_t n) {
+          stream.append(data, n);
+          std::size_t objects_events = 0;
+          for (auto at = stream.find("event: objects"); at != std::string::npos;
+               at = stream.find("event: objects", at + 1)) {
+            ++objects_events;
+          }
+          return objects_events < 4;
+        });
+    EXPECT_EQ(res.error(), httplib::Error::Canceled);  // by the receiver, once it had enough
+  });
+  // Post only once the stream listens: events before it are not replayed to a new listener.
+  const auto events = s.service().events(id);
+  ASSERT_NE(events, nullptr);
+  for (int i = 0; i < 2000 && events->listeners == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_GT(events->listeners, 0);
+  // A cell reaches the export threshold after a few frames (K = 0.85), not after one.
+  for (std::size_t i = 0; i < 4; ++i) {
+    auto r = c.Post(("/v1/sessions/" + id + "/frames").c_str(), syntheticForm(i));
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 201) << r->body;
+  }
+  listener.join();
+  EXPECT_NE(stream.find("event: frame\ndata: {"), std::string::npos) << stream.substr(0, 300);
+  EXPECT_NE(stream.find("\"sequence\":1"), std::string::npos);
+  // Every map event parses; the later ones set cells in the viewer.
+  std::size_t set = 0;
+  for (auto at = stream.find("event: map\ndata: "); at != std::string::npos;
+       at = stream.find("event: map\ndata: ", at + 1)) {
+    const std::size_t from = at + 17;
+    const json map =
+        json::parse(stream.substr(from, stream.find('\n', from) - from), nullptr, false);
+    ASSERT_TRUE(map.is_object());
+    set += map["set"].size();
+  }
+  EXPECT_GT(set, 0u);
+  EXPECT_NE(stream.find("event: objects"), std::string::npos);
+}
+
+TEST(Service, CountsFramesErrorsAndStagesInMetrics) {
+  test::InProcessServer s;
+  auto c = s.client();
+  const std::string id = newSession(c, "metered");
+  const std::string frames = "/v1/sessions/" + id + "/frames";
+  ASSERT_EQ(c.Post(frames.c_str(), syntheticForm(0))->status, 201);
+  const std::string junk = "{";
+  ASSERT_EQ(c.Post(frames.c_str(), test::withPart(syntheticForm(1), "meta", &junk))->status, 400);
+  auto r = c.Get("/metrics");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200);
+  const std::string& m = r->body;
+  for (const char* line :
+       {"semmap_frames_total{result=\"ok\"} 1\n", "semmap_frames_total{result=\"rejected\"} 1\n",
+        "semmap_frame_stage_seconds_count{stage=\"total\"} 1\n",
+        "semmap_frame_stage_seconds_count{stage=\"store\"} 1\n", "semmap_sessions 1\n",
+        "semmap_errors_total{code=\"invalid_argument\"} 1\n",
+        "# TYPE semmap_frame_stage_seconds histogram\n"}) {
+    EXPECT_NE(m.find(line), std::string::npos) << "missing " << line << " in\n" << m;
+  }
+}
+
+TEST(Service, AnswersA503WithRetryAfterWhenTheQueueIsFull) {
+  server::ServiceOptions o;
+  o.queue_frames = 1;
+  o.frame_workers = 1;
+  test::InProcessServer s({}, o);
+  auto c = s.client();
+  const std::string id = newSession(c, "busy");
+  const auto form = syntheticForm(0);
+  std::mutex m;
+  std::vector<std::uint32_t> accepted;
+  int refused = 0;
+  std::vector<std::thread> clients;
+  for (int t = 0; t < 8; ++t) {
+    clients.emplace_back([&] {
+      auto tc = s.client();
+      for (int k = 0; k < 3; ++k) {
+        auto r = tc.Post(("/v1/sessions/" + id + "/frames").c_str(), form);
+        ASSERT_TRUE(r);
+        std::lock_guard lock(m);
+        if (r->status == 201) {
+          accepted.push_back(json::parse(r->body)["sequence"]);
+        } else {
+          EXPECT_EQ(r->status, 503) << r->body;
+          EXPECT_EQ(r->get_header_value("Retry-After"), "1");
+          EXPECT_TRUE(test::isApiError(r->body));
+          ++refused;
+        }
+      }
+    });
+  }
+  for (auto& t : clients) t.join();
+  EXPECT_GT(refused, 0) << "eight clients at once never filled a queue of one";
+  // The accepted frames are exactly the session's frames, numbered without gaps.
+  std::sort(accepted.begin(), accepted.end());
+  for (std::size_t i = 0; i < accepted.size(); ++i) EXPECT_EQ(accepted[i], i + 1);
+  const json session = json::parse(c.Get(("/v1/sessions/" + id).c_str())->body);
+  EXPECT_EQ(session["frames"], accepted.size());
+}
+
+TEST(Service, SessionsIngestInParallelAsTheyWouldAlone) {
+  test::InProcessServer s;
+  auto c = s.client();
+  const std::size_t n = test::syntheticSequence().frames.size();
+  std::vector<httplib::MultipartFormDataItems> forms;
+  for (std::size_t i = 0; i < n; ++i) forms.push_back(syntheticForm(i));
+  const std::string alone = newSession(c, "alone");
+  for (const auto& f : forms)
+    ASSERT_EQ(c.Post(("/v1/sessions/" + alone + "/frames").c_str(), f)->status, 201);
+  const std::string a = newSession(c, "a");
+  const std::string b = newSession(c, "b");
+  std::atomic<bool> done{false};
+  auto feed = [&](const std::string& id) {
+    auto fc = s.client();
+    for (const auto& f : forms) {
+      auto r = fc.Post(("/v1/sessions/" + id + "/frames").c_str(), f);
+      EXPECT_TRUE(r && r->status == 201);
+    }
+  };
+  // A reader polls objects meanwhile: every answer is whole and the sequence never goes back.
+  std::thread reader([&] {
+    auto rc = s.client();
+    std::uint32_t last = 0;
+    while (!done) {
+      auto r = rc.Get(("/v1/sessions/" + a + "/objects").c_str());
+      ASSERT_TRUE(r && r->status == 200);
+      const json j = json::parse(r->body);
+      EXPECT_GE(j["sequence"].get<std::uint32_t>(), last);
+      last = j["sequence"];
+    }
+  });
+  std::thread ta(feed, a);
+  std::thread tb(feed, b);
+  ta.join();
+  tb.join();
+  done = true;
+  reader.join();
+  auto map = [&](const std::string& id) {
+    return c.Get(("/v1/sessions/" + id + "/map?format=json").c_str())->body;
+  };
+  auto objects = [&](const std::string& id) {
+    return json::parse(c.Get(("/v1/sessions/" + id + "/objects").c_str())->body)["objects"];
+  };
+  EXPECT_EQ(map(a), map(alone));
+  EXPECT_EQ(map(b), map(alone));
+  EXPECT_EQ(objects(a), objects(alone));
+  EXPECT_EQ(objects(b), objects(alone));
 }
