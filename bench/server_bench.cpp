@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
@@ -187,6 +188,7 @@ int main(int argc, char** argv) {
   // 1. One client, frames back to back.
   double http_fps = 0.0;
   Stats frame_ms;
+  std::map<std::string, double> stage_ms;  // mean of the answers' times_ms
   {
     auto c = client(port);
     const std::string id = createSession(*c, "ingest");
@@ -201,6 +203,10 @@ int main(int argc, char** argv) {
         return 1;
       }
       latencies.push_back(1000.0 * seconds(Clock::now() - t0));
+      const json answer = json::parse(r->body);
+      for (const auto& [stage, ms] : answer["times_ms"].items()) {
+        stage_ms[stage] += ms.get<double>() / total_frames;
+      }
     }
     http_fps = total_frames / seconds(Clock::now() - start);
     frame_ms = stats(latencies);
@@ -272,7 +278,8 @@ int main(int argc, char** argv) {
         {"http_frames_per_s", http_fps},
         {"in_process_frames_per_s", inprocess_fps},
         {"http_over_in_process", http_fps / inprocess_fps},
-        {"frame_ms", {{"p50", frame_ms.p50}, {"p99", frame_ms.p99}, {"max", frame_ms.max}}}}},
+        {"frame_ms", {{"p50", frame_ms.p50}, {"p99", frame_ms.p99}, {"max", frame_ms.max}}},
+        {"server_stage_mean_ms", stage_ms}}},
       {"nearest",
        {{"rate_per_s", rate},
         {"queries", queries},
@@ -292,6 +299,9 @@ int main(int argc, char** argv) {
               http_fps / inprocess_fps);
   std::printf("  frame latency                 p50 %.1f ms, p99 %.1f ms, max %.1f ms\n",
               frame_ms.p50, frame_ms.p99, frame_ms.max);
+  std::printf("  server stages (mean ms):     ");
+  for (const auto& [stage, ms] : stage_ms) std::printf(" %s %.1f", stage.c_str(), ms);
+  std::printf("\n");
   std::printf("nearest, %d queries at %d/s:\n", queries, rate);
   std::printf("  alone                         p50 %.3f ms, p99 %.3f ms, max %.3f ms\n", alone.p50,
               alone.p99, alone.max);

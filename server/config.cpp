@@ -175,7 +175,7 @@ std::string usage() {
   std::string u =
       "usage: semmapd [--config FILE.json] [--OPTION VALUE]...\n"
       "The JSON file holds the same options with underscores (\"data_dir\": \"/var/lib/semmap\");\n"
-      "flags given after it override it.\n\noptions:\n";
+      "flags override it, wherever they stand.\n\noptions:\n";
   u += "  --config FILE          JSON configuration file\n";
   for (const Option& o : options()) {
     std::string flag = std::string("  --") + o.name + " VALUE";

@@ -117,6 +117,16 @@ Result<std::optional<Aabb>> optionalBox(const httplib::Request& req) {
   return std::optional<Aabb>(*b);
 }
 
+// Compares in time independent of where the strings differ, so that the token cannot be guessed
+// byte by byte from response times.
+bool sameSecret(const std::string& a, const std::string& b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    diff |= static_cast<unsigned char>((i < a.size() ? a[i] : 0) ^ b[i]);
+  }
+  return diff == 0;
+}
+
 constexpr const char* kIndex = R"(<!doctype html>
 <html><head><meta charset="utf-8"><title>semmap</title></head>
 <body><h1>semmap</h1>
@@ -424,7 +434,9 @@ void registerRoutes(httplib::Server& server, Service& service, const HttpOptions
   server.set_payload_max_length(options.max_body_bytes);
   server.set_tcp_nodelay(true);
   server.set_keep_alive_max_count(100000);
-  server.set_keep_alive_timeout(30);
+  // An idle keep-alive connection holds a request thread; a robot posting frames is never idle
+  // that long.
+  server.set_keep_alive_timeout(5);
   const int threads = std::max(4, options.threads);
   server.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
 
@@ -453,7 +465,7 @@ void registerRoutes(httplib::Server& server, Service& service, const HttpOptions
       [token = options.token](const httplib::Request& req, httplib::Response& res) {
         if (token.empty() || req.path == "/healthz")
           return httplib::Server::HandlerResponse::Unhandled;
-        if (req.get_header_value("Authorization") == "Bearer " + token) {
+        if (sameSecret(req.get_header_value("Authorization"), "Bearer " + token)) {
           return httplib::Server::HandlerResponse::Unhandled;
         }
         sendError(res, 401, "unauthorized", "missing or wrong bearer token");
