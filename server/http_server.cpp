@@ -192,6 +192,12 @@ std::vector<Route> routes(Service* svc) {
   r.push_back({"POST", "/v1/sessions", [svc](const Req& req, Res& res, const Params&) {
                  if (auto body = jsonBody(req, res)) send(res, svc->createSession(*body), 201);
                }});
+  r.push_back(
+      {"POST", "/v1/sessions/{id}/replay", [svc](const Req& req, Res& res, const Params& p) {
+         if (auto body = jsonBody(req, res)) {
+           send(res, svc->replaySession(p.at("id"), *body), 201);
+         }
+       }});
   r.push_back({"GET", "/v1/sessions", [svc](const Req&, Res& res, const Params&) {
                  send(res, Result<json>(svc->listSessions()));
                }});
@@ -392,7 +398,7 @@ std::vector<Route> routes(Service* svc) {
                        for (const auto& e : batch) {
                          text += "id: " + std::to_string(e.id) + "\nevent: " + e.type +
                                  "\ndata: " + e.data + "\n\n";
-                         after = std::max(after, e.id);
+                         after = e.id;  // in order; a resync resets it
                        }
                        return sink.write(text.data(), text.size());
                      });

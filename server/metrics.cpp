@@ -58,8 +58,9 @@ std::string withLabels(const std::string& labels, const std::string& extra) {
 
 std::string number(double v) {
   if (std::isinf(v)) return v > 0 ? "+Inf" : "-Inf";
+  // Exact for counters up to 2^53 and round-trip exact for any double.
   std::ostringstream s;
-  s.precision(12);
+  s.precision(17);
   s << v;
   return s.str();
 }

@@ -199,12 +199,16 @@ void EventLog::publish(const std::string& type, const json& data) {
 
 std::vector<EventLog::Event> EventLog::waitAfter(std::uint64_t after,
                                                  std::chrono::milliseconds timeout) {
+  const json resync = {{"reason", "events were missed; fetch the session's state again"}};
   std::unique_lock lock(mutex_);
+  if (after > next_id_ - 1) {
+    // An id from before a restart of the server: the client's state is from another life.
+    return {{next_id_ - 1, "resync", resync.dump()}};
+  }
   cv_.wait_for(lock, timeout, [&] { return closed_ || next_id_ - 1 > after; });
   std::vector<Event> out;
   if (!events_.empty() && after + 1 < events_.front().id) {
-    out.push_back({events_.front().id - 1, "resync",
-                   json{{"reason", "events were missed; fetch the session's state again"}}.dump()});
+    out.push_back({events_.front().id - 1, "resync", resync.dump()});
   }
   for (const Event& e : events_) {
     if (e.id > after) out.push_back(e);
@@ -365,6 +369,70 @@ Result<json> Service::createSession(const json& body) {
     sessions_[s->id] = s;
   }
   auto out = session(s->id);
+  return out;
+}
+
+Result<json> Service::replaySession(const std::string& id, const json& spec) {
+  auto source = find(id);
+  if (!source.ok()) return source.error();
+  if (!(*source)->spec.keep_raw_frames) {
+    return makeError(ErrorCode::kConflict, "session " + id +
+                                               " keeps no raw frames; create sessions with "
+                                               "\"keep_raw_frames\": true to replay them");
+  }
+  auto created = createSession(spec);
+  if (!created.ok()) return created.error();
+  const std::string target = (*created)["id"];
+  auto fail = [&](const Error& e) {
+    (void)deleteSession(target);
+    return makeError(e.code, "replaying session " + id + ": " + e.message);
+  };
+  auto statics_json = statics(id);
+  if (!statics_json.ok()) return fail(statics_json.error());
+  if (!(*statics_json)["transforms"].empty()) {
+    if (auto r = putStatics(target, *statics_json); !r.ok()) return fail(r.error());
+  }
+  auto stored_grid = store_->grid(id);
+  if (!stored_grid.ok()) return fail(stored_grid.error());
+  if (*stored_grid) {
+    if (auto r = putGrid(target, (*stored_grid)->first, (*stored_grid)->second); !r.ok()) {
+      return fail(r.error());
+    }
+  }
+  std::size_t replayed = 0;
+  for (std::uint32_t after = 0;;) {
+    auto page = store_->frames(id, after, 100);
+    if (!page.ok()) return fail(page.error());
+    if (page->empty()) break;
+    for (const Store::FrameLogEntry& e : *page) {
+      after = e.sequence;
+      auto raw = store_->rawParts(id, e.sequence);
+      if (!raw.ok()) return fail(raw.error());
+      FrameParts parts;
+      for (const auto& [name, bytes] : *raw) {
+        if (name == "meta") parts.meta = bytes;
+        if (name == "color") parts.colour = bytes;
+        if (name == "depth") parts.depth = bytes;
+        if (name == "cloud") parts.cloud = bytes;
+        if (name == "masks") parts.masks = bytes;
+      }
+      // Frames of other clients may fill the queue for a moment: wait for room.
+      for (;;) {
+        auto r = postFrame(target, parts);
+        if (r.ok()) break;
+        if (r.error().code != ErrorCode::kUnavailable || stopping_) {
+          return fail(makeError(r.error().code,
+                                "frame " + std::to_string(e.sequence) + ": " + r.error().message));
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      ++replayed;
+    }
+  }
+  auto out = session(target);
+  if (!out.ok()) return out.error();
+  (*out)["replayed_from"] = id;
+  (*out)["replayed_frames"] = replayed;
   return out;
 }
 

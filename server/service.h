@@ -87,6 +87,9 @@ class Service {
   ~Service();
 
   Result<json> createSession(const json& spec);
+  /// Creates a session from `spec` and feeds it the raw frames, static transforms and grid of
+  /// session `id` (which must keep raw frames): the same recording fused with other parameters.
+  Result<json> replaySession(const std::string& id, const json& spec);
   json listSessions() const;
   Result<json> session(const std::string& id) const;
   Status deleteSession(const std::string& id);

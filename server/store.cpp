@@ -134,9 +134,10 @@ CREATE TABLE raw_parts (
 };
 static_assert(std::size(kMigrations) == Store::kSchemaVersion);
 
-// Block layout, little-endian: per cell, u16 offset (dx | dy << 3 | dz << 6), u8 number of
-// classes n, n times (u16 class id, f32 probability), u32 object, u32 last_observed,
-// u16 observations.
+// Block layout, little-endian: per cell, u16 offset (dx | dy << 3 | dz << 6), u8 mask of the
+// class slots in use (bit s = slot s), per slot in use (u16 class id, f32 probability), u32
+// object, u32 last_observed, u16 observations. Slots keep their positions, so that a restored
+// cell equals the saved one field for field.
 constexpr int kBlockSide = 1 << kBlockBits;
 
 std::int32_t floorShift(std::int32_t v) {
@@ -174,9 +175,11 @@ std::string encodeBlock(const SemanticMap& map, std::uint64_t block) {
             map.find(VoxelKey{b.x * kBlockSide + dx, b.y * kBlockSide + dy, b.z * kBlockSide + dz});
         if (cell == nullptr) continue;
         put(out, static_cast<std::uint16_t>(dx | dy << kBlockBits | dz << (2 * kBlockBits)));
-        std::uint8_t n = 0;
-        for (ClassId c : cell->classes) n += c != kNoClass ? 1 : 0;
-        put(out, n);
+        std::uint8_t slots = 0;
+        for (int s = 0; s < MapCell::kSlots; ++s) {
+          if (cell->classes[s] != kNoClass) slots |= static_cast<std::uint8_t>(1u << s);
+        }
+        put(out, slots);
         for (int s = 0; s < MapCell::kSlots; ++s) {
           if (cell->classes[s] == kNoClass) continue;
           put(out, cell->classes[s]);
@@ -197,13 +200,14 @@ Status decodeBlock(std::uint64_t block, std::string_view bytes, SemanticMap& map
   const auto broken = [] { return makeError(ErrorCode::kIo, "a stored map block is corrupt"); };
   while (!bytes.empty()) {
     std::uint16_t offset = 0;
-    std::uint8_t n = 0;
-    if (!take(bytes, offset) || !take(bytes, n) || offset >= kBlockSide * kBlockSide * kBlockSide ||
-        n > MapCell::kSlots) {
+    std::uint8_t slots = 0;
+    if (!take(bytes, offset) || !take(bytes, slots) ||
+        offset >= kBlockSide * kBlockSide * kBlockSide || slots >= (1u << MapCell::kSlots)) {
       return broken();
     }
     MapCell cell;
-    for (int s = 0; s < n; ++s) {
+    for (int s = 0; s < MapCell::kSlots; ++s) {
+      if ((slots & (1u << s)) == 0) continue;
       if (!take(bytes, cell.classes[s]) || !take(bytes, cell.p[s])) return broken();
       if (cell.classes[s] >= map.classNames().size() || !(cell.p[s] >= 0.0f && cell.p[s] <= 1.0f)) {
         return broken();
@@ -427,6 +431,7 @@ Status Store::writeClasses(const std::string& session, const SemanticMap& map) {
     s.bind(1, session).bind(2, static_cast<std::int64_t>(i)).bind(3, map.classNames()[i]);
     if (Status st = s.run("writing classes"); !st.ok()) return st;
   }
+  stored = map.classNames().size();  // a failed transaction puts the old count back
   return {};
 }
 

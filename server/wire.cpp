@@ -478,8 +478,10 @@ Result<std::vector<double>> parseNumbers(const std::string& text, std::size_t co
 Result<Eigen::Vector3f> parsePoint(const std::string& text, const std::string& name) {
   auto v = parseNumbers(text, 3, name);
   if (!v.ok()) return v.error();
-  return Eigen::Vector3f(static_cast<float>((*v)[0]), static_cast<float>((*v)[1]),
-                         static_cast<float>((*v)[2]));
+  const Eigen::Vector3f p(static_cast<float>((*v)[0]), static_cast<float>((*v)[1]),
+                          static_cast<float>((*v)[2]));
+  if (!p.allFinite()) return bad(name + " is beyond the range of single-precision numbers");
+  return p;
 }
 
 Result<Aabb> parseBox(const std::string& text, const std::string& name) {
@@ -489,6 +491,9 @@ Result<Aabb> parseBox(const std::string& text, const std::string& name) {
   for (int i = 0; i < 3; ++i) {
     box.min[i] = static_cast<float>((*v)[static_cast<std::size_t>(i)]);
     box.max[i] = static_cast<float>((*v)[static_cast<std::size_t>(i) + 3]);
+    if (!std::isfinite(box.min[i]) || !std::isfinite(box.max[i])) {
+      return bad(name + " is beyond the range of single-precision numbers");
+    }
     if (box.min[i] > box.max[i]) return bad(name + ": min must not exceed max");
   }
   return box;
