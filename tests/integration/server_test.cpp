@@ -344,3 +344,43 @@ TEST(Service, SessionsIngestInParallelAsTheyWouldAlone) {
   EXPECT_EQ(objects(a), objects(alone));
   EXPECT_EQ(objects(b), objects(alone));
 }
+
+TEST(Service, ReplaysKeptRawFramesIntoANewSession) {
+  test::InProcessServer s;
+  auto c = s.client();
+  auto r = c.Post("/v1/sessions", R"({"name": "recorded", "keep_raw_frames": true})",
+                  "application/json");
+  ASSERT_TRUE(r && r->status == 201);
+  const std::string id = json::parse(r->body)["id"];
+  for (std::size_t i = 0; i < 4; ++i) {
+    ASSERT_EQ(c.Post(("/v1/sessions/" + id + "/frames").c_str(), syntheticForm(i))->status, 201);
+  }
+  const json log = json::parse(c.Get(("/v1/sessions/" + id + "/frames").c_str())->body);
+  ASSERT_EQ(log["frames"].size(), 4u);
+  EXPECT_TRUE(log["frames"][0]["raw"].get<bool>());
+  auto map = [&](const std::string& sid) {
+    return c.Get(("/v1/sessions/" + sid + "/map?format=json").c_str())->body;
+  };
+
+  // The same parameters give the same map; others give another.
+  r = c.Post(("/v1/sessions/" + id + "/replay").c_str(), R"({"name": "again"})",
+             "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 201) << r->body;
+  const json again = json::parse(r->body);
+  EXPECT_EQ(again["replayed_frames"], 4);
+  EXPECT_EQ(again["frames"], 4);
+  EXPECT_EQ(map(again["id"]), map(id));
+  r = c.Post(("/v1/sessions/" + id + "/replay").c_str(),
+             R"({"name": "slower", "fusion": {"k": 0.5}})", "application/json");
+  ASSERT_TRUE(r && r->status == 201) << r->body;
+  EXPECT_NE(map(json::parse(r->body)["id"]), map(id));
+
+  // Without raw frames there is nothing to replay; the name stays free.
+  r = c.Post(("/v1/sessions/" + json::parse(r->body)["id"].get<std::string>() + "/replay").c_str(),
+             R"({"name": "nothing"})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 409);
+  EXPECT_TRUE(test::isApiError(r->body));
+  EXPECT_EQ(json::parse(c.Get("/v1/sessions")->body)["sessions"].size(), 3u);
+}
