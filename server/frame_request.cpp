@@ -19,30 +19,6 @@ namespace {
 
 Error bad(const std::string& message) { return makeError(ErrorCode::kInvalidArgument, message); }
 
-Result<PinholeIntrinsics> parseIntrinsics(const json& j) {
-  if (!j.is_object()) return bad("meta.intrinsics must be an object");
-  PinholeIntrinsics K;
-  for (const char* key : {"width", "height"}) {
-    if (!j.contains(key) || !j[key].is_number_integer() || j[key].get<long long>() < 1 ||
-        j[key].get<long long>() > 65535) {
-      return bad(std::string("meta.intrinsics.") + key + " must be an integer in [1, 65535]");
-    }
-  }
-  for (const char* key : {"fx", "fy", "cx", "cy"}) {
-    if (!j.contains(key) || !j[key].is_number() || !std::isfinite(j[key].get<double>())) {
-      return bad(std::string("meta.intrinsics.") + key + " must be a finite number");
-    }
-  }
-  K.width = j["width"].get<int>();
-  K.height = j["height"].get<int>();
-  K.fx = j["fx"].get<double>();
-  K.fy = j["fy"].get<double>();
-  K.cx = j["cx"].get<double>();
-  K.cy = j["cy"].get<double>();
-  if (Status s = K.validate(); !s.ok()) return bad("meta.intrinsics: " + s.error().message);
-  return K;
-}
-
 // The image's size from its header, checked against the limit and the expected size.
 Status checkImage(const std::string& bytes, const char* part, const FrameLimits& limits,
                   const PinholeIntrinsics* K) {
@@ -112,7 +88,7 @@ Result<FrameInput> decodeFrame(const FrameParts& parts, const FrameLimits& limit
     return bad("a frame needs exactly one of the parts \"depth\" and \"cloud\"");
   }
   if (meta.contains("intrinsics")) {
-    auto K = parseIntrinsics(meta["intrinsics"]);
+    auto K = parseIntrinsics(meta["intrinsics"], "meta.intrinsics");
     if (!K.ok()) return K.error();
     in.intrinsics = *K;
   } else if (!parts.depth.empty()) {

@@ -8,6 +8,7 @@
 #include "semmap/segmentation/decode.h"
 #include "semmap/segmentation/segmenter.h"
 #include "semmap/sim/scene.h"
+#include "wire.h"
 
 namespace semmap::server {
 
@@ -45,26 +46,10 @@ namespace {
 
 Error bad(const std::string& message) { return makeError(ErrorCode::kInvalidArgument, message); }
 
-Result<PinholeIntrinsics> parseIntrinsics(const std::string& text) {
+Result<PinholeIntrinsics> parseIntrinsicsPart(const std::string& text) {
   const json j = json::parse(text, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) return bad("intrinsics must be a JSON object");
-  PinholeIntrinsics K;
-  for (const char* key : {"width", "height"}) {
-    if (!j.contains(key) || !j[key].is_number_integer())
-      return bad(std::string("intrinsics.") + key + " must be an integer");
-  }
-  for (const char* key : {"fx", "fy", "cx", "cy"}) {
-    if (!j.contains(key) || !j[key].is_number())
-      return bad(std::string("intrinsics.") + key + " must be a number");
-  }
-  K.width = j["width"].get<int>();
-  K.height = j["height"].get<int>();
-  K.fx = j["fx"].get<double>();
-  K.fy = j["fy"].get<double>();
-  K.cx = j["cx"].get<double>();
-  K.cy = j["cy"].get<double>();
-  if (Status s = K.validate(); !s) return s.error();
-  return K;
+  if (j.is_discarded()) return bad("intrinsics must be a JSON object");
+  return parseIntrinsics(j, "intrinsics");
 }
 
 struct ParsedOptions {
@@ -116,14 +101,12 @@ Result<ParsedOptions> parseOptions(const std::string& text) {
   return o;
 }
 
-json toJson(const Eigen::Vector3f& v) { return json::array({v.x(), v.y(), v.z()}); }
-
 }  // namespace
 
 Reply segment(const SegmentRequest& req) {
   if (req.depth.empty()) return errorReply(bad("the \"depth\" part is required"));
   if (req.intrinsics.empty()) return errorReply(bad("the \"intrinsics\" part is required"));
-  auto K = parseIntrinsics(req.intrinsics);
+  auto K = parseIntrinsicsPart(req.intrinsics);
   if (!K) return errorReply(K.error());
   auto opts = parseOptions(req.options);
   if (!opts) return errorReply(opts.error());

@@ -933,6 +933,28 @@ Result<Eigen::Vector3f> startPoint(const Snapshot& snap,
 
 }  // namespace
 
+namespace {
+
+// The nearest object of the class from `start`, by path on the grid when there is one.
+Result<NearestAnswer> nearestFrom(const Snapshot& snap, const std::string& class_name,
+                                  const Eigen::Vector3f& start, float min_confidence,
+                                  const std::string& id) {
+  NearestQuery q;
+  q.class_name = class_name;
+  q.from = start;
+  q.min_confidence = min_confidence;
+  q.planner = snap.planner.get();
+  auto answer = semmap::nearest(snap.objects, q);
+  if (!answer.ok()) return answer.error();
+  if (!*answer) {
+    return notFound("no " + std::string(q.planner ? "reachable " : "") + "object of class \"" +
+                    normalizeClassName(class_name) + "\" in session " + id);
+  }
+  return **answer;
+}
+
+}  // namespace
+
 Result<json> Service::nearest(const std::string& id, const std::string& class_name,
                               const std::optional<Eigen::Vector3f>& from,
                               float min_confidence) const {
@@ -941,23 +963,14 @@ Result<json> Service::nearest(const std::string& id, const std::string& class_na
   const auto snap = (*s)->snapshot();
   auto start = startPoint(*snap, from);
   if (!start.ok()) return start.error();
-  NearestQuery q;
-  q.class_name = class_name;
-  q.from = *start;
-  q.min_confidence = min_confidence;
-  q.planner = snap->planner.get();
-  auto answer = semmap::nearest(snap->objects, q);
+  auto answer = nearestFrom(*snap, class_name, *start, min_confidence, id);
   if (!answer.ok()) return answer.error();
-  if (!*answer) {
-    return notFound("no " + std::string(q.planner ? "reachable " : "") + "object of class \"" +
-                    normalizeClassName(class_name) + "\" in session " + id);
-  }
   json out = {{"frame_id", "map"},
               {"from", toJson(*start)},
-              {"object", toJson((*answer)->object)},
-              {"distance_m", (*answer)->distance_m},
-              {"metric", q.planner ? "path" : "euclidean"}};
-  if ((*answer)->path_length_m) out["path_length_m"] = *(*answer)->path_length_m;
+              {"object", toJson(answer->object)},
+              {"distance_m", answer->distance_m},
+              {"metric", snap->planner ? "path" : "euclidean"}};
+  if (answer->path_length_m) out["path_length_m"] = *answer->path_length_m;
   return out;
 }
 
@@ -975,17 +988,9 @@ Result<json> Service::goal(const std::string& id, const std::string& class_name,
     }
     if (!target) return notFound("session " + id + " has no object " + std::to_string(object));
   } else {
-    NearestQuery q;
-    q.class_name = class_name;
-    q.from = *start;
-    q.planner = snap->planner.get();
-    auto answer = semmap::nearest(snap->objects, q);
+    auto answer = nearestFrom(*snap, class_name, *start, 0.0f, id);
     if (!answer.ok()) return answer.error();
-    if (!*answer) {
-      return notFound("no " + std::string(q.planner ? "reachable " : "") + "object of class \"" +
-                      normalizeClassName(class_name) + "\" in session " + id);
-    }
-    target = (*answer)->object;
+    target = answer->object;
   }
   auto g = goalNear(*target, start->head<2>().cast<double>(), snap->planner.get(), (*s)->spec.nav);
   if (!g.ok()) return g.error();

@@ -423,6 +423,15 @@ Status Store::writeBlocks(const std::string& session, const SemanticMap& map,
   return {};
 }
 
+Status Store::rewriteBlocks(const std::string& session, const SemanticMap& map) {
+  Stmt clear(db_, "DELETE FROM blocks WHERE session = ?");
+  clear.bind(1, session);
+  if (Status s = clear.run("clearing map blocks"); !s.ok()) return s;
+  std::vector<std::uint64_t> blocks;
+  map.forEach([&](const VoxelKey& k, const MapCell&) { blocks.push_back(blockOf(k)); });
+  return writeBlocks(session, map, std::move(blocks));
+}
+
 Status Store::writeClasses(const std::string& session, const SemanticMap& map) {
   std::size_t& stored = stored_classes_[session];
   if (stored >= map.classNames().size()) return {};
@@ -472,17 +481,14 @@ Status Store::commitFrame(const std::string& session, const FrameRecord& frame,
     if (Status s = raw.run("writing a raw frame"); !s.ok()) return fail(s);
   }
   if (Status s = writeClasses(session, map); !s.ok()) return fail(s);
-  std::vector<std::uint64_t> blocks;
   if (touched.all) {
-    Stmt clear(db_, "DELETE FROM blocks WHERE session = ?");
-    clear.bind(1, session);
-    if (Status s = clear.run("clearing map blocks"); !s.ok()) return fail(s);
-    map.forEach([&](const VoxelKey& k, const MapCell&) { blocks.push_back(blockOf(k)); });
+    if (Status s = rewriteBlocks(session, map); !s.ok()) return fail(s);
   } else {
+    std::vector<std::uint64_t> blocks;
     blocks.reserve(touched.keys.size());
     for (std::uint64_t k : touched.keys) blocks.push_back(blockOf(unpackVoxelKey(k)));
+    if (Status s = writeBlocks(session, map, std::move(blocks)); !s.ok()) return fail(s);
   }
-  if (Status s = writeBlocks(session, map, std::move(blocks)); !s.ok()) return fail(s);
   if (Status s = writeObjects(session, objects); !s.ok()) return fail(s);
   Stmt counters(db_,
                 "UPDATE sessions SET frames = ?, next_object_id = ?, robot_pose = ? WHERE id = ?");
@@ -508,12 +514,7 @@ Status Store::replaceMap(const std::string& session, const SemanticMap& map,
   if (Status s = forget.run("clearing classes"); !s.ok()) return fail(s);
   stored_classes_[session] = 0;
   if (Status s = writeClasses(session, map); !s.ok()) return fail(s);
-  Stmt clear(db_, "DELETE FROM blocks WHERE session = ?");
-  clear.bind(1, session);
-  if (Status s = clear.run("clearing map blocks"); !s.ok()) return fail(s);
-  std::vector<std::uint64_t> blocks;
-  map.forEach([&](const VoxelKey& k, const MapCell&) { blocks.push_back(blockOf(k)); });
-  if (Status s = writeBlocks(session, map, std::move(blocks)); !s.ok()) return fail(s);
+  if (Status s = rewriteBlocks(session, map); !s.ok()) return fail(s);
   if (Status s = writeObjects(session, objects); !s.ok()) return fail(s);
   Stmt counters(db_, "UPDATE sessions SET next_object_id = ? WHERE id = ?");
   counters.bind(1, std::int64_t{next_object_id}).bind(2, session);

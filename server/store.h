@@ -131,6 +131,7 @@ class Store {
   Status exec(const char* sql);
   Status writeBlocks(const std::string& session, const SemanticMap& map,
                      std::vector<std::uint64_t> blocks);
+  Status rewriteBlocks(const std::string& session, const SemanticMap& map);
   Status writeClasses(const std::string& session, const SemanticMap& map);
   Status writeObjects(const std::string& session, const std::vector<SemanticObject>& objects);
 

@@ -384,6 +384,30 @@ json toJson(const FrameEdge& e) {
   return j;
 }
 
+Result<PinholeIntrinsics> parseIntrinsics(const json& j, const std::string& where) {
+  if (!j.is_object()) return bad(where + " must be a JSON object");
+  for (const char* key : {"width", "height"}) {
+    if (!j.contains(key) || !j[key].is_number_integer() || j[key].get<long long>() < 1 ||
+        j[key].get<long long>() > 65535) {
+      return bad(where + "." + key + " must be an integer in [1, 65535]");
+    }
+  }
+  for (const char* key : {"fx", "fy", "cx", "cy"}) {
+    if (!j.contains(key) || !j[key].is_number() || !std::isfinite(j[key].get<double>())) {
+      return bad(where + "." + key + " must be a finite number");
+    }
+  }
+  PinholeIntrinsics K;
+  K.width = j["width"].get<int>();
+  K.height = j["height"].get<int>();
+  K.fx = j["fx"].get<double>();
+  K.fy = j["fy"].get<double>();
+  K.cx = j["cx"].get<double>();
+  K.cy = j["cy"].get<double>();
+  if (Status s = K.validate(); !s.ok()) return bad(where + ": " + s.error().message);
+  return K;
+}
+
 json toJson(const Eigen::Vector3f& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 json toJson(const Aabb& box) { return {{"min", toJson(box.min)}, {"max", toJson(box.max)}}; }

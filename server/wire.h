@@ -53,6 +53,9 @@ Result<SemanticObject> parseObject(const json& j);
 json toJson(const DetectionResult& d);
 json toJson(const FrameResult& r);
 
+/// {"width", "height", "fx", "fy", "cx", "cy"}; `where` names the field in messages.
+Result<PinholeIntrinsics> parseIntrinsics(const json& j, const std::string& where);
+
 /// "x,y,z" (a query parameter) as a point.
 Result<Eigen::Vector3f> parsePoint(const std::string& text, const std::string& name);
 /// "minx,miny,minz,maxx,maxy,maxz" as a box.
