@@ -3,123 +3,123 @@ info:
   title: semmap
   version: 0.1.0
   description: >
-    Semantic 3D mapping service. This version serves the 3D segmentation of single frames
-    (paper section 3.1). Units: metres; frames: camera optical frame (x right, y down,
-    z forward). Every error is an Error object with a 4xx or 5xx status.
+    Semantic 3D mapping service (semmapd). Clients create mapping sessions, post RGB-D frames
+    with their instance masks, transforms and pose covariance, and query the fused semantic map:
+    objects, the nearest object of a class, navigation goals, single points, exports. The same
+    server segments single frames without a session (POST /v1/segment).
+
+
+    Units and frames: lengths in metres, angles in radians, stamps in seconds, rotations as
+    unit quaternions [x, y, z, w]. Positions, boxes and poses of sessions are in the session's
+    map frame unless a field says otherwise (detections also carry their sensor-frame form;
+    /v1/segment answers in the camera optical frame: x right, y down, z forward).
+
+
+    Authentication: when the server runs with a token (--token or SEMMAP_TOKEN), every request
+    but GET /healthz needs the header "Authorization: Bearer <token>"; otherwise the answer is
+    401 with a WWW-Authenticate header. Without a token no request needs one.
+
+
+    Errors: every error answer is an Error object ({"error": {"code", "message"}}) with a 4xx or
+    5xx status. Codes and statuses: invalid_argument and out_of_range 400, unauthorized 401,
+    not_found 404, conflict 409, too_large 413, unsupported 415, io_error and internal 500,
+    unavailable 503 (with Retry-After). A path that matches no route gets 404 not_found with
+    the message "no route METHOD PATH"; a body larger than the server's limit (--max-body-mb,
+    64 MiB by default) gets 413 too_large; other statuses the HTTP layer produces itself have
+    the code http_error.
 servers:
   - url: http://127.0.0.1:8080
-components:
-  securitySchemes:
-    bearer:
-      type: http
-      scheme: bearer
-  schemas:
-    Error:
-      type: object
-      required: [error]
-      properties:
-        error:
-          type: object
-          required: [code, message]
-          properties:
-            code: {type: string, example: invalid_argument}
-            message: {type: string}
-    Detection:
-      type: object
-      required: [id, class, score, colour, points, voxels]
-      properties:
-        id: {type: integer, description: instance id in the mask}
-        class: {type: string}
-        score: {type: number}
-        colour: {type: string, example: "#ff0000"}
-        points: {type: integer, description: number of kept points}
-        voxels:
-          type: array
-          description: occupied voxels of edge voxel_m, as integer keys [x, y, z]
-          items: {type: array, items: {type: integer}, minItems: 3, maxItems: 3}
-        centroid: {type: array, items: {type: number}, minItems: 3, maxItems: 3}
-        box:
-          type: object
-          properties:
-            min: {type: array, items: {type: number}}
-            max: {type: array, items: {type: number}}
-        dropped: {type: string, description: why nothing was kept, when nothing was}
-    Segmentation:
-      type: object
-      required: [method, voxel_m, frame_id, detections]
-      properties:
-        method: {type: string}
-        voxel_m: {type: number}
-        frame_id: {type: string}
-        support_plane:
-          type: object
-          properties:
-            normal: {type: array, items: {type: number}}
-            d: {type: number}
-        detections: {type: array, items: {$ref: '#/components/schemas/Detection'}}
-  responses:
-    BadRequest:
-      description: malformed input
-      content:
-        application/json:
-          schema: {$ref: '#/components/schemas/Error'}
-    Unauthorized:
-      description: missing or wrong bearer token (when the server has one)
-      content:
-        application/json:
-          schema: {$ref: '#/components/schemas/Error'}
 security:
   - {}
   - bearer: []
+tags:
+  - name: service
+  - name: segmentation
+  - name: sessions
+  - name: frames
+  - name: map
+  - name: queries
 paths:
+  /:
+    get:
+      tags: [service]
+      summary: a short HTML page pointing to the API
+      operationId: index
+      responses:
+        '200':
+          description: the page
+          content:
+            text/html:
+              schema: {type: string}
+        '401': {$ref: '#/components/responses/Unauthorized'}
   /healthz:
     get:
-      summary: liveness
+      tags: [service]
+      summary: liveness; needs no token
+      operationId: healthz
       security: []
       responses:
         '200':
           description: the server runs
           content:
             application/json:
-              schema:
-                type: object
-                properties:
-                  status: {type: string, example: ok}
+              schema: {$ref: '#/components/schemas/Health'}
+  /metrics:
+    get:
+      tags: [service]
+      summary: Prometheus metrics
+      description: >
+        Prometheus text exposition format 0.0.4 (Content-Type "text/plain; version=0.0.4").
+        Counters semmap_frames_total{result}, semmap_http_requests_total{method,status},
+        semmap_errors_total{code}, semmap_queue_rejections_total; histograms
+        semmap_frame_stage_seconds{stage} (decode, segmentation, fusion, objects, store, total)
+        and semmap_http_request_seconds{route}; gauges semmap_sessions, semmap_map_cells,
+        semmap_objects, semmap_frames_in_flight, semmap_frame_queue_limit.
+      operationId: metrics
+      responses:
+        '200':
+          description: the metrics
+          content:
+            text/plain:
+              schema: {type: string}
+        '401': {$ref: '#/components/responses/Unauthorized'}
   /v1/classes:
     get:
-      summary: class names and their colours
+      tags: [service]
+      summary: the default class names and their colours
+      description: >
+        The built-in class registry. A session may set other colours (SessionSpec.classes); a
+        session's own classes are listed in its SessionDetails.
+      operationId: listClasses
       responses:
         '200':
           description: the registry
           content:
             application/json:
-              schema:
-                type: object
-                properties:
-                  classes:
-                    type: array
-                    items:
-                      type: object
-                      properties:
-                        name: {type: string}
-                        colour: {type: string}
+              schema: {$ref: '#/components/schemas/ClassList'}
         '401': {$ref: '#/components/responses/Unauthorized'}
   /v1/methods:
     get:
+      tags: [service]
       summary: names of the 3D segmentation methods
+      operationId: listMethods
       responses:
         '200':
           description: the methods
           content:
             application/json:
-              schema:
-                type: object
-                properties:
-                  methods: {type: array, items: {type: string}}
+              schema: {$ref: '#/components/schemas/MethodList'}
         '401': {$ref: '#/components/responses/Unauthorized'}
   /v1/segment:
     post:
-      summary: segment one RGB-D frame's detections in 3D
+      tags: [segmentation]
+      summary: segment one RGB-D frame's detections in 3D, without a session
+      description: >
+        The answer is in the camera optical frame (x right, y down, z forward). The instances
+        come either as an instance-id PNG ("mask") with its list ("instances"), or as a list
+        with COCO RLE masks ("rle_instances"). Note that this route reads the colour image from
+        the part "color" or "colour", as the frame route does.
+      operationId: segment
       requestBody:
         required: true
         content:
@@ -128,13 +128,33 @@ paths:
               type: object
               required: [depth, intrinsics]
               properties:
-                depth: {type: string, format: binary, description: 16-bit PNG (with depth_scale) or 32-bit float TIFF in metres}
-                colour: {type: string, format: binary, description: PNG or JPEG of the same size}
-                intrinsics: {type: string, description: 'JSON {"width", "height", "fx", "fy", "cx", "cy"}'}
-                mask: {type: string, format: binary, description: instance-id PNG, 8 or 16 bit}
-                instances: {type: string, description: 'JSON [{"id", "class", "score"}] for mask'}
-                rle_instances: {type: string, description: 'JSON [{"id", "class", "score", "rle": COCO RLE}], instead of mask'}
-                options: {type: string, description: 'JSON {"method", "voxel_m", "depth_scale", "erosion_kernel_px", "floor": "ransac" or {"normal": [x, y, z], "d": d}}'}
+                depth:
+                  type: string
+                  format: binary
+                  description: 16-bit PNG (divided by options.depth_scale) or 32-bit float TIFF in metres
+                colour:
+                  type: string
+                  format: binary
+                  description: PNG or JPEG of the depth image's size; optional
+                intrinsics: {$ref: '#/components/schemas/Intrinsics'}
+                mask:
+                  type: string
+                  format: binary
+                  description: instance-id PNG (8 or 16 bit, one channel, 0 = no instance)
+                instances:
+                  type: array
+                  description: the instances of "mask" (default []); every id in the mask must be listed
+                  items: {$ref: '#/components/schemas/Instance'}
+                rle_instances:
+                  type: array
+                  description: instances with COCO RLE masks, instead of "mask" and "instances"
+                  items: {$ref: '#/components/schemas/Instance'}
+                options: {$ref: '#/components/schemas/SegmentOptions'}
+            encoding:
+              intrinsics: {contentType: application/json}
+              instances: {contentType: application/json}
+              rle_instances: {contentType: application/json}
+              options: {contentType: application/json}
       responses:
         '200':
           description: the detections in 3D
@@ -143,14 +163,27 @@ paths:
               schema: {$ref: '#/components/schemas/Segmentation'}
         '400': {$ref: '#/components/responses/BadRequest'}
         '401': {$ref: '#/components/responses/Unauthorized'}
-        '413': {description: body larger than the server's limit}
-        '415': {description: not multipart/form-data}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '500': {$ref: '#/components/responses/ServerError'}
   /v1/demo/frames/{frame}/segmentation:
     get:
+      tags: [segmentation]
       summary: segment a frame of the built-in synthetic demo scene
+      description: >
+        Renders frame `frame` of the demo scene (a camera on an arc), degrades its masks as a
+        segmenter would and segments it, removing the floor (known exactly).
+      operationId: demoSegmentation
       parameters:
-        - {name: frame, in: path, required: true, schema: {type: integer, minimum: 0, maximum: 23}}
-        - {name: method, in: query, required: false, schema: {type: string, default: expansion}}
+        - name: frame
+          in: path
+          required: true
+          description: index of the demo frame, 0 to 23; other non-negative integers get 404
+          schema: {type: integer, minimum: 0}
+        - name: method
+          in: query
+          required: false
+          schema: {$ref: '#/components/schemas/MethodName'}
       responses:
         '200':
           description: the demo frame's detections in 3D
@@ -159,4 +192,1416 @@ paths:
               schema: {$ref: '#/components/schemas/Segmentation'}
         '400': {$ref: '#/components/responses/BadRequest'}
         '401': {$ref: '#/components/responses/Unauthorized'}
-        '404': {description: no such demo frame}
+        '404': {$ref: '#/components/responses/NotFound'}
+  /v1/sessions:
+    post:
+      tags: [sessions]
+      summary: create a mapping session
+      description: >
+        Missing fields take their defaults; unknown fields are refused (400). Session names are
+        unique (409 when taken). The answer is the new session's details, with its whole
+        specification written out.
+      operationId: createSession
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/SessionSpecRequest'}
+      responses:
+        '201':
+          description: the session was created
+          headers:
+            Location:
+              description: the new session's path, /v1/sessions/{id}
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionDetails'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '500': {$ref: '#/components/responses/ServerError'}
+    get:
+      tags: [sessions]
+      summary: every session with its counters, oldest first
+      operationId: listSessions
+      responses:
+        '200':
+          description: the sessions
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionList'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+  /v1/sessions/{id}/replay:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    post:
+      tags: [sessions]
+      summary: fuse a session's recorded frames again, into a new session with another specification
+      description: >
+        Creates a session from the body (as POST /v1/sessions does) and feeds it the raw frames
+        of session `id` in sequence order, with that session's static transforms and grid: the
+        same recording mapped with other parameters. Session `id` must keep raw frames
+        (keep_raw_frames, else 409). When a frame fails, the new session is deleted again and
+        the error names the frame. The answer comes when every frame is fused.
+      operationId: replaySession
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/SessionSpecRequest'}
+      responses:
+        '201':
+          description: the new session, with every frame replayed
+          headers:
+            Location:
+              description: the new session's path, /v1/sessions/{id}
+              schema: {type: string}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/ReplayAnswer'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '500': {$ref: '#/components/responses/ServerError'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+  /v1/sessions/{id}:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    get:
+      tags: [sessions]
+      summary: one session with its specification, robot pose and per-class counts
+      operationId: getSession
+      responses:
+        '200':
+          description: the session
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/SessionDetails'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+    delete:
+      tags: [sessions]
+      summary: delete a session with its map, objects and frame log
+      description: Event streams of the session get a "deleted" event and end.
+      operationId: deleteSession
+      responses:
+        '204': {description: 'the session is gone'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/ServerError'}
+  /v1/sessions/{id}/transforms:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    put:
+      tags: [sessions]
+      summary: set static transforms of the session's frame tree
+      description: >
+        Adds or replaces static edges (for example base_link -> camera_optical_frame). All or
+        nothing: when one edge is refused (an invalid frame name, a frame given a second
+        parent, a loop, a non-unit quaternion) none is set. Other top-level fields of the body are ignored. The answer
+        lists every static transform of the session.
+      operationId: putTransforms
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/TransformList'}
+      responses:
+        '200':
+          description: the session's static transforms after the change
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/TransformList'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '500': {$ref: '#/components/responses/ServerError'}
+    get:
+      tags: [sessions]
+      summary: the session's static transforms
+      operationId: getTransforms
+      responses:
+        '200':
+          description: the static transforms
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/TransformList'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+  /v1/sessions/{id}/grid:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    put:
+      tags: [sessions]
+      summary: set the session's 2D occupancy grid (a ROS map_server map)
+      description: >
+        Replaces any earlier grid. From then on nearest answers rank objects by path length
+        over the grid (leaving out unreachable ones) and goals are checked against it. The
+        grid lies in the map frame's z = 0 plane.
+      operationId: putGrid
+      requestBody:
+        required: true
+        content:
+          multipart/form-data:
+            schema:
+              type: object
+              required: [yaml, image]
+              properties:
+                yaml:
+                  type: string
+                  description: >
+                    map_server YAML with image, resolution, origin [x, y, yaw], negate,
+                    occupied_thresh, free_thresh and optionally mode (trinary, scale or raw);
+                    the image key is not opened, the "image" part is the image
+                image:
+                  type: string
+                  format: binary
+                  description: PGM or PNG, at most 16384 pixels on a side and 2^24 pixels
+      responses:
+        '200':
+          description: the grid was set
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/GridInfo'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '500': {$ref: '#/components/responses/ServerError'}
+    get:
+      tags: [sessions]
+      summary: the session's occupancy grid, as map_server YAML or its PGM image
+      operationId: getGrid
+      parameters:
+        - name: part
+          in: query
+          required: false
+          description: yaml (its image named grid.pgm) or image (8-bit PGM, trinary)
+          schema: {type: string, enum: [yaml, image], default: yaml}
+      responses:
+        '200':
+          description: the YAML document or the image
+          content:
+            application/yaml:
+              schema: {type: string}
+            image/x-portable-graymap:
+              schema: {type: string, format: binary}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+  /v1/sessions/{id}/frames:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    post:
+      tags: [frames]
+      summary: post one frame; it is segmented, fused into the map and logged
+      description: >
+        Frames of one session apply in arrival order. The parts: meta (JSON, required), color
+        or colour (PNG or JPEG, optional), exactly one of depth (16-bit PNG scaled by
+        meta.depth_scale, or 32-bit float TIFF in metres) and cloud (organized PCD in the
+        sensor frame), and masks (instance-id PNG; omitted when the instances carry COCO RLE
+        masks or there are none). Images must have the intrinsics' size. Every part is checked
+        before anything changes: a refused frame leaves the session as it was. When the
+        server's frame queue is full, or the server is stopping, the answer is 503 with
+        Retry-After.
+      operationId: postFrame
+      requestBody:
+        required: true
+        content:
+          multipart/form-data:
+            schema:
+              type: object
+              required: [meta]
+              properties:
+                meta: {$ref: '#/components/schemas/FrameMeta'}
+                color: {type: string, format: binary, description: 'PNG or JPEG colour image'}
+                colour: {type: string, format: binary, description: 'the same as color (color wins)'}
+                depth:
+                  type: string
+                  format: binary
+                  description: 16-bit PNG (divided by meta.depth_scale) or 32-bit float TIFF in metres
+                cloud:
+                  type: string
+                  format: binary
+                  description: organized PCD cloud in the sensor frame, instead of depth
+                masks:
+                  type: string
+                  format: binary
+                  description: instance-id PNG (8 or 16 bit); every non-zero id must be in meta.instances
+            encoding:
+              meta: {contentType: application/json}
+      responses:
+        '201':
+          description: the frame was fused and stored
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/FrameAnswer'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '500': {$ref: '#/components/responses/ServerError'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+    get:
+      tags: [frames]
+      summary: the frame log, a page at a time
+      operationId: listFrames
+      parameters:
+        - name: after
+          in: query
+          required: false
+          description: list frames whose sequence number is greater than this
+          schema: {type: integer, minimum: 0, maximum: 4294967295, default: 0}
+        - name: limit
+          in: query
+          required: false
+          description: most frames in the page; values above 1000 count as 1000
+          schema: {type: integer, minimum: 0, maximum: 4294967295, default: 100}
+      responses:
+        '200':
+          description: the page, in sequence order
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/FrameLog'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/ServerError'}
+  /v1/sessions/{id}/frames/{sequence}:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+      - name: sequence
+        in: path
+        required: true
+        description: the frame's sequence number (the first frame is 1)
+        schema: {type: integer, minimum: 0, maximum: 4294967295}
+    get:
+      tags: [frames]
+      summary: one logged frame with its meta and its result
+      operationId: getFrame
+      responses:
+        '200':
+          description: the frame
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/FrameRecord'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/ServerError'}
+  /v1/sessions/{id}/trajectory:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    get:
+      tags: [frames]
+      summary: the robot's pose (base_footprint in the map) at every frame
+      operationId: getTrajectory
+      responses:
+        '200':
+          description: the poses in sequence order
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Trajectory'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '500': {$ref: '#/components/responses/ServerError'}
+  /v1/sessions/{id}/map:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    get:
+      tags: [map]
+      summary: export the map's cells
+      description: >
+        Exports the cells whose most likely class reaches min_probability (default: the
+        session's fusion.min_probability), optionally of one class and with centres inside a
+        box. Formats: json (MapJson), ot (OctoMap ColorOcTree, each cell with its class colour
+        and the log-odds of its probability), bt (OctoMap binary occupancy of the same cells),
+        ply (binary little-endian PLY of the cell centres with colour, class index and
+        probability; the classes are named in the comment line "comment classes a,b,c").
+        The header X-Semmap-Cells gives the number of cells written.
+      operationId: exportMap
+      parameters:
+        - name: format
+          in: query
+          required: false
+          schema: {type: string, enum: [ot, bt, ply, json], default: json}
+        - {$ref: '#/components/parameters/ClassFilter'}
+        - {$ref: '#/components/parameters/BoxFilter'}
+        - name: min_probability
+          in: query
+          required: false
+          description: a number in [0, 1]; default the session's fusion.min_probability
+          schema: {type: number, minimum: 0, maximum: 1}
+      responses:
+        '200':
+          description: the exported cells
+          headers:
+            X-Semmap-Cells:
+              description: cells written
+              schema: {type: integer}
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/MapJson'}
+            application/octet-stream:
+              schema: {type: string, format: binary}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+    put:
+      tags: [map]
+      summary: replace the session's map with an OctoMap tree
+      description: >
+        Reads a .ot ColorOcTree or a .ot / .bt OcTree. A ColorOcTree leaf whose probability is
+        above fusion.prune_below gets the class whose colour it has: the session's own classes
+        first (so that the session's exports come back with their classes), then the class
+        registry (built-in and spec classes), else default_class; an OcTree's occupied leaves
+        get default_class. The resolution must equal the session's voxel_m; at most 2^24
+        cells. The objects are regrouped from the new map; event streams get a "reset" and an
+        "objects" event. The Content-Type is application/octet-stream.
+      operationId: importMap
+      parameters:
+        - name: default_class
+          in: query
+          required: false
+          description: class of leaves whose colour names none
+          schema: {type: string, default: unknown}
+      requestBody:
+        required: true
+        content:
+          application/octet-stream:
+            schema: {type: string, format: binary}
+      responses:
+        '200':
+          description: the map was replaced
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/ImportAnswer'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '500': {$ref: '#/components/responses/ServerError'}
+  /v1/sessions/{id}/objects:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    get:
+      tags: [queries]
+      summary: the session's objects
+      operationId: listObjects
+      parameters:
+        - {$ref: '#/components/parameters/ClassFilter'}
+        - name: box
+          in: query
+          required: false
+          description: only objects whose box intersects minx,miny,minz,maxx,maxy,maxz (map frame, m)
+          schema: {type: string, example: '-1,-1,0,1,1,2'}
+        - {$ref: '#/components/parameters/MinConfidence'}
+      responses:
+        '200':
+          description: the objects
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/ObjectList'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+  /v1/sessions/{id}/objects/{object}:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+      - name: object
+        in: path
+        required: true
+        description: the object's id
+        schema: {type: integer, minimum: 0, maximum: 4294967295}
+    get:
+      tags: [queries]
+      summary: one object
+      operationId: getObject
+      responses:
+        '200':
+          description: the object
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Object'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+  /v1/sessions/{id}/nearest:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    get:
+      tags: [queries]
+      summary: the nearest object of a class
+      description: >
+        Without a grid the nearest by straight-line distance from `from` to the centroids
+        (metric euclidean); with a grid the one with the shortest path over the grid to a free
+        cell at the session's standoff from its footprint (metric path, with path_length_m),
+        unreachable ones left out. 404 when there is none.
+      operationId: nearest
+      parameters:
+        - name: class
+          in: query
+          required: true
+          description: the class name
+          schema: {type: string}
+        - {$ref: '#/components/parameters/From'}
+        - {$ref: '#/components/parameters/MinConfidence'}
+      responses:
+        '200':
+          description: the nearest object
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/NearestAnswer'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+  /v1/sessions/{id}/goal:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    get:
+      tags: [queries]
+      summary: a navigation goal next to an object
+      description: >
+        A pose at the session's navigation.standoff_m from the footprint of object `object`,
+        or of the nearest object of `class` when no object is given, facing the object. With a
+        grid the goal is a free cell reachable from `from`. Give class or object.
+      operationId: goal
+      parameters:
+        - name: class
+          in: query
+          required: false
+          description: the class name; required without object
+          schema: {type: string}
+        - name: object
+          in: query
+          required: false
+          description: an object id; 0 or absent means the nearest object of class
+          schema: {type: integer, minimum: 0, maximum: 4294967295}
+        - {$ref: '#/components/parameters/From'}
+      responses:
+        '200':
+          description: the goal
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/GoalAnswer'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+  /v1/sessions/{id}/at:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    get:
+      tags: [queries]
+      summary: what the map holds at one point
+      operationId: at
+      parameters:
+        - name: point
+          in: query
+          required: true
+          description: x,y,z in the map frame (m)
+          schema: {type: string, example: '0.5,1.2,0.3'}
+      responses:
+        '200':
+          description: the cell at the point
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/PointAnswer'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+  /v1/sessions/{id}/events:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    get:
+      tags: [queries]
+      summary: the session's changes as server-sent events
+      description: >
+        A text/event-stream. It opens with the comment ": connected" and "retry: 1000"; a
+        comment ": ping" follows every 10 s without events. Each event has "id:" (increasing),
+        "event:" (its type) and "data:" (one line of JSON). The types and their data:
+
+
+        - frame (EventFrame): a frame was fused: its sequence, stamp, robot pose, sensor pose,
+        kept detections in the map frame and the map's cell and object counts.
+
+        - map (EventMap): the cells the frame changed: "set" [kx, ky, kz, class, p] with
+        integer cell keys (cell k spans [k, k + 1) * voxel_m), "removed" [kx, ky, kz].
+
+        - objects (EventObjects): every object after a frame or an import.
+
+        - grid (GridInfo): an occupancy grid was set.
+
+        - reset (EventReset): the map was replaced by an import; fetch it again.
+
+        - resync (EventResync): the client missed events (the server keeps the last 256).
+
+        - deleted (EventDeleted): the session was deleted; the stream ends.
+
+
+        frame, map and objects events after a frame are published only while someone listens.
+        A client that reconnects sends Last-Event-ID to get the events after that id (a resync
+        first when they are no longer kept, and a resync alone when the id is newer than the
+        server's last event, as after a restart of the server); without it the stream starts
+        with the next event.
+        The stream ends when the session is deleted or the server stops. x-events names the
+        schema of each type's data.
+      operationId: events
+      parameters:
+        - name: Last-Event-ID
+          in: header
+          required: false
+          description: the id of the last event the client got
+          schema: {type: integer, minimum: 0}
+      responses:
+        '200':
+          description: the event stream
+          headers:
+            Cache-Control:
+              schema: {type: string, example: no-cache}
+          content:
+            text/event-stream:
+              schema: {type: string}
+              x-events:
+                frame: {$ref: '#/components/schemas/EventFrame'}
+                map: {$ref: '#/components/schemas/EventMap'}
+                objects: {$ref: '#/components/schemas/EventObjects'}
+                grid: {$ref: '#/components/schemas/GridInfo'}
+                reset: {$ref: '#/components/schemas/EventReset'}
+                resync: {$ref: '#/components/schemas/EventResync'}
+                deleted: {$ref: '#/components/schemas/EventDeleted'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+components:
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: the server's token (--token or SEMMAP_TOKEN), when it has one
+  parameters:
+    SessionId:
+      name: id
+      in: path
+      required: true
+      description: the session's id (12 hexadecimal digits, from POST /v1/sessions)
+      schema: {type: string, example: 3f9a0c1b2d4e}
+    ClassFilter:
+      name: class
+      in: query
+      required: false
+      description: only this class
+      schema: {type: string}
+    BoxFilter:
+      name: box
+      in: query
+      required: false
+      description: only cells whose centre lies in minx,miny,minz,maxx,maxy,maxz (map frame, m)
+      schema: {type: string, example: '-1,-1,0,1,1,2'}
+    MinConfidence:
+      name: min_confidence
+      in: query
+      required: false
+      description: only objects whose confidence reaches this number in [0, 1]
+      schema: {type: number, minimum: 0, maximum: 1, default: 0}
+    From:
+      name: from
+      in: query
+      required: false
+      description: start point x,y,z in the map frame (m); default the robot's latest position
+      schema: {type: string, example: '0,0,0'}
+  headers:
+    RetryAfter:
+      description: seconds to wait before retrying
+      schema: {type: integer, example: 1}
+    WwwAuthenticate:
+      description: the authentication scheme
+      schema: {type: string, example: Bearer}
+  responses:
+    BadRequest:
+      description: malformed input (invalid_argument or out_of_range)
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+    Unauthorized:
+      description: missing or wrong bearer token, when the server has one (unauthorized)
+      headers:
+        WWW-Authenticate: {$ref: '#/components/headers/WwwAuthenticate'}
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+    NotFound:
+      description: no such session or resource (not_found)
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+    Conflict:
+      description: the session name is taken, or the session keeps no raw frames to replay (conflict)
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+    TooLarge:
+      description: the body, an image or a list is larger than the server's limit (too_large)
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+    Unsupported:
+      description: the body's media type (or an OctoMap tree type) is not supported (unsupported)
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+    Unavailable:
+      description: the frame queue is full or the server is stopping (unavailable); retry later
+      headers:
+        Retry-After: {$ref: '#/components/headers/RetryAfter'}
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+    ServerError:
+      description: the store failed (io_error) or the server did (internal)
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+  schemas:
+    Error:
+      type: object
+      required: [error]
+      additionalProperties: false
+      properties:
+        error:
+          type: object
+          required: [code, message]
+          additionalProperties: false
+          properties:
+            code:
+              type: string
+              enum: [invalid_argument, out_of_range, unauthorized, not_found, conflict, too_large,
+                     unsupported, unavailable, io_error, internal, http_error]
+            message: {type: string}
+    Health:
+      type: object
+      required: [status]
+      additionalProperties: false
+      properties:
+        status: {type: string, enum: [ok]}
+    Colour:
+      type: string
+      description: '"#rrggbb", lower-case hexadecimal'
+      example: '#ff8000'
+    Vector3:
+      type: array
+      description: x, y, z (m)
+      items: {type: number}
+      minItems: 3
+      maxItems: 3
+    Quaternion:
+      type: array
+      description: x, y, z, w of a unit quaternion
+      items: {type: number}
+      minItems: 4
+      maxItems: 4
+    Box:
+      type: object
+      description: axis-aligned box
+      required: [min, max]
+      additionalProperties: false
+      properties:
+        min: {$ref: '#/components/schemas/Vector3'}
+        max: {$ref: '#/components/schemas/Vector3'}
+    Transform:
+      type: object
+      description: a rigid transform T_parent_child (a pose of the child in the parent)
+      required: [translation, rotation]
+      additionalProperties: false
+      properties:
+        translation: {$ref: '#/components/schemas/Vector3'}
+        rotation: {$ref: '#/components/schemas/Quaternion'}
+    FrameEdge:
+      type: object
+      description: >
+        A transform between two named frames, T_parent_child. Frame names have 1 to 128
+        characters from [A-Za-z0-9_/.-] and neither start nor end with '/'. The quaternion must
+        have a norm within 1e-3 of 1 (it is normalized).
+      required: [parent, child, translation, rotation]
+      additionalProperties: false
+      properties:
+        parent: {type: string}
+        child: {type: string}
+        translation: {$ref: '#/components/schemas/Vector3'}
+        rotation: {$ref: '#/components/schemas/Quaternion'}
+    TransformList:
+      type: object
+      required: [transforms]
+      properties:
+        transforms:
+          type: array
+          maxItems: 64
+          items: {$ref: '#/components/schemas/FrameEdge'}
+    ClassList:
+      type: object
+      required: [classes]
+      additionalProperties: false
+      properties:
+        classes:
+          type: array
+          items:
+            type: object
+            required: [name, colour]
+            additionalProperties: false
+            properties:
+              name: {type: string}
+              colour: {$ref: '#/components/schemas/Colour'}
+    MethodName:
+      type: string
+      description: a 3D segmentation method
+      enum: [direct, erosion, expansion-reference, expansion]
+      default: expansion
+    MethodList:
+      type: object
+      required: [methods]
+      additionalProperties: false
+      properties:
+        methods:
+          type: array
+          items: {$ref: '#/components/schemas/MethodName'}
+    Intrinsics:
+      type: object
+      description: pinhole camera intrinsics (pixels)
+      required: [width, height, fx, fy, cx, cy]
+      properties:
+        width: {type: integer, minimum: 1, maximum: 65535}
+        height: {type: integer, minimum: 1, maximum: 65535}
+        fx: {type: number}
+        fy: {type: number}
+        cx: {type: number}
+        cy: {type: number}
+    CocoRle:
+      type: object
+      description: COCO run-length encoding of one binary mask, column-major as COCO writes it
+      required: [size, counts]
+      properties:
+        size:
+          type: array
+          description: '[height, width]'
+          items: {type: integer}
+          minItems: 2
+          maxItems: 2
+        counts:
+          description: compressed counts string, or the counts as integers
+          oneOf:
+            - {type: string}
+            - {type: array, items: {type: integer, minimum: 0}}
+    Instance:
+      type: object
+      description: one detected instance; ids are unique within a frame
+      required: [id]
+      properties:
+        id: {type: integer, minimum: 1, maximum: 65535, description: 'its value in the id mask'}
+        class: {type: string, description: 'class name (normalized by the server)'}
+        class_name: {type: string, description: 'accepted instead of class'}
+        score: {type: number, minimum: 0, maximum: 1, default: 1}
+        rle: {$ref: '#/components/schemas/CocoRle'}
+      anyOf:
+        - required: [class]
+        - required: [class_name]
+    SegmentOptions:
+      type: object
+      description: options of POST /v1/segment; all optional
+      properties:
+        method: {$ref: '#/components/schemas/MethodName'}
+        voxel_m: {type: number, default: 0.02, description: 'segmentation voxel edge, in [0.001, 1]'}
+        depth_scale: {type: number, default: 5000, description: '16-bit depth units per metre'}
+        erosion_kernel_px: {type: integer, default: 9, description: 'odd, in [3, 101]'}
+        floor:
+          description: >
+            floor removal: "ransac", or the floor plane in the camera frame (normal pointing
+            up, points p on it with normal . p + d = 0); default none
+          oneOf:
+            - {type: string, enum: [ransac]}
+            - type: object
+              required: [normal, d]
+              properties:
+                normal: {$ref: '#/components/schemas/Vector3'}
+                d: {type: number}
+    SegmentedDetection:
+      type: object
+      description: >
+        One instance segmented in 3D (camera optical frame). Either "dropped" (nothing was kept)
+        or "centroid" and "box" are present.
+      required: [id, class, score, colour, points, voxels]
+      additionalProperties: false
+      properties:
+        id: {type: integer, description: 'instance id in the mask'}
+        class: {type: string}
+        score: {type: number}
+        colour: {$ref: '#/components/schemas/Colour'}
+        points: {type: integer, description: 'number of kept points'}
+        voxels:
+          type: array
+          description: occupied voxels of edge voxel_m, as integer keys [x, y, z]
+          items: {type: array, items: {type: integer}, minItems: 3, maxItems: 3}
+        centroid: {$ref: '#/components/schemas/Vector3'}
+        box: {$ref: '#/components/schemas/Box'}
+        dropped: {type: string, description: 'why nothing was kept'}
+      oneOf:
+        - required: [dropped]
+        - required: [centroid, box]
+    Segmentation:
+      type: object
+      required: [method, voxel_m, frame_id, detections]
+      additionalProperties: false
+      properties:
+        method: {$ref: '#/components/schemas/MethodName'}
+        voxel_m: {type: number}
+        frame_id: {type: string, example: 'camera optical frame (x right, y down, z forward)'}
+        support_plane:
+          type: object
+          description: the floor plane removed, in the camera frame, when one was
+          required: [normal, d]
+          additionalProperties: false
+          properties:
+            normal: {$ref: '#/components/schemas/Vector3'}
+            d: {type: number}
+        detections:
+          type: array
+          items: {$ref: '#/components/schemas/SegmentedDetection'}
+    SegmentationSettings:
+      type: object
+      description: how each frame's detections are segmented in 3D
+      additionalProperties: false
+      properties:
+        method: {$ref: '#/components/schemas/MethodName'}
+        voxel_m:
+          type: number
+          default: 0.02
+          description: segmentation voxel edge, in [0.001, 1] m, not larger than the map's voxel_m
+        erosion_kernel_px: {type: integer, default: 9, description: 'erosion method: odd, in [3, 101]'}
+        floor:
+          type: string
+          enum: [frame_tree, ransac, 'off']
+          default: frame_tree
+          description: >
+            floor removal: frame_tree (the plane z = 0 of base_footprint, through the frame
+            tree), ransac (found in each frame) or off
+        floor_distance_m: {type: number, default: 0.005, description: 'points this close to the floor belong to it, in [0, 1]'}
+        contact_voxels: {type: integer, default: 2, description: 'expansion: floor voxels this close join the object, in [1, 5]'}
+        min_points_per_voxel: {type: integer, default: 1, description: 'expansion: points a voxel needs to conduct growth, in [1, 1000]'}
+        seed:
+          type: string
+          enum: [largest_component, centre_pixel]
+          default: largest_component
+          description: 'expansion: where the growth starts'
+    FusionSettings:
+      type: object
+      description: how detections are fused into the map (equations 1-5 of the paper)
+      additionalProperties: false
+      properties:
+        k: {type: number, default: 0.85, description: 'weight of the previous value, in [0, 1)'}
+        samples: {type: integer, default: 10, description: 'noisy poses N per frame, in [1, 1000]'}
+        min_probability: {type: number, default: 0.15, description: 'a cell joins objects and exports from this probability, in (0, 1]'}
+        core_probability: {type: number, default: 0.3, description: 'a group is an object when a cell reaches this, in [min_probability, 1]'}
+        prune_below: {type: number, default: 0.02, description: 'cells below this everywhere are dropped, in [0, min_probability)'}
+        surface_band_m: {type: number, default: 0.03, description: 'depth noise allowed when judging a cell seen, in [0, 1]'}
+        max_view_depth_m: {type: number, default: 6, description: 'cells farther from the camera are not judged seen, in (0.1, 100]'}
+        decay: {type: boolean, default: true, description: 'whether seen cells without an observation decay'}
+        min_object_voxels: {type: integer, default: 3, description: 'smaller groups are not objects, in [1, 1000000]'}
+        noise_model: {type: string, enum: [full, diagonal], default: full, description: 'use the full pose covariance or its diagonal'}
+        noise_at: {type: string, enum: [robot_pose, odom], default: robot_pose, description: 'where the pose noise applies'}
+        seed: {type: integer, minimum: 0, default: 1, description: 'noisy poses of frame s are drawn from (seed, s)'}
+    FrameNames:
+      type: object
+      description: names of the frames of the robot's chain; five distinct valid frame names
+      additionalProperties: false
+      properties:
+        map: {type: string, default: map}
+        odom: {type: string, default: odom}
+        base_footprint: {type: string, default: base_footprint}
+        base_link: {type: string, default: base_link}
+        sensor: {type: string, default: camera_optical_frame}
+    NavigationSettings:
+      type: object
+      additionalProperties: false
+      properties:
+        robot_radius_m: {type: number, default: 0.2, description: 'obstacles are inflated by this, in [0, 10]'}
+        standoff_m: {type: number, default: 0.6, description: 'goal distance from an object''s footprint, in (0, 20]'}
+        unknown_is_free: {type: boolean, default: false, description: 'whether the robot may drive through unknown grid cells'}
+    SessionSpecRequest:
+      type: object
+      description: a session's specification; missing fields take their defaults, unknown ones are refused
+      required: [name]
+      additionalProperties: false
+      properties:
+        name: {type: string, description: '1 to 128 characters, no control characters; unique'}
+        voxel_m: {type: number, default: 0.05, description: 'map cell edge, in [0.005, 1] m'}
+        segmentation: {$ref: '#/components/schemas/SegmentationSettings'}
+        fusion: {$ref: '#/components/schemas/FusionSettings'}
+        frames: {$ref: '#/components/schemas/FrameNames'}
+        classes:
+          type: object
+          description: class colours (at most 1024), class name to colour
+          additionalProperties: {$ref: '#/components/schemas/Colour'}
+        navigation: {$ref: '#/components/schemas/NavigationSettings'}
+        keep_raw_frames: {type: boolean, default: false, description: 'store the posted parts of every frame with the frame log'}
+    SessionSpec:
+      description: the whole specification of a session, every default written out
+      allOf:
+        - {$ref: '#/components/schemas/SessionSpecRequest'}
+        - type: object
+          required: [name, voxel_m, segmentation, fusion, frames, classes, navigation, keep_raw_frames]
+          properties:
+            segmentation:
+              allOf:
+                - {$ref: '#/components/schemas/SegmentationSettings'}
+                - required: [method, voxel_m, erosion_kernel_px, floor, floor_distance_m, contact_voxels,
+                             min_points_per_voxel, seed]
+            fusion:
+              allOf:
+                - {$ref: '#/components/schemas/FusionSettings'}
+                - required: [k, samples, min_probability, core_probability, prune_below, surface_band_m,
+                             max_view_depth_m, decay, min_object_voxels, noise_model, noise_at, seed]
+            frames:
+              allOf:
+                - {$ref: '#/components/schemas/FrameNames'}
+                - required: [map, odom, base_footprint, base_link, sensor]
+            navigation:
+              allOf:
+                - {$ref: '#/components/schemas/NavigationSettings'}
+                - required: [robot_radius_m, standoff_m, unknown_is_free]
+    SessionSummary:
+      type: object
+      required: [id, name, created, frames, cells, objects, last_stamp]
+      additionalProperties: false
+      properties:
+        id: {type: string}
+        name: {type: string}
+        created: {type: number, description: 'creation time, Unix seconds'}
+        frames: {type: integer, description: 'frames fused (the last sequence number)'}
+        cells: {type: integer, description: 'cells in the map'}
+        objects: {type: integer, description: 'objects in the map'}
+        last_stamp: {type: number, description: 'stamp of the last frame (0 before the first)'}
+    SessionList:
+      type: object
+      required: [sessions]
+      additionalProperties: false
+      properties:
+        sessions:
+          type: array
+          items: {$ref: '#/components/schemas/SessionSummary'}
+    SessionDetails:
+      type: object
+      required: [id, name, created, frames, cells, objects, last_stamp, spec, grid, robot_pose, classes]
+      additionalProperties: false
+      properties:
+        replayed_from: {type: string, description: 'only in the answer of POST .../replay: the source session'}
+        replayed_frames: {type: integer, description: 'only in the answer of POST .../replay: frames fused'}
+        id: {type: string}
+        name: {type: string}
+        created: {type: number, description: 'creation time, Unix seconds'}
+        frames: {type: integer}
+        cells: {type: integer}
+        objects: {type: integer}
+        last_stamp: {type: number}
+        spec: {$ref: '#/components/schemas/SessionSpec'}
+        grid: {type: boolean, description: 'whether the session has an occupancy grid'}
+        robot_pose:
+          description: base_footprint in the map at the last frame; null before the first
+          nullable: true
+          allOf:
+            - {$ref: '#/components/schemas/Transform'}
+        classes:
+          type: array
+          description: >
+            every class with cells or objects: its colour, the cells whose most likely class it
+            is (at fusion.min_probability) and its objects
+          items:
+            type: object
+            required: [name, colour, voxels, objects]
+            additionalProperties: false
+            properties:
+              name: {type: string}
+              colour: {$ref: '#/components/schemas/Colour'}
+              voxels: {type: integer}
+              objects: {type: integer}
+    ReplayAnswer:
+      description: the details of the new session, with where its frames came from
+      allOf:
+        - {$ref: '#/components/schemas/SessionDetails'}
+        - required: [replayed_from, replayed_frames]
+    GridInfo:
+      type: object
+      required: [width, height, resolution, origin]
+      additionalProperties: false
+      properties:
+        width: {type: integer, description: 'cells'}
+        height: {type: integer, description: 'cells'}
+        resolution: {type: number, description: 'cell edge (m)'}
+        origin:
+          type: array
+          description: x (m), y (m), yaw (rad) of the corner of cell (0, 0), as map_server defines it
+          items: {type: number}
+          minItems: 3
+          maxItems: 3
+    FrameMeta:
+      type: object
+      description: the "meta" part of a posted frame; unknown fields are refused
+      required: [stamp]
+      additionalProperties: false
+      properties:
+        stamp: {type: number, description: 'seconds'}
+        intrinsics:
+          allOf:
+            - {$ref: '#/components/schemas/Intrinsics'}
+          description: required with a depth image; with a cloud, its size must match
+        depth_scale: {type: number, default: 5000, description: '16-bit depth units per metre'}
+        transforms:
+          type: array
+          description: >
+            this frame's dynamic transforms (for example map -> odom -> base_footprint); with the
+            session's static ones they must link the sensor frame to the map frame
+          maxItems: 64
+          items: {$ref: '#/components/schemas/FrameEdge'}
+        covariance:
+          type: array
+          description: >
+            6 x 6 covariance of the robot's pose in the map, row-major, order x y z roll pitch
+            yaw (m^2, rad^2); symmetric positive semi-definite; default zero
+          items: {type: number}
+          minItems: 36
+          maxItems: 36
+        instances:
+          type: array
+          description: >
+            the frame's instances (at most the server's limit, 256 by default); give "rle" to
+            every instance or send the "masks" part
+          items: {$ref: '#/components/schemas/Instance'}
+    StoredTimes:
+      type: object
+      description: time spent per stage (ms)
+      required: [decode, segmentation, fusion, objects]
+      additionalProperties: false
+      properties:
+        decode: {type: number}
+        segmentation: {type: number}
+        fusion: {type: number}
+        objects: {type: number}
+        store: {type: number}
+        total: {type: number}
+    FrameDetection:
+      type: object
+      description: >
+        One detection of a frame. Either "dropped" (nothing was kept) or "sensor" and "map"
+        (its centroid and box in the sensor frame, and in the map frame: the sensor box's
+        corners moved into the map and boxed again) are present.
+      required: [instance, class, score, points, voxels]
+      additionalProperties: false
+      properties:
+        instance: {type: integer, description: 'its id in the mask'}
+        class: {type: string}
+        score: {type: number}
+        points: {type: integer, description: 'points kept by the 3D segmentation'}
+        voxels: {type: integer, description: 'segmentation voxels'}
+        dropped: {type: string, description: 'why nothing was kept'}
+        sensor: {$ref: '#/components/schemas/PlacedBox'}
+        map: {$ref: '#/components/schemas/PlacedBox'}
+      oneOf:
+        - required: [dropped]
+        - required: [sensor, map]
+    PlacedBox:
+      type: object
+      required: [centroid, box]
+      additionalProperties: false
+      properties:
+        centroid: {$ref: '#/components/schemas/Vector3'}
+        box: {$ref: '#/components/schemas/Box'}
+    FusionStats:
+      type: object
+      required: [observed_cells, decayed_cells, pruned_cells, cells]
+      additionalProperties: false
+      properties:
+        observed_cells: {type: integer, description: 'cells that got an observation'}
+        decayed_cells: {type: integer, description: 'seen cells without one'}
+        pruned_cells: {type: integer}
+        cells: {type: integer, description: 'cells in the map afterwards'}
+    FrameResult:
+      type: object
+      description: >
+        A frame's result as the frame log keeps it: the answer of POST .../frames without the
+        fields known only after it was stored (times_ms.store, times_ms.total, objects).
+      required: [sequence, detections, fusion, T_map_sensor, stamp, times_ms]
+      additionalProperties: false
+      properties:
+        sequence: {type: integer}
+        stamp: {type: number}
+        detections:
+          type: array
+          items: {$ref: '#/components/schemas/FrameDetection'}
+        fusion: {$ref: '#/components/schemas/FusionStats'}
+        T_map_sensor: {$ref: '#/components/schemas/Transform'}
+        times_ms: {$ref: '#/components/schemas/StoredTimes'}
+        objects: {type: integer}
+    FrameAnswer:
+      description: the answer to a posted frame
+      allOf:
+        - {$ref: '#/components/schemas/FrameResult'}
+        - type: object
+          required: [objects]
+          properties:
+            objects: {type: integer, description: 'objects in the map afterwards'}
+            times_ms:
+              type: object
+              required: [store, total]
+    FrameLogEntry:
+      type: object
+      required: [sequence, stamp, received, robot_pose, raw]
+      additionalProperties: false
+      properties:
+        sequence: {type: integer}
+        stamp: {type: number}
+        received: {type: number, description: 'when the server got it, Unix seconds'}
+        robot_pose:
+          description: base_footprint in the map at this frame (null when the stored pose is unreadable)
+          nullable: true
+          allOf:
+            - {$ref: '#/components/schemas/Transform'}
+        raw: {type: boolean, description: 'whether the posted parts are stored (keep_raw_frames)'}
+    FrameLog:
+      type: object
+      required: [frames]
+      additionalProperties: false
+      properties:
+        frames:
+          type: array
+          items: {$ref: '#/components/schemas/FrameLogEntry'}
+    FrameRecord:
+      type: object
+      required: [sequence, stamp, received, meta, result, robot_pose, raw]
+      additionalProperties: false
+      properties:
+        sequence: {type: integer}
+        stamp: {type: number}
+        received: {type: number, description: 'Unix seconds'}
+        meta: {$ref: '#/components/schemas/FrameMeta'}
+        result: {$ref: '#/components/schemas/FrameResult'}
+        robot_pose:
+          nullable: true
+          allOf:
+            - {$ref: '#/components/schemas/Transform'}
+        raw: {type: boolean}
+    TrajectoryPose:
+      type: object
+      required: [sequence, stamp, translation, rotation]
+      additionalProperties: false
+      properties:
+        sequence: {type: integer}
+        stamp: {type: number}
+        translation: {$ref: '#/components/schemas/Vector3'}
+        rotation: {$ref: '#/components/schemas/Quaternion'}
+    Trajectory:
+      type: object
+      required: [frame_id, poses]
+      additionalProperties: false
+      properties:
+        frame_id: {type: string, enum: [map]}
+        poses:
+          type: array
+          items: {$ref: '#/components/schemas/TrajectoryPose'}
+    MapJson:
+      type: object
+      required: [voxel_m, classes, voxels]
+      additionalProperties: false
+      properties:
+        voxel_m: {type: number}
+        classes:
+          type: array
+          description: every class of the map; "voxels" name them by index
+          items:
+            type: object
+            required: [name, colour]
+            additionalProperties: false
+            properties:
+              name: {type: string}
+              colour: {$ref: '#/components/schemas/Colour'}
+        voxels:
+          type: array
+          description: '[x, y, z, class, p]: the cell centre (map frame), the index of its most likely class and its probability'
+          items:
+            type: array
+            items: {type: number}
+            minItems: 5
+            maxItems: 5
+    ImportAnswer:
+      type: object
+      required: [cells, objects]
+      additionalProperties: false
+      properties:
+        cells: {type: integer, description: 'cells set from the tree'}
+        objects: {type: integer, description: 'objects after the regrouping'}
+    Object:
+      type: object
+      description: an object of the map (map frame)
+      required: [id, class, centroid, box, confidence, voxels, observations, first_seen, last_seen]
+      additionalProperties: false
+      properties:
+        id: {type: integer}
+        class: {type: string}
+        centroid: {$ref: '#/components/schemas/Vector3'}
+        box:
+          allOf:
+            - {$ref: '#/components/schemas/Box'}
+          description: in whole cells, between the 1 % and 99 % quantiles of the probability mass per axis
+        confidence: {type: number, description: 'mean probability of the class over its cells'}
+        voxels: {type: integer}
+        observations: {type: integer, description: 'frames in which an observation reached it'}
+        first_seen: {type: number, description: 'stamp of the frame it became an object in'}
+        last_seen: {type: number, description: 'stamp of the last frame that observed it'}
+    ObjectList:
+      type: object
+      required: [frame_id, sequence, objects]
+      additionalProperties: false
+      properties:
+        frame_id: {type: string, enum: [map]}
+        sequence: {type: integer, description: 'frames fused when the list was taken'}
+        objects:
+          type: array
+          items: {$ref: '#/components/schemas/Object'}
+    NearestAnswer:
+      type: object
+      required: [frame_id, from, object, distance_m, metric]
+      additionalProperties: false
+      properties:
+        frame_id: {type: string, enum: [map]}
+        from: {$ref: '#/components/schemas/Vector3'}
+        object: {$ref: '#/components/schemas/Object'}
+        distance_m: {type: number, description: 'straight line from "from" to the centroid'}
+        metric: {type: string, enum: [path, euclidean], description: 'how objects were ranked'}
+        path_length_m: {type: number, description: 'with a grid, the path length to the goal cells'}
+    GoalAnswer:
+      type: object
+      required: [frame_id, object, goal, checked_against_grid]
+      additionalProperties: false
+      properties:
+        frame_id: {type: string, enum: [map]}
+        object: {$ref: '#/components/schemas/Object'}
+        goal:
+          type: object
+          required: [position, yaw, orientation, path_length_m, clearance_m]
+          additionalProperties: false
+          properties:
+            position: {allOf: [{$ref: '#/components/schemas/Vector3'}], description: 'z = 0'}
+            yaw: {type: number, description: 'heading facing the object (rad)'}
+            orientation: {allOf: [{$ref: '#/components/schemas/Quaternion'}], description: 'the yaw as a quaternion'}
+            path_length_m: {type: number, description: 'over the grid, else straight-line'}
+            clearance_m: {type: number, description: 'distance from the goal to the object''s footprint'}
+        checked_against_grid: {type: boolean}
+    PointAnswer:
+      type: object
+      required: [frame_id, point, key, occupied, classes, object]
+      additionalProperties: false
+      properties:
+        frame_id: {type: string, enum: [map]}
+        point: {$ref: '#/components/schemas/Vector3'}
+        key:
+          type: array
+          description: the integer key of the cell holding the point
+          items: {type: integer}
+          minItems: 3
+          maxItems: 3
+        occupied: {type: boolean, description: 'whether the map has a cell there'}
+        classes:
+          type: array
+          items:
+            type: object
+            required: [class, p]
+            additionalProperties: false
+            properties:
+              class: {type: string}
+              p: {type: number}
+        object:
+          description: the object the cell belongs to, or null
+          nullable: true
+          allOf:
+            - {$ref: '#/components/schemas/Object'}
+    EventFrame:
+      type: object
+      description: data of a "frame" event
+      required: [sequence, stamp, robot_pose, T_map_sensor, detections, cells, objects]
+      additionalProperties: false
+      properties:
+        sequence: {type: integer}
+        stamp: {type: number}
+        robot_pose:
+          nullable: true
+          allOf:
+            - {$ref: '#/components/schemas/Transform'}
+        T_map_sensor: {$ref: '#/components/schemas/Transform'}
+        detections:
+          type: array
+          description: the kept detections, in the map frame
+          items:
+            type: object
+            required: [class, score, centroid, box]
+            additionalProperties: false
+            properties:
+              class: {type: string}
+              score: {type: number}
+              centroid: {$ref: '#/components/schemas/Vector3'}
+              box: {$ref: '#/components/schemas/Box'}
+        cells: {type: integer}
+        objects: {type: integer}
+    EventMap:
+      type: object
+      description: data of a "map" event
+      required: [sequence, voxel_m, set, removed]
+      additionalProperties: false
+      properties:
+        sequence: {type: integer}
+        voxel_m: {type: number}
+        set:
+          type: array
+          description: '[kx, ky, kz, class name, p] of cells at or above fusion.min_probability'
+          items: {type: array, minItems: 5, maxItems: 5}
+        removed:
+          type: array
+          description: '[kx, ky, kz] of cells gone or below fusion.min_probability'
+          items: {type: array, items: {type: integer}, minItems: 3, maxItems: 3}
+    EventObjects:
+      type: object
+      description: data of an "objects" event
+      required: [sequence, objects]
+      additionalProperties: false
+      properties:
+        sequence: {type: integer}
+        objects:
+          type: array
+          items: {$ref: '#/components/schemas/Object'}
+    EventReset:
+      type: object
+      description: data of a "reset" event
+      required: [reason, cells]
+      additionalProperties: false
+      properties:
+        reason: {type: string}
+        cells: {type: integer}
+    EventResync:
+      type: object
+      description: data of a "resync" event
+      required: [reason]
+      additionalProperties: false
+      properties:
+        reason: {type: string}
+    EventDeleted:
+      type: object
+      description: data of a "deleted" event
+      required: [session]
+      additionalProperties: false
+      properties:
+        session: {type: string, description: 'the session''s id'}

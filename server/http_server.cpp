@@ -51,6 +51,12 @@ void send(httplib::Response& res, const Status& s, int status = 204) {
   res.status = status;
 }
 
+// 201 with the new session's address.
+void sendCreated(httplib::Response& res, const Result<json>& r) {
+  if (r.ok()) res.set_header("Location", "/v1/sessions/" + (*r)["id"].get<std::string>());
+  send(res, r, 201);
+}
+
 void sendReply(httplib::Response& res, const Reply& r) {
   res.status = r.status;
   res.set_content(r.body, "application/json");
@@ -171,7 +177,7 @@ std::vector<Route> routes(Service* svc) {
                                     "POST /v1/segment takes multipart/form-data");
                  }
                  SegmentRequest s;
-                 s.colour = field(req, "colour");
+                 s.colour = req.has_file("color") ? field(req, "color") : field(req, "colour");
                  s.depth = field(req, "depth");
                  s.mask = field(req, "mask");
                  s.instances = field(req, "instances");
@@ -190,12 +196,12 @@ std::vector<Route> routes(Service* svc) {
                }});
 
   r.push_back({"POST", "/v1/sessions", [svc](const Req& req, Res& res, const Params&) {
-                 if (auto body = jsonBody(req, res)) send(res, svc->createSession(*body), 201);
+                 if (auto body = jsonBody(req, res)) sendCreated(res, svc->createSession(*body));
                }});
   r.push_back(
       {"POST", "/v1/sessions/{id}/replay", [svc](const Req& req, Res& res, const Params& p) {
          if (auto body = jsonBody(req, res)) {
-           send(res, svc->replaySession(p.at("id"), *body), 201);
+           sendCreated(res, svc->replaySession(p.at("id"), *body));
          }
        }});
   r.push_back({"GET", "/v1/sessions", [svc](const Req&, Res& res, const Params&) {
@@ -291,7 +297,8 @@ std::vector<Route> routes(Service* svc) {
                  res.set_content(std::move(out->bytes), out->content_type);
                }});
   r.push_back({"PUT", "/v1/sessions/{id}/map", [svc](const Req& req, Res& res, const Params& p) {
-                 if (req.get_header_value("Content-Type") != "application/octet-stream") {
+                 if (req.get_header_value("Content-Type").rfind("application/octet-stream", 0) !=
+                     0) {
                    return sendError(res, 415, "unsupported",
                                     "the map is the bytes of a .ot or .bt file, sent as "
                                     "application/octet-stream");
@@ -451,13 +458,6 @@ void registerRoutes(httplib::Server& server, Service& service, const HttpOptions
     const std::string code = std::to_string(res.status);
     service.metrics().add("semmap_http_requests_total",
                           "method=\"" + req.method + "\",status=\"" + code + "\"");
-    if (res.status >= 400) {
-      const json body = json::parse(res.body, nullptr, false);
-      const std::string error = body.is_object() && body.contains("error")
-                                    ? body["error"].value("code", "http_error")
-                                    : "http_error";
-      service.metrics().add("semmap_errors_total", "code=\"" + labelValue(error) + "\"");
-    }
     if (!log) return;
     std::cout << json{{"msg", "request"},
                       {"method", req.method},
@@ -478,15 +478,24 @@ void registerRoutes(httplib::Server& server, Service& service, const HttpOptions
         res.set_header("WWW-Authenticate", "Bearer");
         return httplib::Server::HandlerResponse::Handled;
       });
-  server.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
-    if (!res.body.empty()) return;
-    if (res.status == 404) {
-      return sendError(res, 404, "not_found", "no route " + req.method + " " + req.path);
+  // Runs for every answer of 400 or more before it is sent (a route's, the token check's or the
+  // HTTP layer's), so errors are counted before the client can ask /metrics.
+  server.set_error_handler([&service](const httplib::Request& req, httplib::Response& res) {
+    if (res.body.empty()) {
+      if (res.status == 404) {
+        sendError(res, 404, "not_found", "no route " + req.method + " " + req.path);
+      } else if (res.status == 413) {
+        sendError(res, 413, "too_large", "the body is larger than the server's limit");
+      } else {
+        sendError(res, res.status, "http_error", "HTTP " + std::to_string(res.status));
+      }
     }
-    if (res.status == 413) {
-      return sendError(res, 413, "too_large", "the body is larger than the server's limit");
-    }
-    sendError(res, res.status, "http_error", "HTTP " + std::to_string(res.status));
+    const json body = json::parse(res.body, nullptr, false);
+    const std::string error =
+        body.is_object() && body.contains("error") && body["error"].is_object()
+            ? body["error"].value("code", "http_error")
+            : "http_error";
+    service.metrics().add("semmap_errors_total", "code=\"" + labelValue(error) + "\"");
   });
   server.set_exception_handler(
       [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {

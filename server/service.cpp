@@ -864,7 +864,11 @@ Result<json> Service::importMap(const std::string& id, const std::string& bytes,
   SemanticMap fresh = [&] {
     std::shared_lock lock(session.map_mutex);
     const SemanticMap& old = session.mapping->map();
-    return SemanticMap(old.options(), old.registry());
+    SemanticMap m(old.options(), old.registry());
+    // The session's classes first, so that their colours (configured or derived from the name)
+    // name them again when an export of this session comes back.
+    for (const std::string& name : old.classNames()) m.classId(name);
+    return m;
   }();
   auto cells = importOcTree(fresh, bytes, default_class);
   if (!cells.ok()) return cells.error();

@@ -51,6 +51,11 @@ semmap_add_test(semmap_mapping_tests LABEL unit
   LIBS semmap_mapping semmap_sim)
 target_link_libraries(semmap_mapping_tests PRIVATE semmap_octomap)
 
+semmap_add_test(semmap_service_unit_tests LABEL unit
+  SOURCES unit/server/server_units_test.cpp
+  LIBS semmap_service nlohmann_json::nlohmann_json)
+target_link_libraries(semmap_service_unit_tests PRIVATE PkgConfig::SQLITE3)
+
 semmap_add_test(semmap_integration_tests LABEL integration
   SOURCES integration/cabinet_test.cpp
   LIBS semmap_eval semmap_sim nlohmann_json::nlohmann_json)
@@ -61,8 +66,10 @@ semmap_add_test(semmap_server_tests LABEL integration
     integration/server_test.cpp
     integration/server_process_test.cpp
     integration/bad_input_test.cpp
+    integration/contract_test.cpp
   LIBS semmap_service semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
-target_link_libraries(semmap_server_tests PRIVATE PkgConfig::SQLITE3 semmap_octomap)
+# yaml-cpp reads proto/openapi.yaml for the contract test.
+target_link_libraries(semmap_server_tests PRIVATE PkgConfig::SQLITE3 semmap_octomap yaml-cpp)
 target_compile_definitions(semmap_server_tests PRIVATE
   SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>")
 add_dependencies(semmap_server_tests semmapd)

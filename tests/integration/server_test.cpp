@@ -384,3 +384,39 @@ TEST(Service, ReplaysKeptRawFramesIntoANewSession) {
   EXPECT_TRUE(test::isApiError(r->body));
   EXPECT_EQ(json::parse(c.Get("/v1/sessions")->body)["sessions"].size(), 3u);
 }
+
+TEST(Service, AnOtExportImportedBackGivesTheSameCellsAndClasses) {
+  test::InProcessServer s;
+  auto c = s.client();
+  const std::string id = newSession(c, "round trip");
+  for (std::size_t i = 0; i < 6; ++i) {
+    ASSERT_EQ(c.Post(("/v1/sessions/" + id + "/frames").c_str(), syntheticForm(i))->status, 201);
+  }
+  const std::string path = "/v1/sessions/" + id + "/map";
+  auto ot = c.Get((path + "?format=ot").c_str());
+  ASSERT_TRUE(ot && ot->status == 200);
+  const json before = json::parse(c.Get((path + "?format=json").c_str())->body);
+  auto r = c.Put(path.c_str(), ot->body, "application/octet-stream");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  const json after = json::parse(c.Get((path + "?format=json").c_str())->body);
+  // Class names by index, then every voxel: same key and class, p as OctoMap's float log-odds
+  // carry it.
+  auto names = [](const json& m) {
+    std::vector<std::string> n;
+    for (const auto& cl : m["classes"]) n.push_back(cl["name"]);
+    return n;
+  };
+  ASSERT_EQ(before["voxels"].size(), after["voxels"].size());
+  ASSERT_GT(before["voxels"].size(), 0u);
+  const auto nb = names(before);
+  const auto na = names(after);
+  for (std::size_t i = 0; i < before["voxels"].size(); ++i) {
+    const json& b = before["voxels"][i];
+    const json& a = after["voxels"][i];
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(a[k], b[k]);
+    EXPECT_EQ(na.at(a[3].get<std::size_t>()), nb.at(b[3].get<std::size_t>()));
+    EXPECT_NEAR(a[4].get<double>(), b[4].get<double>(), 1e-4);
+  }
+  EXPECT_EQ(std::count(na.begin(), na.end(), "unknown"), 0);
+}

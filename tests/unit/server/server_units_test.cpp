@@ -1,0 +1,1421 @@
+// Unit tests of the service's parts that need no HTTP: the store's block codec and its SQLite
+// tables, the JSON forms, semmapd's configuration, the Prometheus text and the event log.
+
+#include <sqlite3.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "config.h"
+#include "metrics.h"
+#include "service.h"
+#include "store.h"
+#include "test_util.h"
+#include "wire.h"
+
+using namespace semmap;
+using namespace semmap::server;
+using nlohmann::json;
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Helpers
+
+using CellMap = std::map<std::uint64_t, MapCell>;
+
+CellMap cellsOf(const SemanticMap& map) {
+  CellMap out;
+  map.forEach([&](const VoxelKey& k, const MapCell& c) { out.emplace(packVoxelKey(k), c); });
+  return out;
+}
+
+std::string keyText(std::uint64_t packed) {
+  const VoxelKey k = unpackVoxelKey(packed);
+  return "(" + std::to_string(k.x) + ", " + std::to_string(k.y) + ", " + std::to_string(k.z) + ")";
+}
+
+// Every field, the probabilities bit for bit: the store promises the cells back exactly.
+::testing::AssertionResult sameCell(const MapCell& a, const MapCell& b) {
+  if (a.classes != b.classes) return ::testing::AssertionFailure() << "classes differ";
+  if (std::memcmp(a.p.data(), b.p.data(), sizeof(float) * MapCell::kSlots) != 0) {
+    return ::testing::AssertionFailure()
+           << "probabilities differ: " << a.p[0] << " " << a.p[1] << " " << a.p[2] << " " << a.p[3]
+           << " vs " << b.p[0] << " " << b.p[1] << " " << b.p[2] << " " << b.p[3];
+  }
+  if (a.object != b.object) {
+    return ::testing::AssertionFailure() << "object " << a.object << " vs " << b.object;
+  }
+  if (a.last_observed != b.last_observed) {
+    return ::testing::AssertionFailure()
+           << "last_observed " << a.last_observed << " vs " << b.last_observed;
+  }
+  if (a.observations != b.observations) {
+    return ::testing::AssertionFailure()
+           << "observations " << a.observations << " vs " << b.observations;
+  }
+  return ::testing::AssertionSuccess();
+}
+
+::testing::AssertionResult sameCells(const CellMap& a, const CellMap& b) {
+  if (a.size() != b.size()) {
+    return ::testing::AssertionFailure() << a.size() << " cells vs " << b.size();
+  }
+  for (const auto& [key, cell] : a) {
+    const auto it = b.find(key);
+    if (it == b.end()) return ::testing::AssertionFailure() << "no cell at " << keyText(key);
+    if (auto same = sameCell(cell, it->second); !same) {
+      return ::testing::AssertionFailure() << "cell " << keyText(key) << ": " << same.message();
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
+::testing::AssertionResult sameMaps(const SemanticMap& a, const SemanticMap& b) {
+  if (a.classNames() != b.classNames()) return ::testing::AssertionFailure() << "classes differ";
+  return sameCells(cellsOf(a), cellsOf(b));
+}
+
+::testing::AssertionResult sameObject(const SemanticObject& a, const SemanticObject& b) {
+  auto fail = [&](const char* field) {
+    return ::testing::AssertionFailure() << "object " << a.id << ": " << field << " differs";
+  };
+  if (a.id != b.id) return fail("id");
+  if (a.class_name != b.class_name) return fail("class_name");
+  if (a.centroid != b.centroid) return fail("centroid");
+  if (a.box.min != b.box.min) return fail("box.min");
+  if (a.box.max != b.box.max) return fail("box.max");
+  if (a.confidence != b.confidence) return fail("confidence");
+  if (a.voxels != b.voxels) return fail("voxels");
+  if (a.observations != b.observations) return fail("observations");
+  if (a.first_seen != b.first_seen) return fail("first_seen");
+  if (a.last_seen != b.last_seen) return fail("last_seen");
+  return ::testing::AssertionSuccess();
+}
+
+::testing::AssertionResult sameObjects(const std::vector<SemanticObject>& a,
+                                       const std::vector<SemanticObject>& b) {
+  if (a.size() != b.size()) {
+    return ::testing::AssertionFailure() << a.size() << " objects vs " << b.size();
+  }
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (auto same = sameObject(a[i], b[i]); !same) return same;
+  }
+  return ::testing::AssertionSuccess();
+}
+
+SemanticObject makeObject(std::uint32_t id, const std::string& cls, float x) {
+  SemanticObject o;
+  o.id = id;
+  o.class_name = cls;
+  o.centroid = Eigen::Vector3f(x, -x / 3.0f, 0.1f * x);
+  o.box.min = Eigen::Vector3f(x - 0.25f, -1.0f / 7.0f, 0.0f);
+  o.box.max = Eigen::Vector3f(x + 0.25f, 0.3f, 1.1f);
+  o.confidence = 0.1f * static_cast<float>(id) + 1.0f / 3.0f;
+  o.voxels = 10u + id;
+  o.observations = 3u * id;
+  o.first_seen = 1.25 * id;
+  o.last_seen = 1.25 * id + 1.0 / 3.0;
+  return o;
+}
+
+// Little-endian raw values, as the block layout stores them.
+template <class T>
+void put(std::string& out, T v) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  out.append(b, sizeof(T));
+}
+
+// One stored cell: u16 offset, u8 slot mask, per slot (u16 class, f32 p), u32 object,
+// u32 last_observed, u16 observations.
+std::string cellBytes(std::uint16_t offset, const std::vector<std::pair<std::uint16_t, float>>& cs,
+                      std::uint32_t object, std::uint32_t last_observed,
+                      std::uint16_t observations) {
+  std::string out;
+  put(out, offset);
+  // The slot mask of classes in slots 0 .. n - 1 (5 classes give 31, which no cell can have).
+  put(out, static_cast<std::uint8_t>((1u << cs.size()) - 1u));
+  for (const auto& [c, p] : cs) {
+    put(out, c);
+    put(out, p);
+  }
+  put(out, object);
+  put(out, last_observed);
+  put(out, observations);
+  return out;
+}
+
+std::uint16_t offsetOf(int dx, int dy, int dz) {
+  return static_cast<std::uint16_t>(static_cast<unsigned>(dx) | static_cast<unsigned>(dy) << 3u |
+                                    static_cast<unsigned>(dz) << 6u);
+}
+
+// Direct SQLite access, for what the Store does not expose.
+std::int64_t queryInt(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  std::int64_t v = -1;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr) == SQLITE_OK) {
+    sqlite3_stmt* st = nullptr;
+    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr) == SQLITE_OK &&
+        sqlite3_step(st) == SQLITE_ROW) {
+      v = sqlite3_column_int64(st, 0);
+    }
+    sqlite3_finalize(st);
+  }
+  sqlite3_close(db);
+  return v;
+}
+
+bool execSql(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  bool ok = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr) == SQLITE_OK &&
+            sqlite3_exec(db, sql.c_str(), nullptr, nullptr, nullptr) == SQLITE_OK;
+  sqlite3_close(db);
+  return ok;
+}
+
+std::vector<std::string> linesOf(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Blocks
+
+// A map whose cells straddle block edges on every axis, on both sides of the origin, with one to
+// four classes, object ids, observation counts and extreme values.
+SemanticMap blockTestMap() {
+  SemanticMap map;
+  const std::array<ClassId, 5> ids = {map.classId("chair"), map.classId("table"),
+                                      map.classId("cup"), map.classId("lamp"), map.classId("sofa")};
+  const std::array<float, 8> ps = {0.5f,   1.0f,   0.0f, std::nextafter(1.0f, 0.0f),
+                                   1e-40f, 0.125f, 0.3f, 1.0f / 3.0f};
+  const int coords[] = {-9, -8, -1, 0, 7, 8};
+  int i = 0;
+  for (int x : coords) {
+    for (int y : coords) {
+      for (int z : coords) {
+        const VoxelKey key{x, y, z};
+        const int n = 1 + i % MapCell::kSlots;
+        for (int s = 0; s < n; ++s) {
+          map.setProbability(key, ids[static_cast<std::size_t>((i + s) % 5)],
+                             ps[static_cast<std::size_t>((i + 3 * s) % 8)]);
+        }
+        if (i % 3 == 0) map.setObject(key, 1u + static_cast<std::uint32_t>(i));
+        if (i % 5 == 0) {
+          MapCell c = *map.find(key);
+          c.last_observed = 1000u + static_cast<std::uint32_t>(i);
+          c.observations = static_cast<std::uint16_t>(300 * i);
+          map.restoreCell(key, c);
+        }
+        ++i;
+      }
+    }
+  }
+  // The packed keys' extremes, with every counter at its maximum.
+  for (const VoxelKey& key : {VoxelKey{-(1 << 20), -(1 << 20), -(1 << 20)},
+                              VoxelKey{(1 << 20) - 1, (1 << 20) - 1, (1 << 20) - 1},
+                              VoxelKey{-(1 << 20), 0, (1 << 20) - 1}}) {
+    MapCell c;
+    c.classes = {ids[4], ids[0], ids[2], ids[1]};
+    c.p = {0.25f, 0.5f, 0.75f, 1.0f};
+    c.object = 0xFFFFFFFFu;
+    c.last_observed = 0xFFFFFFFFu;
+    c.observations = 0xFFFF;
+    map.restoreCell(key, c);
+  }
+  return map;
+}
+
+TEST(Blocks, BlockOfFloorsNegativeKeysAtEdges) {
+  const auto x = [](int v) { return unpackVoxelKey(blockOf(VoxelKey{v, 0, 0})).x; };
+  EXPECT_EQ(x(0), 0);
+  EXPECT_EQ(x(7), 0);
+  EXPECT_EQ(x(8), 1);
+  EXPECT_EQ(x(-1), -1);
+  EXPECT_EQ(x(-8), -1);
+  EXPECT_EQ(x(-9), -2);
+  EXPECT_EQ(x(-16), -2);
+  EXPECT_EQ(x(-17), -3);
+  EXPECT_EQ(unpackVoxelKey(blockOf(VoxelKey{-9, -1, 8})), (VoxelKey{-2, -1, 1}));
+  EXPECT_EQ(unpackVoxelKey(blockOf(VoxelKey{-(1 << 20), 0, (1 << 20) - 1})),
+            (VoxelKey{-(1 << 17), 0, (1 << 17) - 1}));
+}
+
+TEST(Blocks, EveryBlockRoundTripsExactly) {
+  const SemanticMap map = blockTestMap();
+  ASSERT_EQ(map.size(), 6u * 6u * 6u + 3u);
+  std::set<std::uint64_t> blocks;
+  map.forEach([&](const VoxelKey& k, const MapCell&) { blocks.insert(blockOf(k)); });
+  // 6 coordinates fall in blocks -2, -1, 0, 1 on each axis, plus the extremes.
+  EXPECT_EQ(blocks.size(), 4u * 4u * 4u + 3u);
+
+  SemanticMap copy;
+  for (const std::string& name : map.classNames()) copy.classId(name);
+  for (std::uint64_t b : blocks) {
+    const std::string bytes = encodeBlock(map, b);
+    ASSERT_FALSE(bytes.empty()) << "block " << keyText(b);
+    const Status s = decodeBlock(b, bytes, copy);
+    ASSERT_TRUE(s.ok()) << "block " << keyText(b) << ": " << s.error().message;
+  }
+  EXPECT_TRUE(sameMaps(map, copy));
+
+  // Decoding a block into a map that holds it already puts back the same cells.
+  for (std::uint64_t b : blocks) ASSERT_TRUE(decodeBlock(b, encodeBlock(map, b), copy).ok());
+  EXPECT_TRUE(sameMaps(map, copy));
+}
+
+TEST(Blocks, LayoutIsTheDocumentedOne) {
+  SemanticMap map;
+  const ClassId chair = map.classId("chair");
+  map.classId("table");
+  const ClassId cup = map.classId("cup");
+  const VoxelKey key{-7, 2, -5};  // block (-1, 0, -1), offsets (1, 2, 3)
+  map.setProbability(key, chair, 0.5f);
+  map.setProbability(key, cup, 0.25f);
+  map.setObject(key, 7);
+  MapCell c = *map.find(key);
+  c.last_observed = 9;
+  c.observations = 3;
+  map.restoreCell(key, c);
+  const std::uint64_t b = blockOf(key);
+  EXPECT_EQ(encodeBlock(map, b),
+            cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3));
+}
+
+TEST(Blocks, SlotsKeepTheirPositions) {
+  // A cell whose middle slot fusion emptied: restored, its classes stay in their slots.
+  SemanticMap map;
+  const ClassId a = map.classId("chair");
+  const ClassId b = map.classId("cup");
+  MapCell cell;
+  cell.classes = {a, kNoClass, b, kNoClass};
+  cell.p = {0.5f, 0.0f, 0.25f, 0.0f};
+  const VoxelKey key{3, -4, 5};
+  map.restoreCell(key, cell);
+  SemanticMap copy;
+  copy.classId("chair");
+  copy.classId("cup");
+  ASSERT_TRUE(decodeBlock(blockOf(key), encodeBlock(map, blockOf(key)), copy).ok());
+  ASSERT_NE(copy.find(key), nullptr);
+  EXPECT_EQ(copy.find(key)->classes, cell.classes);
+  EXPECT_EQ(copy.find(key)->p, cell.p);
+}
+
+TEST(Blocks, EmptyBlockEncodesToNothing) {
+  const SemanticMap map = blockTestMap();
+  EXPECT_EQ(encodeBlock(map, blockOf(VoxelKey{100, 100, 100})), "");
+  EXPECT_EQ(encodeBlock(map, blockOf(VoxelKey{16, 0, 0})), "");
+  EXPECT_EQ(encodeBlock(map, blockOf(VoxelKey{-17, 0, 0})), "");
+  EXPECT_EQ(encodeBlock(SemanticMap(), blockOf(VoxelKey{0, 0, 0})), "");
+  // And the empty string decodes to nothing.
+  SemanticMap copy;
+  EXPECT_TRUE(decodeBlock(blockOf(VoxelKey{0, 0, 0}), "", copy).ok());
+  EXPECT_EQ(copy.size(), 0u);
+}
+
+TEST(Blocks, DecodeRejectsCorruptBytesAndChangesNothing) {
+  SemanticMap target;
+  const ClassId chair = target.classId("chair");
+  const ClassId table = target.classId("table");
+  const ClassId cup = target.classId("cup");
+  target.setProbability(VoxelKey{1, 2, 3}, table, 0.75f);
+  target.setProbability(VoxelKey{-3, 0, 0}, chair, 0.5f);
+  target.setObject(VoxelKey{1, 2, 3}, 4);
+  const CellMap before = cellsOf(target);
+  const std::uint64_t block = blockOf(VoxelKey{0, 0, 0});
+
+  // A sound first cell (over an existing one), so that a decoder that applied cells as it read
+  // them would show.
+  const std::string good = cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3);
+  {
+    SemanticMap probe = target;
+    ASSERT_TRUE(decodeBlock(block, good, probe).ok());
+    const MapCell* c = probe.find(VoxelKey{1, 2, 3});
+    ASSERT_NE(c, nullptr);
+    EXPECT_EQ(c->classes[0], chair);
+    EXPECT_EQ(c->p[1], 0.25f);
+    EXPECT_EQ(c->object, 7u);
+  }
+
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"offset 512", good + cellBytes(512, {{chair, 0.5f}}, 0, 0, 0)},
+      {"offset 65535", good + cellBytes(0xFFFF, {{chair, 0.5f}}, 0, 0, 0)},
+      {"5 classes",
+       good + cellBytes(offsetOf(0, 0, 0),
+                        {{chair, 0.1f}, {table, 0.1f}, {cup, 0.1f}, {chair, 0.1f}, {table, 0.1f}},
+                        0, 0, 0)},
+      {"class 3 of 3", good + cellBytes(offsetOf(0, 0, 0), {{3, 0.5f}}, 0, 0, 0)},
+      {"class kNoClass", good + cellBytes(offsetOf(0, 0, 0), {{kNoClass, 0.5f}}, 0, 0, 0)},
+      {"p 1.5", good + cellBytes(offsetOf(0, 0, 0), {{chair, 0.1f}, {cup, 1.5f}}, 0, 0, 0)},
+      {"p NaN", good + cellBytes(offsetOf(0, 0, 0), {{chair, nan}}, 0, 0, 0)},
+      {"p inf", good + cellBytes(offsetOf(0, 0, 0), {{chair, inf}}, 0, 0, 0)},
+      {"p -0.25", good + cellBytes(offsetOf(0, 0, 0), {{chair, -0.25f}}, 0, 0, 0)},
+      {"one stray byte", good + std::string(1, '\0')},
+  };
+  for (const auto& [what, bytes] : bad) {
+    const Status s = decodeBlock(block, bytes, target);
+    EXPECT_FALSE(s.ok()) << what;
+    if (!s.ok()) {
+      EXPECT_EQ(s.error().code, ErrorCode::kIo) << what;
+    }
+    EXPECT_TRUE(sameCells(before, cellsOf(target))) << what;
+  }
+  // Every truncation of a whole cell, of a lone one and of one after a sound cell.
+  for (std::size_t n = 1; n < good.size(); ++n) {
+    EXPECT_FALSE(decodeBlock(block, good.substr(0, n), target).ok()) << n << " bytes";
+    EXPECT_FALSE(decodeBlock(block, good + good.substr(0, n), target).ok())
+        << good.size() + n << " bytes";
+  }
+  EXPECT_TRUE(sameCells(before, cellsOf(target)));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Store
+
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = test::uniqueTempDir("semmap-store-test");
+    path_ = (dir_ / "semmap.db").string();
+  }
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+
+  std::unique_ptr<Store> open() {
+    auto s = Store::open(path_, SyncMode::kNormal);
+    EXPECT_TRUE(s.ok()) << s.error().message;
+    return s.ok() ? std::move(*s) : nullptr;
+  }
+
+  static SessionRow row(const std::string& id, const std::string& name, double created) {
+    SessionRow r;
+    r.id = id;
+    r.name = name;
+    r.created = created;
+    auto spec = parseSessionSpec(json{{"name", name}});
+    r.spec = spec.ok() ? toJson(*spec).dump() : "";
+    return r;
+  }
+
+  static FrameRecord frame(std::uint32_t sequence) {
+    FrameRecord f;
+    f.sequence = sequence;
+    f.stamp = 0.5 * sequence + 1.0 / 3.0;
+    f.received = 1700000000.0 + sequence;
+    f.meta = json{{"stamp", f.stamp}}.dump();
+    f.result = json{{"sequence", sequence}}.dump();
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(0.1 * sequence, -0.2, 0.0);
+    f.robot_pose = matrixJson(T).dump();
+    return f;
+  }
+
+  std::size_t blockRows(const std::string& session) const {
+    return static_cast<std::size_t>(
+        queryInt(path_, "SELECT count(*) FROM blocks WHERE session = '" + session + "'"));
+  }
+
+  static std::size_t blocksOf(const SemanticMap& map) {
+    std::set<std::uint64_t> blocks;
+    map.forEach([&](const VoxelKey& k, const MapCell&) { blocks.insert(blockOf(k)); });
+    return blocks.size();
+  }
+
+  static std::vector<Eigen::Vector3f> centres(const SemanticMap& map,
+                                              const std::vector<VoxelKey>& keys) {
+    std::vector<Eigen::Vector3f> out;
+    for (const VoxelKey& k : keys) out.push_back(map.centreOf(k));
+    return out;
+  }
+
+  std::filesystem::path dir_;
+  std::string path_;
+};
+
+TEST_F(StoreTest, OpenCreatesTheSchema) {
+  {
+    auto store = open();
+    ASSERT_NE(store, nullptr);
+    auto check = store->integrityCheck();
+    ASSERT_TRUE(check.ok());
+    EXPECT_EQ(*check, "ok");
+    auto rows = store->sessions();
+    ASSERT_TRUE(rows.ok());
+    EXPECT_TRUE(rows->empty());
+  }
+  EXPECT_EQ(queryInt(path_, "PRAGMA user_version"), Store::kSchemaVersion);
+  for (const char* table : {"sessions", "static_transforms", "grids", "classes", "blocks",
+                            "objects", "frames", "raw_parts"}) {
+    EXPECT_EQ(queryInt(path_, std::string("SELECT count(*) FROM sqlite_master WHERE type = "
+                                          "'table' AND name = '") +
+                                  table + "'"),
+              1)
+        << table;
+  }
+  // Opening again migrates nothing and keeps the version.
+  { ASSERT_NE(open(), nullptr); }
+  EXPECT_EQ(queryInt(path_, "PRAGMA user_version"), Store::kSchemaVersion);
+}
+
+TEST_F(StoreTest, NewerSchemaIsRefused) {
+  { ASSERT_NE(open(), nullptr); }
+  const int newer = Store::kSchemaVersion + 1;
+  ASSERT_TRUE(execSql(path_, "PRAGMA user_version = " + std::to_string(newer)));
+  auto s = Store::open(path_, SyncMode::kFull);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, ErrorCode::kUnsupported);
+  EXPECT_TRUE(contains(s.error().message, "schema version " + std::to_string(newer)))
+      << s.error().message;
+  EXPECT_TRUE(contains(s.error().message, "newer")) << s.error().message;
+  // Nothing was changed by the refusal.
+  EXPECT_EQ(queryInt(path_, "PRAGMA user_version"), newer);
+}
+
+TEST_F(StoreTest, TakenNameIsAConflict) {
+  auto store = open();
+  ASSERT_NE(store, nullptr);
+  ASSERT_TRUE(store->createSession(row("s1", "alpha", 1.0)).ok());
+  const Status again = store->createSession(row("s2", "alpha", 2.0));
+  ASSERT_FALSE(again.ok());
+  EXPECT_EQ(again.error().code, ErrorCode::kConflict);
+  EXPECT_TRUE(contains(again.error().message, "alpha")) << again.error().message;
+  ASSERT_TRUE(store->createSession(row("s2", "beta", 2.0)).ok());
+  auto rows = store->sessions();
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 2u);
+  EXPECT_EQ((*rows)[0].name, "alpha");
+  EXPECT_EQ((*rows)[1].name, "beta");
+}
+
+TEST_F(StoreTest, FramesMapsObjectsAndSessionsPersist) {
+  FusionOptions opts;
+  opts.voxel_m = 0.05;
+  auto store = open();
+  ASSERT_NE(store, nullptr);
+  SessionRow a = row("a", "alpha", 10.5);
+  ASSERT_TRUE(store->createSession(a).ok());
+
+  // Frame 1: a chair cluster across the origin, a table across x = 8, and cells set directly.
+  SemanticMap map(opts);
+  const std::vector<VoxelKey> cluster = {{-2, -1, 0}, {-1, -1, 0}, {0, -1, 0}, {1, -1, 0},
+                                         {-2, 0, 1},  {-1, 0, 1},  {0, 0, 1},  {1, 0, 1}};
+  const std::vector<VoxelKey> table = {{7, 7, -9}, {8, 7, -9}, {9, 7, -9}, {8, 8, -8}};
+  const VoxelKey lone{40, 40, 40};   // alone in its block
+  const VoxelKey shared{-3, -1, 0};  // in a block with chair cells
+  const VoxelKey direct{-9, 8, -1};
+  const ClassId lamp = map.classId("lamp");
+  map.setProbability(lone, lamp, 0.021f);
+  map.setProbability(shared, lamp, 0.021f);
+  map.setProbability(direct, lamp, 0.6f);
+  map.setProbability(direct, map.classId("chair"), 0.3f);
+  map.setObject(direct, 5);
+  FrameUpdate f1;
+  f1.sequence = 1;
+  f1.stamp = 0.5;
+  f1.detections = {{"chair", 0.9f, centres(map, cluster)}, {"table", 0.8f, centres(map, table)}};
+  ASSERT_TRUE(map.integrate(f1).ok());
+  ASSERT_EQ(map.size(), cluster.size() + table.size() + 3);
+  for (const VoxelKey& k : cluster) map.setObject(k, 1);
+  for (const VoxelKey& k : table) map.setObject(k, 2);
+
+  std::vector<SemanticObject> objects = {makeObject(1, "chair", -0.05f),
+                                         makeObject(2, "table", 0.4f)};
+  FrameRecord r1 = frame(1);
+  r1.raw_parts = {{"cloud", std::string("\0\1\2binary", 9)}, {"mask", "m"}};
+  ASSERT_TRUE(store->commitFrame("a", r1, map, map.takeTouched(), objects, 3).ok());
+  EXPECT_EQ(blockRows("a"), blocksOf(map));
+  {
+    SemanticMap loaded(opts);
+    ASSERT_TRUE(store->loadMap("a", loaded).ok());
+    EXPECT_TRUE(sameMaps(map, loaded));
+    // Loading is no change: the next commit writes only what a frame changes.
+    const SemanticMap::Touched t = loaded.takeTouched();
+    EXPECT_FALSE(t.all);
+    EXPECT_TRUE(t.keys.empty());
+    auto stored = store->objects("a");
+    ASSERT_TRUE(stored.ok()) << stored.error().message;
+    EXPECT_TRUE(sameObjects(objects, *stored));
+  }
+
+  // Frame 2: a weak cup observation prunes the lone and the shared lamp cells, the chair
+  // cluster's (0, -1, 0) gets stronger, and a new class appears in a new block.
+  FrameUpdate f2;
+  f2.sequence = 2;
+  f2.stamp = 1.0;
+  f2.detections = {{"cup", 0.1f, centres(map, {lone, shared})},
+                   {"chair", 0.9f, centres(map, {VoxelKey{0, -1, 0}})}};
+  ASSERT_TRUE(map.integrate(f2).ok());
+  ASSERT_EQ(map.find(lone), nullptr);
+  ASSERT_EQ(map.find(shared), nullptr);
+  const VoxelKey sofa_key{100, -100, 3};
+  map.setProbability(sofa_key, map.classId("sofa"), 0.9f);
+  map.setObject(VoxelKey{-2, 0, 1}, 3);
+  const SemanticMap::Touched t2 = map.takeTouched();
+  ASSERT_FALSE(t2.all);
+  std::set<std::uint64_t> touched(t2.keys.begin(), t2.keys.end());
+  EXPECT_TRUE(touched.count(packVoxelKey(lone)));
+  EXPECT_TRUE(touched.count(packVoxelKey(shared)));
+  EXPECT_LT(touched.size(), map.size());
+  objects = {makeObject(1, "chair", -0.1f), makeObject(3, "chair", 0.2f)};
+  FrameRecord r2 = frame(2);
+  ASSERT_TRUE(store->commitFrame("a", r2, map, t2, objects, 4).ok());
+  EXPECT_EQ(blockRows("a"), blocksOf(map));  // the lone cell's block is gone
+  {
+    SemanticMap loaded(opts);
+    ASSERT_TRUE(store->loadMap("a", loaded).ok());
+    EXPECT_TRUE(sameMaps(map, loaded));
+    EXPECT_EQ(loaded.find(lone), nullptr);
+    EXPECT_EQ(loaded.find(shared), nullptr);
+    auto stored = store->objects("a");
+    ASSERT_TRUE(stored.ok());
+    EXPECT_TRUE(sameObjects(objects, *stored));
+  }
+
+  // Reopening keeps everything.
+  store.reset();
+  store = open();
+  ASSERT_NE(store, nullptr);
+  {
+    auto rows = store->sessions();
+    ASSERT_TRUE(rows.ok());
+    ASSERT_EQ(rows->size(), 1u);
+    const SessionRow& got = (*rows)[0];
+    EXPECT_EQ(got.id, "a");
+    EXPECT_EQ(got.name, "alpha");
+    EXPECT_EQ(got.created, 10.5);
+    EXPECT_EQ(got.spec, a.spec);
+    EXPECT_EQ(got.frames, 2u);
+    EXPECT_EQ(got.next_object_id, 4u);
+    EXPECT_EQ(got.robot_pose, r2.robot_pose);
+    SemanticMap loaded(opts);
+    ASSERT_TRUE(store->loadMap("a", loaded).ok());
+    EXPECT_TRUE(sameMaps(map, loaded));
+    auto stored = store->objects("a");
+    ASSERT_TRUE(stored.ok());
+    EXPECT_TRUE(sameObjects(objects, *stored));
+    auto raw = store->rawParts("a", 1);
+    ASSERT_TRUE(raw.ok());
+    EXPECT_EQ(*raw, r1.raw_parts);  // already in name order
+  }
+
+  // Frames 3 to 7 change nothing in the map; then the log pages.
+  for (std::uint32_t s = 3; s <= 7; ++s) {
+    ASSERT_TRUE(store->commitFrame("a", frame(s), map, map.takeTouched(), objects, 4).ok());
+  }
+  {
+    auto all = store->frames("a", 0, 100);
+    ASSERT_TRUE(all.ok());
+    ASSERT_EQ(all->size(), 7u);
+    const FrameRecord want = frame(1);
+    EXPECT_EQ((*all)[0].stamp, want.stamp);
+    EXPECT_EQ((*all)[0].received, want.received);
+    EXPECT_EQ((*all)[0].meta, want.meta);
+    EXPECT_EQ((*all)[0].result, want.result);
+    EXPECT_EQ((*all)[0].robot_pose, want.robot_pose);
+    EXPECT_TRUE((*all)[0].has_raw);
+    for (std::size_t i = 1; i < all->size(); ++i) EXPECT_FALSE((*all)[i].has_raw) << i;
+
+    std::vector<std::uint32_t> seen;
+    std::uint32_t after = 0;
+    std::vector<std::size_t> pages;
+    for (int guard = 0; guard < 10; ++guard) {
+      auto page = store->frames("a", after, 3);
+      ASSERT_TRUE(page.ok());
+      if (page->empty()) break;
+      pages.push_back(page->size());
+      for (const auto& e : *page) seen.push_back(e.sequence);
+      after = page->back().sequence;
+    }
+    EXPECT_EQ(pages, (std::vector<std::size_t>{3, 3, 1}));
+    EXPECT_EQ(seen, (std::vector<std::uint32_t>{1, 2, 3, 4, 5, 6, 7}));
+    auto none = store->frames("a", 7, 3);
+    ASSERT_TRUE(none.ok());
+    EXPECT_TRUE(none->empty());
+    auto zero = store->frames("a", 0, 0);
+    ASSERT_TRUE(zero.ok());
+    EXPECT_TRUE(zero->empty());
+    auto traj = store->trajectory("a");
+    ASSERT_TRUE(traj.ok());
+    ASSERT_EQ(traj->size(), 7u);
+    EXPECT_EQ((*traj)[6].robot_pose, frame(7).robot_pose);
+  }
+
+  // replaceMap: other classes in another order, other cells and objects.
+  SemanticMap other(opts);
+  const ClassId vase = other.classId("vase");
+  const ClassId chair2 = other.classId("chair");
+  other.setProbability(VoxelKey{-1, -1, -1}, vase, 0.7f);
+  other.setProbability(VoxelKey{500, 0, -500}, chair2, 0.4f);
+  other.setProbability(VoxelKey{500, 0, -500}, vase, 0.2f);
+  other.setObject(VoxelKey{500, 0, -500}, 9);
+  const std::vector<SemanticObject> imported = {makeObject(9, "chair", 25.0f)};
+  ASSERT_TRUE(store->replaceMap("a", other, imported, 10).ok());
+  EXPECT_EQ(blockRows("a"), blocksOf(other));
+  {
+    SemanticMap loaded(opts);
+    ASSERT_TRUE(store->loadMap("a", loaded).ok());
+    EXPECT_TRUE(sameMaps(other, loaded));
+    auto stored = store->objects("a");
+    ASSERT_TRUE(stored.ok());
+    EXPECT_TRUE(sameObjects(imported, *stored));
+    auto rows = store->sessions();
+    ASSERT_TRUE(rows.ok());
+    EXPECT_EQ((*rows)[0].next_object_id, 10u);
+    EXPECT_EQ((*rows)[0].frames, 7u);  // the frame log stays
+  }
+  // A frame after the import adds to the imported classes.
+  other.takeTouched();
+  other.setProbability(VoxelKey{0, 0, 0}, other.classId("bottle"), 0.8f);
+  ASSERT_TRUE(store->commitFrame("a", frame(8), other, other.takeTouched(), imported, 10).ok());
+  {
+    SemanticMap loaded(opts);
+    const Status s = store->loadMap("a", loaded);
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    EXPECT_TRUE(sameMaps(other, loaded));
+  }
+
+  auto check = store->integrityCheck();
+  ASSERT_TRUE(check.ok());
+  EXPECT_EQ(*check, "ok");
+}
+
+TEST_F(StoreTest, DeleteSessionRemovesItsRowsOnly) {
+  auto store = open();
+  ASSERT_NE(store, nullptr);
+  ASSERT_TRUE(store->createSession(row("a", "alpha", 1.0)).ok());
+  ASSERT_TRUE(store->createSession(row("b", "beta", 2.0)).ok());
+  for (const std::string id : {"a", "b"}) {
+    SemanticMap map;
+    map.setProbability(VoxelKey{-1, 2, -3}, map.classId("chair"), 0.5f);
+    map.setProbability(VoxelKey{9, 2, -3}, map.classId("table"), 0.5f);
+    FrameRecord r = frame(1);
+    r.raw_parts = {{"depth", "bytes"}};
+    ASSERT_TRUE(
+        store->commitFrame(id, r, map, map.takeTouched(), {makeObject(1, "chair", 0.0f)}, 2).ok());
+    ASSERT_TRUE(store->commitFrame(id, frame(2), map, map.takeTouched(), {}, 2).ok());
+    FrameEdge e;
+    e.parent = "base_link";
+    e.child = "camera_optical_frame";
+    e.T_parent_child.translation() = Eigen::Vector3d(0.1, 0.0, 1.2);
+    ASSERT_TRUE(store->putStatics(id, {e}).ok());
+    ASSERT_TRUE(store->putGrid(id, "image: grid.pgm\n", "P5 1 1 255\n\x01").ok());
+  }
+  ASSERT_TRUE(store->deleteSession("a").ok());
+
+  auto rows = store->sessions();
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 1u);
+  EXPECT_EQ((*rows)[0].id, "b");
+  auto frames = store->frames("a", 0, 100);
+  ASSERT_TRUE(frames.ok());
+  EXPECT_TRUE(frames->empty());
+  auto objects = store->objects("a");
+  ASSERT_TRUE(objects.ok());
+  EXPECT_TRUE(objects->empty());
+  auto raw = store->rawParts("a", 1);
+  ASSERT_TRUE(raw.ok());
+  EXPECT_TRUE(raw->empty());
+  auto statics = store->statics("a");
+  ASSERT_TRUE(statics.ok());
+  EXPECT_TRUE(statics->empty());
+  auto grid = store->grid("a");
+  ASSERT_TRUE(grid.ok());
+  EXPECT_FALSE(grid->has_value());
+  SemanticMap empty;
+  ASSERT_TRUE(store->loadMap("a", empty).ok());
+  EXPECT_EQ(empty.size(), 0u);
+  EXPECT_TRUE(empty.classNames().empty());
+  for (const char* table :
+       {"static_transforms", "grids", "classes", "blocks", "objects", "frames", "raw_parts"}) {
+    EXPECT_EQ(
+        queryInt(path_, std::string("SELECT count(*) FROM ") + table + " WHERE session = 'a'"), 0)
+        << table;
+  }
+
+  // The other session is whole.
+  auto b_frames = store->frames("b", 0, 100);
+  ASSERT_TRUE(b_frames.ok());
+  EXPECT_EQ(b_frames->size(), 2u);
+  SemanticMap b_map;
+  ASSERT_TRUE(store->loadMap("b", b_map).ok());
+  EXPECT_EQ(b_map.size(), 2u);
+  auto b_statics = store->statics("b");
+  ASSERT_TRUE(b_statics.ok());
+  ASSERT_EQ(b_statics->size(), 1u);
+  EXPECT_EQ((*b_statics)[0].T_parent_child.translation(), Eigen::Vector3d(0.1, 0.0, 1.2));
+  auto b_grid = store->grid("b");
+  ASSERT_TRUE(b_grid.ok());
+  ASSERT_TRUE(b_grid->has_value());
+  EXPECT_EQ((*b_grid)->second, "P5 1 1 255\n\x01");
+
+  ASSERT_TRUE(store->deleteSession("b").ok());
+  rows = store->sessions();
+  ASSERT_TRUE(rows.ok());
+  EXPECT_TRUE(rows->empty());
+  EXPECT_TRUE(store->frames("b", 0, 100)->empty());
+  auto check = store->integrityCheck();
+  ASSERT_TRUE(check.ok());
+  EXPECT_EQ(*check, "ok");
+}
+
+// store.h: a frame writes "the classes the map gained", not the whole class table each time.
+TEST_F(StoreTest, CommitFrameWritesOnlyTheClassesGained) {
+  auto store = open();
+  ASSERT_NE(store, nullptr);
+  ASSERT_TRUE(store->createSession(row("a", "alpha", 1.0)).ok());
+  // Counts every row written to the class table.
+  ASSERT_TRUE(execSql(path_,
+                      "CREATE TABLE class_writes(name TEXT);"
+                      "CREATE TRIGGER count_class_writes AFTER INSERT ON classes "
+                      "BEGIN INSERT INTO class_writes VALUES(NEW.name); END;"));
+  SemanticMap map;
+  for (const char* c : {"chair", "table", "cup"}) {
+    map.setProbability(VoxelKey{0, 0, 0}, map.classId(c), 0.3f);
+  }
+  ASSERT_TRUE(store->commitFrame("a", frame(1), map, map.takeTouched(), {}, 1).ok());
+  EXPECT_EQ(queryInt(path_, "SELECT count(*) FROM class_writes"), 3);
+  // No new class: nothing to write.
+  map.setProbability(VoxelKey{1, 0, 0}, map.findClass("cup"), 0.4f);
+  ASSERT_TRUE(store->commitFrame("a", frame(2), map, map.takeTouched(), {}, 1).ok());
+  EXPECT_EQ(queryInt(path_, "SELECT count(*) FROM class_writes"), 3);
+  // One new class: one row.
+  map.setProbability(VoxelKey{2, 0, 0}, map.classId("lamp"), 0.4f);
+  ASSERT_TRUE(store->commitFrame("a", frame(3), map, map.takeTouched(), {}, 1).ok());
+  EXPECT_EQ(queryInt(path_, "SELECT count(*) FROM class_writes"), 4);
+  SemanticMap loaded;
+  ASSERT_TRUE(store->loadMap("a", loaded).ok());
+  EXPECT_TRUE(sameMaps(map, loaded));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Wire
+
+json customSpec() {
+  return {{"name", "lab 3"},
+          {"voxel_m", 0.1},
+          {"segmentation",
+           {{"method", "erosion"},
+            {"voxel_m", 0.03},
+            {"erosion_kernel_px", 7},
+            {"floor", "ransac"},
+            {"floor_distance_m", 0.01},
+            {"contact_voxels", 4},
+            {"min_points_per_voxel", 2},
+            {"seed", "centre_pixel"}}},
+          {"fusion",
+           {{"k", 0.7},
+            {"samples", 25},
+            {"min_probability", 0.2},
+            {"core_probability", 0.4},
+            {"prune_below", 0.05},
+            {"surface_band_m", 0.04},
+            {"max_view_depth_m", 5.0},
+            {"decay", false},
+            {"min_object_voxels", 5},
+            {"noise_model", "diagonal"},
+            {"noise_at", "odom"},
+            {"seed", std::numeric_limits<std::uint64_t>::max()}}},
+          {"frames",
+           {{"map", "world"},
+            {"odom", "odom_combined"},
+            {"base_footprint", "base_fp"},
+            {"base_link", "base_link_2"},
+            {"sensor", "head_camera"}}},
+          {"classes", {{"chair", "#ff0000"}, {"potted plant", "#00ff80"}}},
+          {"navigation", {{"robot_radius_m", 0.3}, {"standoff_m", 0.8}, {"unknown_is_free", true}}},
+          {"keep_raw_frames", true}};
+}
+
+TEST(Wire, SessionSpecRoundTrips) {
+  const json custom = customSpec();
+  auto spec = parseSessionSpec(custom);
+  ASSERT_TRUE(spec.ok()) << spec.error().message;
+  const json written = toJson(*spec);
+  EXPECT_EQ(written, custom) << written.dump(1);
+
+  // Every value differs from its default, so that each one is known to be read and written.
+  auto defaults = parseSessionSpec(json{{"name", "x"}});
+  ASSERT_TRUE(defaults.ok());
+  const json d = toJson(*defaults);
+  ASSERT_EQ(d.size(), custom.size());
+  for (auto it = d.begin(); it != d.end(); ++it) {
+    ASSERT_TRUE(custom.contains(it.key())) << it.key();
+    if (it->is_object() && !it->empty()) {
+      ASSERT_EQ(it->size(), custom[it.key()].size()) << it.key();
+      for (auto leaf = it->begin(); leaf != it->end(); ++leaf) {
+        EXPECT_NE(*leaf, custom[it.key()][leaf.key()]) << it.key() << "." << leaf.key();
+      }
+    } else {
+      EXPECT_NE(*it, custom[it.key()]) << it.key();
+    }
+  }
+
+  // And what was written parses back to the same specification.
+  auto again = parseSessionSpec(written);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(toJson(*again), written);
+  EXPECT_EQ(again->name, "lab 3");
+  EXPECT_EQ(again->config.fusion.k, 0.7);
+  EXPECT_EQ(again->config.samples, 25);
+  EXPECT_EQ(again->config.seed, std::numeric_limits<std::uint64_t>::max());
+  EXPECT_EQ(again->config.noise_at, NoiseAt::kOdomFrame);
+  EXPECT_EQ(again->config.frames.sensor, "head_camera");
+  EXPECT_TRUE(again->nav.unknown_is_free);
+  EXPECT_TRUE(again->keep_raw_frames);
+  ASSERT_EQ(again->colours.size(), 2u);
+  // The defaults also round-trip.
+  auto def_again = parseSessionSpec(d);
+  ASSERT_TRUE(def_again.ok()) << def_again.error().message;
+  EXPECT_EQ(toJson(*def_again), d);
+}
+
+TEST(Wire, SessionSpecRejectsUnknownKeysAtEveryLevel) {
+  struct Case {
+    json spec;
+    std::string key;
+  };
+  const std::vector<Case> cases = {
+      {{{"name", "a"}, {"colour_scheme", 1}}, "colour_scheme"},
+      {{{"name", "a"}, {"segmentation", {{"erosion_px", 9}}}}, "erosion_px"},
+      {{{"name", "a"}, {"fusion", {{"K", 0.5}}}}, "K"},
+      {{{"name", "a"}, {"frames", {{"camera", "cam"}}}}, "camera"},
+      {{{"name", "a"}, {"navigation", {{"radius_m", 0.2}}}}, "radius_m"},
+  };
+  for (const Case& c : cases) {
+    auto s = parseSessionSpec(c.spec);
+    ASSERT_FALSE(s.ok()) << c.spec.dump();
+    EXPECT_EQ(s.error().code, ErrorCode::kInvalidArgument) << c.spec.dump();
+    EXPECT_TRUE(contains(s.error().message, "\"" + c.key + "\"")) << s.error().message;
+  }
+}
+
+TEST(Wire, SessionSpecRejectsBadValues) {
+  struct Case {
+    json spec;
+    std::string mentions;
+  };
+  const std::vector<Case> cases = {
+      {{{"name", ""}}, "name"},
+      {json::object(), "name"},
+      {{{"name", 7}}, "name"},
+      {{{"name", "a"}, {"fusion", {{"k", 1}}}}, "k"},
+      {{{"name", "a"}, {"fusion", {{"samples", 0}}}}, "samples"},
+      {{{"name", "a"}, {"fusion", {{"samples", 2.5}}}}, "samples"},
+      {{{"name", "a"}, {"segmentation", {{"floor", "sky"}}}}, "floor"},
+      {{{"name", "a"}, {"classes", {{"chair", "#zzz"}}}}, "chair"},
+      {{{"name", "a"}, {"classes", {{"chair", "#zzzzzz"}}}}, "chair"},
+      {{{"name", "a"}, {"navigation", {{"standoff_m", 0}}}}, "standoff"},
+      {{{"name", "a"}, {"frames", {{"map", "odom"}}}}, "map"},
+      {{{"name", "a"}, {"keep_raw_frames", "yes"}}, "keep_raw_frames"},
+  };
+  for (const Case& c : cases) {
+    auto s = parseSessionSpec(c.spec);
+    ASSERT_FALSE(s.ok()) << c.spec.dump();
+    EXPECT_TRUE(contains(s.error().message, c.mentions))
+        << c.spec.dump() << ": " << s.error().message;
+  }
+}
+
+TEST(Wire, ParseTransform) {
+  const double h = std::sqrt(0.5);
+  auto T = parseTransform(json{{"translation", {1, -2, 0.5}}, {"rotation", {0, 0, h, h}}}, "t");
+  ASSERT_TRUE(T.ok()) << T.error().message;
+  EXPECT_EQ(T->translation(), Eigen::Vector3d(1, -2, 0.5));
+  EXPECT_LT((T->linear() * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 1e-12);
+  // Within 1e-3 of unit norm: normalized, so that the rotation is exactly orthonormal.
+  auto near =
+      parseTransform(json{{"translation", {0, 0, 0}}, {"rotation", {0, 0, 0, 1.0005}}}, "t");
+  ASSERT_TRUE(near.ok()) << near.error().message;
+  EXPECT_LT((near->linear() * near->linear().transpose() - Eigen::Matrix3d::Identity()).norm(),
+            1e-12);
+
+  const std::vector<std::pair<json, std::string>> bad = {
+      {{{"translation", {0, 0, 0}}, {"rotation", {0, 0, 0, 2}}}, "unit quaternion"},
+      {{{"translation", {0, 0, 0}}, {"rotation", {0, 0, 0, 0}}}, "unit quaternion"},
+      {{{"rotation", {0, 0, 0, 1}}}, "translation"},
+      {{{"translation", {0, 0, 0}}, {"rotation", {0, 0, 1}}}, "rotation"},
+      {{{"translation", {0, 0}}, {"rotation", {0, 0, 0, 1}}}, "translation"},
+      {{{"translation", {0, "0", 0}}, {"rotation", {0, 0, 0, 1}}}, "translation"},
+      {{{"translation", {0, 0, 0}}, {"rotation", {0, 0, 0, "1"}}}, "rotation"},
+      {json::array({1, 2, 3}), "translation"},
+  };
+  for (const auto& [j, mentions] : bad) {
+    auto r = parseTransform(j, "edge");
+    ASSERT_FALSE(r.ok()) << j.dump();
+    EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+    EXPECT_TRUE(contains(r.error().message, mentions)) << j.dump() << ": " << r.error().message;
+    EXPECT_TRUE(contains(r.error().message, "edge")) << r.error().message;
+  }
+}
+
+TEST(Wire, MatrixRoundTripsBitExactly) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(1.2345678901234567, Eigen::Vector3d(1, 2, 3).normalized())
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.1, -1.0 / 3.0, 1e-300);
+  const std::string text = matrixJson(T).dump();
+  auto back = parseMatrix(json::parse(text));
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(std::memcmp(T.matrix().data(), back->matrix().data(), sizeof(double) * 16), 0) << text;
+
+  EXPECT_FALSE(parseMatrix(json::array({1, 2, 3})).ok());
+  json bad = matrixJson(T);
+  bad[5] = "x";
+  EXPECT_FALSE(parseMatrix(bad).ok());
+  EXPECT_FALSE(parseMatrix(json::object()).ok());
+}
+
+TEST(Wire, ObjectRoundTripsExactly) {
+  SemanticObject o;
+  o.id = 0xFFFFFFFFu;
+  o.class_name = "potted plant";
+  o.centroid = Eigen::Vector3f(0.1f, -1.0f / 3.0f, 12345.678f);
+  o.box.min = Eigen::Vector3f(-0.3f, -1e-7f, 0.0f);
+  o.box.max = Eigen::Vector3f(1e30f, 0.7f, 2.5f);
+  o.confidence = 0.123456789f;
+  o.voxels = std::size_t{1} << 40;
+  o.observations = 65537;
+  o.first_seen = 1700000000.123456789;
+  o.last_seen = 1700000123.987654321;
+  auto back = parseObject(json::parse(toJson(o).dump()));
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_TRUE(sameObject(o, *back));
+
+  json missing = toJson(o);
+  missing.erase("voxels");
+  EXPECT_FALSE(parseObject(missing).ok());
+  json wrong = toJson(o);
+  wrong["class"] = 3;
+  EXPECT_FALSE(parseObject(wrong).ok());
+  EXPECT_FALSE(parseObject(json()).ok());
+}
+
+TEST(Wire, ParsePointAndBox) {
+  auto p = parsePoint("1,2,3", "point");
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  EXPECT_EQ(*p, Eigen::Vector3f(1, 2, 3));
+  auto q = parsePoint("-1.5,0,2e3", "point");
+  ASSERT_TRUE(q.ok());
+  EXPECT_EQ(*q, Eigen::Vector3f(-1.5f, 0.0f, 2000.0f));
+  for (const char* bad : {"1,2", "1,2,3,4", "a,b,c", "1,,3", "", "1,2,3,", ",1,2,3", "1,2,nan",
+                          "1,2,inf", "1,2,3x"}) {
+    auto r = parsePoint(bad, "point");
+    EXPECT_FALSE(r.ok()) << '"' << bad << '"';
+    if (!r.ok()) {
+      EXPECT_TRUE(contains(r.error().message, "point")) << r.error().message;
+    }
+  }
+
+  auto b = parseBox("0,0,0,1,1,1", "region");
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  EXPECT_EQ(b->min, Eigen::Vector3f(0, 0, 0));
+  EXPECT_EQ(b->max, Eigen::Vector3f(1, 1, 1));
+  auto flat = parseBox("-1,2,3,-1,2,3", "region");
+  ASSERT_TRUE(flat.ok());
+  EXPECT_EQ(flat->min, flat->max);
+  for (const char* bad :
+       {"0,0,0,1,1", "0,0,0,1,1,1,1", "1,0,0,0,1,1", "0,0,2,1,1,1", "0,0,0,1,a,1", "0,0,0,,1,1"}) {
+    auto r = parseBox(bad, "region");
+    EXPECT_FALSE(r.ok()) << '"' << bad << '"';
+    if (!r.ok()) {
+      EXPECT_TRUE(contains(r.error().message, "region")) << r.error().message;
+    }
+  }
+}
+
+// The message promises finite numbers; a double beyond float's range must not become inf.
+TEST(Wire, ParsePointRejectsNumbersBeyondFloat) {
+  auto p = parsePoint("1e39,0,0", "point");
+  EXPECT_TRUE(!p.ok() || p->allFinite()) << "parsed as " << p->x();
+  auto b = parseBox("-1e39,0,0,1,1,1", "region");
+  EXPECT_TRUE(!b.ok() || (b->min.allFinite() && b->max.allFinite())) << "parsed as " << b->min.x();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Config
+
+class ConfigTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ::unsetenv("SEMMAP_TOKEN");  // the environment must not leak into the defaults
+    dir_ = test::uniqueTempDir("semmap-config-test");
+  }
+  void TearDown() override {
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  std::string writeFile(const std::string& name, const std::string& text) {
+    const std::string path = (dir_ / name).string();
+    std::ofstream(path) << text;
+    return path;
+  }
+  std::filesystem::path dir_;
+};
+
+TEST_F(ConfigTest, Defaults) {
+  bool help = true;
+  auto c = parseConfig({}, help);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_FALSE(help);
+  EXPECT_EQ(c->host, "127.0.0.1");
+  EXPECT_EQ(c->port, 8080);
+  EXPECT_TRUE(c->http.token.empty());
+  EXPECT_EQ(c->service.sync, SyncMode::kFull);
+  EXPECT_TRUE(c->http.log_requests);
+}
+
+TEST_F(ConfigTest, FlagsOverrideTheFileWhereverItStands) {
+  const std::string file =
+      writeFile("semmapd.json",
+                R"({"port": 9000, "data_dir": "x", "sync": "normal", "log_requests": false})");
+  bool help = false;
+  {
+    auto c = parseConfig({"--config", file}, help);
+    ASSERT_TRUE(c.ok()) << c.error().message;
+    EXPECT_EQ(c->port, 9000);
+    EXPECT_EQ(c->service.data_dir, "x");
+    EXPECT_EQ(c->service.sync, SyncMode::kNormal);
+    EXPECT_FALSE(c->http.log_requests);
+    EXPECT_EQ(c->host, "127.0.0.1");
+  }
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"--port", "9100", "--config", file, "--sync", "full"},
+        std::vector<std::string>{"--config", file, "--port", "9100", "--sync", "full"},
+        std::vector<std::string>{"--port", "9100", "--sync", "full", "--config", file}}) {
+    auto c = parseConfig(args, help);
+    ASSERT_TRUE(c.ok()) << c.error().message;
+    EXPECT_EQ(c->port, 9100);
+    EXPECT_EQ(c->service.sync, SyncMode::kFull);
+    EXPECT_EQ(c->service.data_dir, "x");  // from the file
+    EXPECT_FALSE(c->http.log_requests);
+    EXPECT_FALSE(help);
+  }
+}
+
+TEST_F(ConfigTest, BadInputIsAnError) {
+  bool help = false;
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
+      {{"--bogus", "1"}, "bogus"},
+      {{"--port", "70000"}, "port"},
+      {{"--port", "-1"}, "port"},
+      {{"--port", "80a"}, "port"},
+      {{"--sync", "fast"}, "sync"},
+      {{"--log-requests", "yes"}, "log-requests"},
+      {{"--port"}, "--port"},
+      {{"stray"}, "stray"},
+      {{"--config"}, "--config"},
+      {{"--config", (dir_ / "missing.json").string()}, "missing.json"},
+  };
+  for (const auto& [args, mentions] : bad) {
+    auto c = parseConfig(args, help);
+    ASSERT_FALSE(c.ok()) << args[0];
+    EXPECT_TRUE(contains(c.error().message, mentions)) << c.error().message;
+  }
+  const std::vector<std::pair<std::string, std::string>> bad_files = {
+      {R"({"bogus": 1})", "bogus"},
+      {R"({"port": 70000})", "port"},
+      {R"({"port": 80.5})", "port"},
+      {R"({"sync": "fast"})", "sync"},
+      {R"({"config": "other.json"})", "unknown key \"config\""},
+      {R"([1, 2])", "JSON object"},
+      {R"({"port": )", "JSON object"},
+  };
+  int i = 0;
+  for (const auto& [text, mentions] : bad_files) {
+    const std::string file = writeFile("bad" + std::to_string(i++) + ".json", text);
+    auto c = parseConfig({"--config", file}, help);
+    ASSERT_FALSE(c.ok()) << text;
+    EXPECT_TRUE(contains(c.error().message, mentions)) << text << ": " << c.error().message;
+  }
+}
+
+TEST_F(ConfigTest, HelpAndUsage) {
+  bool help = false;
+  auto c = parseConfig({"--help"}, help);
+  ASSERT_TRUE(c.ok());
+  EXPECT_TRUE(help);
+  help = false;
+  auto h = parseConfig({"--port", "9000", "-h"}, help);
+  ASSERT_TRUE(h.ok());
+  EXPECT_TRUE(help);
+
+  const std::string u = usage();
+  for (const char* option : {"config", "host", "port", "token", "data-dir", "sync", "max-body-mb",
+                             "max-image-pixels", "max-instances", "queue-frames", "frame-workers",
+                             "frame-nice", "threads", "log-requests"}) {
+    EXPECT_TRUE(contains(u, std::string("--") + option + " ")) << option;
+  }
+  // Every option the usage names is one parseConfig knows.
+  std::size_t at = 0;
+  int named = 0;
+  while ((at = u.find("  --", at)) != std::string::npos) {
+    const std::size_t start = at + 4;
+    const std::size_t end = u.find(' ', start);
+    const std::string name = u.substr(start, end - start);
+    at = end;
+    ++named;
+    if (name == "config") continue;
+    auto r = parseConfig({"--" + name, "definitely not valid\n"}, help);
+    if (!r.ok()) {
+      EXPECT_FALSE(contains(r.error().message, "unknown option")) << name;
+    }
+  }
+  EXPECT_EQ(named, 14);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Metrics
+
+// Whether `line` is `name{labels} value` or `name value`, with a valid metric name and a
+// number the text format allows.
+bool validSample(const std::string& line, std::string& name, std::string& labels, double& value) {
+  std::size_t i = 0;
+  auto name_char = [](char c, bool first) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_' || c == ':' ||
+           (!first && c >= '0' && c <= '9');
+  };
+  while (i < line.size() && name_char(line[i], i == 0)) ++i;
+  if (i == 0) return false;
+  name = line.substr(0, i);
+  labels.clear();
+  if (i < line.size() && line[i] == '{') {
+    const std::size_t close = line.find("} ", i);
+    if (close == std::string::npos) return false;
+    labels = line.substr(i + 1, close - i - 1);
+    i = close + 1;
+  }
+  if (i >= line.size() || line[i] != ' ') return false;
+  const std::string number = line.substr(i + 1);
+  if (number == "+Inf" || number == "-Inf") {
+    value = number[0] == '+' ? HUGE_VAL : -HUGE_VAL;
+    return true;
+  }
+  char* end = nullptr;
+  value = std::strtod(number.c_str(), &end);
+  return !number.empty() && end == number.c_str() + number.size();
+}
+
+TEST(Metrics, RenderIsValidPrometheusText) {
+  Metrics m;
+  m.describe("semmap_requests_total", "counter", "Requests served");
+  m.add("semmap_requests_total", "route=\"/v1/sessions\",code=\"200\"");
+  m.add("semmap_requests_total", "route=\"/v1/sessions\",code=\"200\"", 2.0);
+  m.add("semmap_requests_total", "route=\"/v1/sessions/{id}\",code=\"404\"");
+  m.set("semmap_sessions", "", 3.0);
+  m.set("semmap_sessions", "", 2.0);
+  m.describe("semmap_frame_seconds", "histogram", "Time to fuse a frame");
+  const std::vector<double> seen = {0.0001, 0.003, 0.003, 0.7, 50.0};
+  double sum = 0.0;
+  for (double s : seen) {
+    m.observe("semmap_frame_seconds", "stage=\"fusion\"", s);
+    sum += s;
+  }
+  const std::string text = m.render();
+  const std::vector<std::string> lines = linesOf(text);
+  ASSERT_FALSE(lines.empty());
+  EXPECT_EQ(text.back(), '\n');
+
+  std::map<std::string, std::string> types;  // family -> type, from # TYPE lines
+  std::map<std::string, double> samples;     // name{labels} -> value
+  std::vector<std::pair<std::string, double>> buckets;
+  for (const std::string& line : lines) {
+    if (line.rfind("# TYPE ", 0) == 0) {
+      std::istringstream in(line.substr(7));
+      std::string family, type;
+      in >> family >> type;
+      EXPECT_FALSE(types.count(family)) << "second TYPE line for " << family;
+      types[family] = type;
+      continue;
+    }
+    if (line.rfind("# HELP ", 0) == 0) continue;
+    ASSERT_NE(line.rfind('#', 0), 0u) << line;
+    std::string name, labels;
+    double value = 0.0;
+    ASSERT_TRUE(validSample(line, name, labels, value)) << line;
+    // Its family's TYPE line came first.
+    std::string family = name;
+    for (const char* suffix : {"_bucket", "_sum", "_count"}) {
+      const std::string s = suffix;
+      if (family.size() > s.size() && family.compare(family.size() - s.size(), s.size(), s) == 0 &&
+          types.count(family.substr(0, family.size() - s.size()))) {
+        family = family.substr(0, family.size() - s.size());
+      }
+    }
+    EXPECT_TRUE(types.count(family)) << line;
+    samples[name + "{" + labels + "}"] = value;
+    if (name == "semmap_frame_seconds_bucket") buckets.emplace_back(labels, value);
+  }
+  EXPECT_EQ(types["semmap_requests_total"], "counter");
+  EXPECT_EQ(types["semmap_sessions"], "gauge");
+  EXPECT_EQ(types["semmap_frame_seconds"], "histogram");
+  EXPECT_TRUE(contains(text, "# HELP semmap_requests_total Requests served\n"));
+  EXPECT_EQ(samples["semmap_requests_total{route=\"/v1/sessions\",code=\"200\"}"], 3.0);
+  EXPECT_EQ(samples["semmap_requests_total{route=\"/v1/sessions/{id}\",code=\"404\"}"], 1.0);
+  EXPECT_EQ(samples["semmap_sessions{}"], 2.0);
+
+  // One bucket per bound plus +Inf, cumulative, the last equal to _count.
+  ASSERT_EQ(buckets.size(), Metrics::buckets().size() + 1);
+  for (std::size_t i = 1; i < buckets.size(); ++i) {
+    EXPECT_GE(buckets[i].second, buckets[i - 1].second) << buckets[i].first;
+  }
+  EXPECT_EQ(buckets.back().first, "stage=\"fusion\",le=\"+Inf\"");
+  EXPECT_EQ(buckets.back().second, static_cast<double>(seen.size()));
+  EXPECT_EQ(samples["semmap_frame_seconds_count{stage=\"fusion\"}"],
+            static_cast<double>(seen.size()));
+  EXPECT_NEAR(samples["semmap_frame_seconds_sum{stage=\"fusion\"}"], sum, 1e-9);
+  for (std::size_t i = 0; i < Metrics::buckets().size(); ++i) {
+    const double bound = Metrics::buckets()[i];
+    double below = 0.0;
+    for (double s : seen) below += s <= bound ? 1.0 : 0.0;
+    EXPECT_EQ(buckets[i].second, below) << "le " << bound;
+    char* end = nullptr;
+    const std::string& l = buckets[i].first;
+    const std::size_t le = l.find("le=\"");
+    ASSERT_NE(le, std::string::npos) << l;
+    EXPECT_EQ(std::strtod(l.c_str() + le + 4, &end), bound) << l;
+  }
+}
+
+TEST(Metrics, LabelValueEscapes) {
+  EXPECT_EQ(labelValue("plain/route"), "plain/route");
+  EXPECT_EQ(labelValue("a\"b\\c\nd"), "a\\\"b\\\\c\\nd");
+  EXPECT_EQ(labelValue(""), "");
+  EXPECT_EQ(labelValue("\\\\"), "\\\\\\\\");
+}
+
+// ---------------------------------------------------------------------------------------------
+// EventLog
+
+TEST(EventLog, PublishThenWaitReturnsEventsInOrder) {
+  EventLog log;
+  EXPECT_EQ(log.lastId(), 0u);
+  log.publish("frame", json{{"n", 1}});
+  log.publish("objects", json{{"n", 2}});
+  log.publish("frame", json{{"n", 3}});
+  EXPECT_EQ(log.lastId(), 3u);
+  const auto all = log.waitAfter(0, std::chrono::milliseconds(0));
+  ASSERT_EQ(all.size(), 3u);
+  const char* types[] = {"frame", "objects", "frame"};
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    EXPECT_EQ(all[i].type, types[i]);
+    EXPECT_EQ(json::parse(all[i].data), (json{{"n", i + 1}}));
+    if (i > 0) {
+      EXPECT_GT(all[i].id, all[i - 1].id);
+    }
+  }
+  EXPECT_EQ(all.back().id, log.lastId());
+  const auto later = log.waitAfter(all[0].id, std::chrono::milliseconds(0));
+  ASSERT_EQ(later.size(), 2u);
+  EXPECT_EQ(later[0].id, all[1].id);
+}
+
+TEST(EventLog, WaitTimesOutEmpty) {
+  EventLog log;
+  log.publish("frame", json{{"n", 1}});
+  const auto start = std::chrono::steady_clock::now();
+  const auto none = log.waitAfter(log.lastId(), std::chrono::milliseconds(100));
+  const auto waited = std::chrono::steady_clock::now() - start;
+  EXPECT_TRUE(none.empty());
+  EXPECT_GE(waited, std::chrono::milliseconds(90));
+}
+
+TEST(EventLog, PublishWakesAWaiter) {
+  EventLog log;
+  std::vector<EventLog::Event> got;
+  std::thread waiter([&] { got = log.waitAfter(0, std::chrono::seconds(20)); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const auto start = std::chrono::steady_clock::now();
+  log.publish("frame", json{{"n", 1}});
+  waiter.join();
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].type, "frame");
+}
+
+TEST(EventLog, MissedEventsStartWithAResync) {
+  EventLog log;
+  for (int i = 1; i <= 300; ++i) log.publish("frame", json{{"n", i}});
+  const auto events = log.waitAfter(0, std::chrono::milliseconds(0));
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events[0].type, "resync");
+  ASSERT_EQ(events.size(), 257u);  // the resync, then the 256 kept
+  EXPECT_LT(events[0].id, events[1].id);
+  EXPECT_EQ(events.back().id, 300u);
+  for (std::size_t i = 2; i < events.size(); ++i) {
+    EXPECT_EQ(events[i].id, events[i - 1].id + 1);
+    EXPECT_EQ(events[i].type, "frame");
+  }
+  // From just before the oldest kept event nothing was missed.
+  const auto from_oldest = log.waitAfter(events[1].id - 1, std::chrono::milliseconds(0));
+  ASSERT_EQ(from_oldest.size(), 256u);
+  EXPECT_EQ(from_oldest[0].type, "frame");
+  // From one earlier, one was missed.
+  const auto missed_one = log.waitAfter(events[1].id - 2, std::chrono::milliseconds(0));
+  ASSERT_FALSE(missed_one.empty());
+  EXPECT_EQ(missed_one[0].type, "resync");
+}
+
+// A client that reconnects after semmapd restarted sends the id it saw last (Last-Event-ID), which
+// the new log has not reached: it missed everything since, and must be told so.
+TEST(EventLog, AnIdFromBeforeARestartGetsAResync) {
+  EventLog log;
+  for (int i = 1; i <= 3; ++i) log.publish("frame", json{{"n", i}});
+  const auto events = log.waitAfter(1000, std::chrono::milliseconds(100));
+  ASSERT_FALSE(events.empty()) << "no event for a client whose last id (1000) is ahead of the log";
+  EXPECT_EQ(events[0].type, "resync");
+}
+
+TEST(EventLog, CloseWakesAWaiterPromptly) {
+  EventLog log;
+  log.publish("frame", json{{"n", 1}});
+  std::vector<EventLog::Event> got{EventLog::Event{}};
+  std::chrono::steady_clock::duration waited{};
+  std::thread waiter([&] {
+    const auto start = std::chrono::steady_clock::now();
+    got = log.waitAfter(log.lastId(), std::chrono::seconds(20));
+    waited = std::chrono::steady_clock::now() - start;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_FALSE(log.closed());
+  log.close();
+  waiter.join();
+  EXPECT_TRUE(got.empty());
+  EXPECT_LT(waited, std::chrono::seconds(5));
+  EXPECT_TRUE(log.closed());
+  // Closed for good: later waits return at once.
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_TRUE(log.waitAfter(log.lastId(), std::chrono::seconds(20)).empty());
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+}
+
+}  // namespace
