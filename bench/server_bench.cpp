@@ -145,8 +145,15 @@ int main(int argc, char** argv) {
     auto m = dataset::frameMessage(*seq, i);
     if (m.ok()) frames.push_back(*m);
   }
+  if (frames.empty()) {
+    std::cerr << "no frame of " << seq_dir << " has a pose\n";
+    return 1;
+  }
   std::size_t detections = 0;
   for (const auto& f : frames) detections += json::parse(f.meta)["instances"].size();
+  const json intrinsics = json::parse(frames.front().meta)["intrinsics"];
+  const int width = intrinsics["width"];
+  const int height = intrinsics["height"];
 
   // Baseline: the same frames decoded and ingested in process.
   double inprocess_fps = 0.0;
@@ -228,7 +235,8 @@ int main(int argc, char** argv) {
       });
     }
     auto c = client(port);
-    const std::string path = "/v1/sessions/" + id + "/nearest?class=bottle&from=0,0,0";
+    const std::string cls = data == "cabinet" ? "cabinet" : "bottle";
+    const std::string path = "/v1/sessions/" + id + "/nearest?class=" + cls + "&from=0,0,0";
     std::vector<double> latencies;
     const auto period = std::chrono::duration<double>(1.0 / rate);
     const auto start = Clock::now();
@@ -270,7 +278,7 @@ int main(int argc, char** argv) {
 
   const json out = {
       {"data", data},
-      {"frame", {{"width", seq->intrinsics.width}, {"height", seq->intrinsics.height}}},
+      {"frame", {{"width", width}, {"height", height}}},
       {"detections_per_frame", static_cast<double>(detections) / frames.size()},
       {"sync", sync},
       {"ingest",
@@ -290,8 +298,7 @@ int main(int argc, char** argv) {
     std::cout << out.dump(2) << "\n";
     return 0;
   }
-  std::printf("data: %s, %dx%d, %.1f detections per frame, sync=%s\n", data.c_str(),
-              seq->intrinsics.width, seq->intrinsics.height,
+  std::printf("data: %s, %dx%d, %.1f detections per frame, sync=%s\n", data.c_str(), width, height,
               static_cast<double>(detections) / frames.size(), sync.c_str());
   std::printf("ingest, %d frames, one client:\n", total_frames);
   std::printf("  in process (decode + ingest)  %7.1f frames/s\n", inprocess_fps);

@@ -1,12 +1,12 @@
 #include "service.h"
 
 #include <sys/resource.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <future>
 #include <random>
 #include <sstream>
@@ -239,9 +239,9 @@ bool EventLog::closed() const {
 
 Result<std::unique_ptr<Service>> Service::open(const ServiceOptions& options) {
   std::unique_ptr<Service> service(new Service(options));
-  ::mkdir(options.data_dir.c_str(), 0750);
-  struct stat st {};
-  if (::stat(options.data_dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+  std::error_code ec;
+  std::filesystem::create_directories(options.data_dir, ec);
+  if (!std::filesystem::is_directory(options.data_dir, ec)) {
     return makeError(ErrorCode::kIo, "the data directory " + options.data_dir +
                                          " does not exist and cannot be created");
   }
