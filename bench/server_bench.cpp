@@ -8,7 +8,7 @@
 //     ingests as fast as it can.
 //
 //   semmap_bench_server [--frames 120] [--rate 200] [--queries 2000] [--sync full|normal]
-//                       [--data synthetic|cabinet] [--json]
+//                       [--data synthetic|cabinet] [--nice 10] [--json]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -96,6 +96,7 @@ int main(int argc, char** argv) {
   std::string sync = "full";
   std::string data = "synthetic";
   bool as_json = false;
+  int nice = server::ServiceOptions{}.frame_nice;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has = i + 1 < argc;
@@ -109,11 +110,13 @@ int main(int argc, char** argv) {
       sync = argv[++i];
     } else if (a == "--data" && has) {
       data = argv[++i];
+    } else if (a == "--nice" && has) {
+      nice = std::atoi(argv[++i]);
     } else if (a == "--json") {
       as_json = true;
     } else {
       std::cerr << "usage: semmap_bench_server [--frames 120] [--rate 200] [--queries 2000] "
-                   "[--sync full|normal] [--data synthetic|cabinet] [--json]\n";
+                   "[--sync full|normal] [--data synthetic|cabinet] [--nice 10] [--json]\n";
       return 2;
     }
   }
@@ -179,6 +182,7 @@ int main(int argc, char** argv) {
   server::ServiceOptions options;
   options.data_dir = tmp + "/db";
   options.sync = sync == "normal" ? server::SyncMode::kNormal : server::SyncMode::kFull;
+  options.frame_nice = nice;
   auto service = server::Service::open(options);
   if (!service.ok()) {
     std::cerr << service.error().message << "\n";
@@ -281,6 +285,7 @@ int main(int argc, char** argv) {
       {"frame", {{"width", width}, {"height", height}}},
       {"detections_per_frame", static_cast<double>(detections) / frames.size()},
       {"sync", sync},
+      {"frame_nice", nice},
       {"ingest",
        {{"frames", total_frames},
         {"http_frames_per_s", http_fps},
@@ -299,7 +304,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   std::printf("data: %s, %dx%d, %.1f detections per frame, sync=%s\n", data.c_str(), width, height,
-              static_cast<double>(detections) / frames.size(), sync.c_str());
+              static_cast<double>(detections) / frames.size(), sync.c_str(), nice);
   std::printf("ingest, %d frames, one client:\n", total_frames);
   std::printf("  in process (decode + ingest)  %7.1f frames/s\n", inprocess_fps);
   std::printf("  HTTP + SQLite                 %7.1f frames/s (%.2fx of in process)\n", http_fps,
