@@ -43,6 +43,7 @@ double seconds(Clock::duration d) { return std::chrono::duration<double>(d).coun
 
 struct Stats {
   double p50 = 0, p99 = 0, max = 0, mean = 0;
+  std::size_t over_2ms = 0;  // the bar for nearest queries
 };
 
 Stats stats(std::vector<double> v) {
@@ -55,7 +56,10 @@ Stats stats(std::vector<double> v) {
   s.p50 = at(0.5);
   s.p99 = at(0.99);
   s.max = v.back();
-  for (double x : v) s.mean += x;
+  for (double x : v) {
+    s.mean += x;
+    s.over_2ms += x > 2.0 ? 1 : 0;
+  }
   s.mean /= static_cast<double>(v.size());
   return s;
 }
@@ -298,6 +302,7 @@ int main(int argc, char** argv) {
         {"queries", queries},
         {"alone_ms", {{"p50", alone.p50}, {"p99", alone.p99}, {"max", alone.max}}},
         {"while_ingesting_ms", {{"p50", loaded.p50}, {"p99", loaded.p99}, {"max", loaded.max}}},
+        {"while_ingesting_over_2ms", loaded.over_2ms},
         {"frames_ingested_meanwhile_per_s", static_cast<double>(ingested) / loaded_s}}}};
   if (as_json) {
     std::cout << out.dump(2) << "\n";
@@ -318,8 +323,9 @@ int main(int argc, char** argv) {
   std::printf("  alone                         p50 %.3f ms, p99 %.3f ms, max %.3f ms\n", alone.p50,
               alone.p99, alone.max);
   std::printf(
-      "  while another client ingests  p50 %.3f ms, p99 %.3f ms, max %.3f ms "
+      "  while another client ingests  p50 %.3f ms, p99 %.3f ms, max %.3f ms, %zu above 2 ms "
       "(%.1f frames/s ingested meanwhile)\n",
-      loaded.p50, loaded.p99, loaded.max, static_cast<double>(ingested) / loaded_s);
+      loaded.p50, loaded.p99, loaded.max, loaded.over_2ms,
+      static_cast<double>(ingested) / loaded_s);
   return 0;
 }

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <limits>
@@ -26,6 +27,23 @@ inline std::filesystem::path uniqueTempDir(const std::string& stem) {
   std::filesystem::create_directories(dir);
   return dir;
 }
+
+/// The recorded cabinet sequence: SEMMAP_CABINET_DIR, else SEMMAP_DATA_DIR/tum-fr3-cabinet,
+/// else the shared data folder beside the project.
+inline std::string cabinetDir() {
+  if (const char* env = std::getenv("SEMMAP_CABINET_DIR")) return env;
+  if (const char* env = std::getenv("SEMMAP_DATA_DIR")) {
+    return std::string(env) + "/tum-fr3-cabinet";
+  }
+  return std::string(SEMMAP_TEST_DATA_DIR) + "/tum-fr3-cabinet";
+}
+
+/// Skips the test, saying why, when the recorded cabinet data is not there.
+#define SKIP_WITHOUT_CABINET()                                                          \
+  if (!std::filesystem::exists(semmap::test::cabinetDir() + "/rgb.txt")) {              \
+    GTEST_SKIP() << "recorded cabinet data not found at " << semmap::test::cabinetDir() \
+                 << " (set SEMMAP_CABINET_DIR)";                                        \
+  }
 
 /// A width x height cloud whose pixel (u, v) gets depth_m(u, v) (NaN = no depth), with the
 /// pinhole fx = fy = 500 centred in the image.

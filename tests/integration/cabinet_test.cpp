@@ -12,21 +12,9 @@
 #include "semmap/sim/scene.h"
 
 using namespace semmap;
+using semmap::test::cabinetDir;
 
 namespace {
-
-std::string cabinetDir() {
-  if (const char* env = std::getenv("SEMMAP_CABINET_DIR")) return env;
-  if (const char* env = std::getenv("SEMMAP_DATA_DIR"))
-    return std::string(env) + "/tum-fr3-cabinet";
-  return std::string(SEMMAP_TEST_DATA_DIR) + "/tum-fr3-cabinet";
-}
-
-#define SKIP_WITHOUT_CABINET()                                            \
-  if (!std::filesystem::exists(cabinetDir() + "/rgb.txt")) {              \
-    GTEST_SKIP() << "recorded cabinet data not found at " << cabinetDir() \
-                 << " (set SEMMAP_CABINET_DIR)";                          \
-  }
 
 const eval::MethodScore& method(const eval::Exp1Report& r, const std::string& name) {
   for (const auto& m : r.methods) {

@@ -215,3 +215,38 @@ TEST(Semmapd, StopsGracefullyOnSigterm) {
   EXPECT_NE(log.find("\"stopped\""), std::string::npos) << log;
   std::filesystem::remove_all(dir);
 }
+
+TEST(Semmapd, MapsTheRecordedCabinetIntoOneCabinet) {
+  SKIP_WITHOUT_CABINET();
+  auto seq = dataset::openSequence(test::cabinetDir());
+  ASSERT_TRUE(seq.ok()) << seq.error().message;
+  ASSERT_FALSE(seq->gt_boxes.empty());
+  const auto dir = test::uniqueTempDir("semmapd-cabinet");
+  test::Daemon daemon(dir);
+  daemon.start();
+  auto c = daemon.newClient();
+  const std::string id = createSession(*c, {{"name", "cabinet"}});
+  std::size_t posted = 0;
+  for (std::size_t i = 0; i < seq->frames.size(); ++i) {
+    auto m = dataset::frameMessage(*seq, i, {}, 1.0 / 30.0);
+    if (!m.ok()) continue;  // a frame without a ground-truth pose
+    postFrame(*c, id, *m);
+    ++posted;
+  }
+  EXPECT_GT(posted, 50u);
+  const json objects = getJson(*c, "/v1/sessions/" + id + "/objects");
+  ASSERT_EQ(objects["objects"].size(), 1u) << objects.dump();
+  const json& cabinet = objects["objects"][0];
+  EXPECT_EQ(cabinet["class"], "cabinet");
+  const Eigen::Vector3d gt = seq->gt_boxes.front().centre_W;
+  double error2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double centre =
+        0.5 * (cabinet["box"]["min"][k].get<double>() + cabinet["box"]["max"][k].get<double>());
+    error2 += (centre - gt[k]) * (centre - gt[k]);
+  }
+  EXPECT_LT(std::sqrt(error2), 0.05) << cabinet.dump();
+  EXPECT_EQ(getJson(*c, "/v1/sessions/" + id + "/nearest?class=cabinet")["object"]["id"],
+            cabinet["id"]);
+  std::filesystem::remove_all(dir);
+}
