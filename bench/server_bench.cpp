@@ -308,8 +308,9 @@ int main(int argc, char** argv) {
     std::cout << out.dump(2) << "\n";
     return 0;
   }
-  std::printf("data: %s, %dx%d, %.1f detections per frame, sync=%s\n", data.c_str(), width, height,
-              static_cast<double>(detections) / frames.size(), sync.c_str(), nice);
+  std::printf("data: %s, %dx%d, %.1f detections per frame, sync=%s, frame workers at nice %d\n",
+              data.c_str(), width, height, static_cast<double>(detections) / frames.size(),
+              sync.c_str(), nice);
   std::printf("ingest, %d frames, one client:\n", total_frames);
   std::printf("  in process (decode + ingest)  %7.1f frames/s\n", inprocess_fps);
   std::printf("  HTTP + SQLite                 %7.1f frames/s (%.2fx of in process)\n", http_fps,

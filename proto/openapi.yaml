@@ -736,7 +736,9 @@ paths:
         kept detections in the map frame and the map's cell and object counts.
 
         - map (EventMap): the cells the frame changed: "set" [kx, ky, kz, class, p] with
-        integer cell keys (cell k spans [k, k + 1) * voxel_m), "removed" [kx, ky, kz].
+        integer cell keys (cell k spans [k, k + 1) * voxel_m), "removed" [kx, ky, kz]; or,
+        when nobody listened as the frame was fused, only {"sequence", "omitted": true}: a
+        client resuming past it fetches the map.
 
         - objects (EventObjects): every object after a frame or an import.
 
@@ -749,11 +751,12 @@ paths:
         - deleted (EventDeleted): the session was deleted; the stream ends.
 
 
-        frame, map and objects events after a frame are published only while someone listens.
-        A client that reconnects sends Last-Event-ID to get the events after that id (a resync
-        first when they are no longer kept, and a resync alone when the id is newer than the
-        server's last event, as after a restart of the server); without it the stream starts
-        with the next event.
+        Every fused frame publishes frame, map and objects events. Ids start from the clock
+        (microseconds) when the server starts, so they grow across restarts. A client that
+        reconnects sends Last-Event-ID to get the events after that id: a resync first when
+        they are no longer kept (the last 256) or the id is from an earlier run of the server,
+        and a resync alone when the id is newer than the server's last event; without it the
+        stream starts with the next event.
         The stream ends when the session is deleted or the server stops. x-events names the
         schema of each type's data.
       operationId: events
@@ -1559,11 +1562,14 @@ components:
         objects: {type: integer}
     EventMap:
       type: object
-      description: data of a "map" event
-      required: [sequence, voxel_m, set, removed]
+      description: data of a "map" event; voxel_m, set and removed are absent when omitted
+      required: [sequence]
       additionalProperties: false
       properties:
         sequence: {type: integer}
+        omitted:
+          type: boolean
+          description: true when the cells were not listed (nobody listened); fetch the map
         voxel_m: {type: number}
         set:
           type: array

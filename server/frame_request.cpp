@@ -68,8 +68,10 @@ Result<OrganizedCloud> readPostedPcd(const std::string& bytes, const FrameLimits
 
 Result<FrameInput> decodeFrame(const FrameParts& parts, const FrameLimits& limits) {
   if (parts.meta.empty()) return bad("the \"meta\" part (JSON) is required");
-  const json meta = json::parse(parts.meta, nullptr, false);
-  if (meta.is_discarded()) return bad("the \"meta\" part is not valid JSON");
+  const json meta = parseRequestJson(parts.meta);
+  if (meta.is_discarded()) {
+    return bad("the \"meta\" part is not valid JSON (or nested deeper than 64 levels)");
+  }
   if (!meta.is_object()) return bad("the \"meta\" part must be a JSON object");
   for (auto it = meta.begin(); it != meta.end(); ++it) {
     static const char* const kKeys[] = {"stamp",      "intrinsics", "depth_scale",
@@ -125,8 +127,8 @@ Result<FrameInput> decodeFrame(const FrameParts& parts, const FrameLimits& limit
     }
   }
 
-  json instances = json::array();
-  if (meta.contains("instances")) instances = meta["instances"];
+  static const json kNone = json::array();
+  const json& instances = meta.contains("instances") ? meta["instances"] : kNone;
   if (!instances.is_array()) return bad("meta.instances must be an array");
   if (instances.size() > limits.max_instances) {
     return makeError(ErrorCode::kTooLarge, std::to_string(instances.size()) +
@@ -165,6 +167,10 @@ Result<FrameInput> decodeFrame(const FrameParts& parts, const FrameLimits& limit
   } else {
     auto cloud = readPostedPcd(parts.cloud, limits);
     if (!cloud.ok()) return cloud.error();
+    if (static_cast<std::uint64_t>(cloud->width) * static_cast<std::uint64_t>(cloud->height) >
+        limits.max_image_pixels) {
+      return makeError(ErrorCode::kTooLarge, "the cloud has more points than the server's limit");
+    }
     in.cloud = std::move(*cloud);
     if (in.intrinsics &&
         (in.intrinsics->width != in.cloud.width || in.intrinsics->height != in.cloud.height)) {

@@ -31,7 +31,7 @@ struct Route {
 void sendError(httplib::Response& res, int status, const std::string& code,
                const std::string& message) {
   res.status = status;
-  res.set_content(json{{"error", {{"code", code}, {"message", message}}}}.dump(),
+  res.set_content(dumpSafe(json{{"error", {{"code", code}, {"message", message}}}}),
                   "application/json");
   if (status == 503) res.set_header("Retry-After", "1");
 }
@@ -43,7 +43,7 @@ void sendError(httplib::Response& res, const Error& e) {
 void send(httplib::Response& res, const Result<json>& r, int status = 200) {
   if (!r.ok()) return sendError(res, r.error());
   res.status = status;
-  res.set_content(r->dump(), "application/json");
+  res.set_content(dumpSafe(*r), "application/json");
 }
 
 void send(httplib::Response& res, const Status& s, int status = 204) {
@@ -81,9 +81,10 @@ std::optional<json> jsonBody(const httplib::Request& req, httplib::Response& res
     sendError(res, 415, "unsupported", "the body must be application/json");
     return std::nullopt;
   }
-  json j = json::parse(req.body, nullptr, false);
+  json j = parseRequestJson(req.body);
   if (j.is_discarded()) {
-    sendError(res, 400, "invalid_argument", "the body is not valid JSON");
+    sendError(res, 400, "invalid_argument",
+              "the body is not valid JSON (or nested deeper than 64 levels)");
     return std::nullopt;
   }
   return j;
@@ -303,9 +304,11 @@ std::vector<Route> routes(Service* svc) {
                                     "the map is the bytes of a .ot or .bt file, sent as "
                                     "application/octet-stream");
                  }
-                 const std::string cls =
-                     req.has_param("default_class") ? param(req, "default_class") : "unknown";
-                 send(res, svc->importMap(p.at("id"), req.body, cls));
+                 auto cls = checkClassName(
+                     req.has_param("default_class") ? param(req, "default_class") : "unknown",
+                     "default_class");
+                 if (!cls.ok()) return sendError(res, cls.error());
+                 send(res, svc->importMap(p.at("id"), req.body, *cls));
                }});
   r.push_back(
       {"GET", "/v1/sessions/{id}/objects", [svc](const Req& req, Res& res, const Params& p) {
@@ -365,12 +368,6 @@ std::vector<Route> routes(Service* svc) {
                  if (!log)
                    return sendError(res, 404, "not_found",
                                     "no session with id \"" + p.at("id") + "\"");
-                 std::uint64_t after = log->lastId();
-                 const std::string last = req.get_header_value("Last-Event-ID");
-                 if (!last.empty() && last.size() < 20 &&
-                     last.find_first_not_of("0123456789") == std::string::npos) {
-                   after = std::stoull(last);
-                 }
                  // Counted while the stream is open: frames build their larger events only then.
                  struct Listener {
                    explicit Listener(std::shared_ptr<EventLog> l) : log(std::move(l)) {
@@ -381,7 +378,14 @@ std::vector<Route> routes(Service* svc) {
                    Listener& operator=(const Listener&) = delete;
                    std::shared_ptr<EventLog> log;
                  };
+                 // Listening before the last id is read: no frame falls between the two.
                  auto listener = std::make_shared<Listener>(log);
+                 std::uint64_t after = log->lastId();
+                 const std::string last = req.get_header_value("Last-Event-ID");
+                 if (!last.empty() && last.size() < 19 &&
+                     last.find_first_not_of("0123456789") == std::string::npos) {
+                   after = std::stoull(last);
+                 }
                  res.set_header("Cache-Control", "no-cache");
                  res.set_chunked_content_provider(
                      "text/event-stream",
@@ -459,12 +463,11 @@ void registerRoutes(httplib::Server& server, Service& service, const HttpOptions
     service.metrics().add("semmap_http_requests_total",
                           "method=\"" + req.method + "\",status=\"" + code + "\"");
     if (!log) return;
-    std::cout << json{{"msg", "request"},
-                      {"method", req.method},
-                      {"path", req.path},
-                      {"status", res.status},
-                      {"remote", req.remote_addr}}
-                     .dump()
+    std::cout << dumpSafe(json{{"msg", "request"},
+                               {"method", req.method},
+                               {"path", req.path},
+                               {"status", res.status},
+                               {"remote", req.remote_addr}})
               << '\n';
   });
   server.set_pre_routing_handler(

@@ -43,6 +43,12 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   signal(SIGPIPE, SIG_IGN);
 
+  // OpenCV refuses images beyond this many pixels before allocating them: the limit also holds
+  // for formats whose size is known only to the decoder (JPEG, TIFF). A value set by the
+  // operator's environment stays.
+  setenv("OPENCV_IO_MAX_IMAGE_PIXELS",
+         std::to_string(config->service.limits.max_image_pixels).c_str(), 0);
+
   const auto opened_at = std::chrono::steady_clock::now();
   auto service = semmap::server::Service::open(config->service);
   if (!service.ok()) {

@@ -169,6 +169,7 @@ struct Service::Session {
   std::shared_ptr<const Snapshot> snapshot_;
   std::shared_ptr<EventLog> events = std::make_shared<EventLog>();
   std::atomic<bool> deleted{false};
+  std::atomic<bool> broken{false};  // a failed commit could not be undone in memory
   double last_stamp = 0.0;
 
   std::shared_ptr<const Snapshot> snapshot() const { return std::atomic_load(&snapshot_); }
@@ -202,18 +203,25 @@ std::vector<EventLog::Event> EventLog::waitAfter(std::uint64_t after,
   const json resync = {{"reason", "events were missed; fetch the session's state again"}};
   std::unique_lock lock(mutex_);
   if (after > next_id_ - 1) {
-    // An id from before a restart of the server: the client's state is from another life.
+    // Newer than any id of this process (a clock set back across a restart).
     return {{next_id_ - 1, "resync", resync.dump()}};
   }
   cv_.wait_for(lock, timeout, [&] { return closed_ || next_id_ - 1 > after; });
   std::vector<Event> out;
-  if (!events_.empty() && after + 1 < events_.front().id) {
-    out.push_back({events_.front().id - 1, "resync", resync.dump()});
-  }
+  // Older than what is kept, which includes every id of an earlier run of the server: ids start
+  // from the clock, so they grow across restarts.
+  const std::uint64_t oldest = events_.empty() ? next_id_ : events_.front().id;
+  if (after + 1 < oldest) out.push_back({oldest - 1, "resync", resync.dump()});
   for (const Event& e : events_) {
     if (e.id > after) out.push_back(e);
   }
   return out;
+}
+
+std::uint64_t EventLog::startId() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
 }
 
 std::uint64_t EventLog::lastId() const {
@@ -361,11 +369,12 @@ Result<json> Service::createSession(const json& body) {
   s->spec_json = toJson(*spec);
   s->mapping = std::move(*mapping);
   s->publish();
+  // The store's unique name decides between two creations of one name; queries of other
+  // sessions do not wait for the insert.
+  SessionRow row{s->id, s->name, s->created, s->spec_json.dump(), 0, 1, ""};
+  if (Status st = store_->createSession(row); !st.ok()) return st.error();
   {
-    // Under the lock, so that two creations of one name cannot both pass the store's check.
     std::unique_lock lock(sessions_mutex_);
-    SessionRow row{s->id, s->name, s->created, s->spec_json.dump(), 0, 1, ""};
-    if (Status st = store_->createSession(row); !st.ok()) return st.error();
     sessions_[s->id] = s;
   }
   auto out = session(s->id);
@@ -681,7 +690,6 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
   // The frame runs on a frame worker: its ticket is taken in the order the workers start jobs,
   // so that no worker waits for a frame still queued behind it.
   std::unique_ptr<Turn> turn;
-  std::promise<Result<json>> promise;
   auto work = [&]() -> Result<json> {
     // Decoding runs in parallel with the frames ahead of this one.
     auto input = decodeFrame(parts, options_.limits);
@@ -689,6 +697,11 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
     if (!input.ok()) return reject(input.error());
     turn->wait();
     if (session.deleted) return reject(notFound("no session with id \"" + id + "\""));
+    if (session.broken) {
+      return reject(makeError(
+          ErrorCode::kUnavailable,
+          "session " + id + " could not be stored; it takes frames again after a restart"));
+    }
 
     std::unique_lock write(session.map_mutex);
     auto result = session.mapping->ingest(*input);
@@ -734,6 +747,7 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
       // The map in memory is ahead of the disk: bring the session back as stored.
       read.unlock();
       metrics_.add("semmap_frames_total", "result=\"failed\"");
+      bool restored = false;
       auto rows = store_->sessions();
       if (rows.ok()) {
         for (const SessionRow& row : *rows) {
@@ -744,20 +758,29 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
           session.mapping = std::move((*again)->mapping);
           session.last_stamp = (*again)->last_stamp;
           session.publish();
+          restored = true;
         }
       }
+      // Memory that cannot be brought back to the disk's state takes no more changes: a later
+      // frame would store only its own cells on top of this one's.
+      if (!restored) session.broken = true;
       return makeError(ErrorCode::kIo, "the frame could not be stored: " + stored.error().message);
     }
     session.last_stamp = input->stamp;
     session.publish();
     const auto snap = session.snapshot();
+    // Every frame has its events, so that a client resuming with Last-Event-ID learns of
+    // each; the cells of a map event are listed only while someone listens (a resuming client
+    // that finds "omitted" fetches the map).
+    session.events->publish("frame", frameEvent(*result, input->stamp, *snap));
     if (session.events->listeners > 0) {
-      session.events->publish("frame", frameEvent(*result, input->stamp, *snap));
       session.events->publish("map",
                               mapEvent(session.mapping->map(), touched.keys, result->sequence));
-      session.events->publish(
-          "objects", json{{"sequence", result->sequence}, {"objects", objectsJson(snap->objects)}});
+    } else {
+      session.events->publish("map", json{{"sequence", result->sequence}, {"omitted", true}});
     }
+    session.events->publish(
+        "objects", json{{"sequence", result->sequence}, {"objects", objectsJson(snap->objects)}});
     read.unlock();
 
     const double total_ms = msSince(start);
@@ -775,9 +798,17 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
     }
     return answer;
   };
+  // Shared with the job: the worker may still be inside set_value when this thread returns.
+  auto done = std::make_shared<std::promise<Result<json>>>();
   pool_->post([&] { turn = std::make_unique<Turn>(session.turns); },
-              [&] { promise.set_value(work()); });
-  return promise.get_future().get();
+              [&work, done] {
+                try {
+                  done->set_value(work());
+                } catch (const std::exception& e) {
+                  done->set_value(makeError(ErrorCode::kInternal, e.what()));
+                }
+              });
+  return done->get_future().get();
 }
 
 Result<json> Service::frames(const std::string& id, std::uint32_t after,

@@ -67,7 +67,10 @@ class EventLog {
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<Event> events_;
-  std::uint64_t next_id_ = 1;
+  // Ids start at the clock's microseconds when the log is made, so that ids of a later run of
+  // the server are above every id of an earlier one (and stay below 2^53, exact in JavaScript).
+  std::uint64_t next_id_ = startId();
+  static std::uint64_t startId();
   bool closed_ = false;
 };
 

@@ -265,7 +265,7 @@ Result<std::unique_ptr<Store>> Store::open(const std::string& path, SyncMode syn
     const std::string sql = std::string("BEGIN IMMEDIATE;") + kMigrations[v] +
                             "PRAGMA user_version=" + std::to_string(v + 1) + ";COMMIT;";
     if (Status s = store->exec(sql.c_str()); !s.ok()) {
-      store->exec("ROLLBACK");
+      (void)store->exec("ROLLBACK");  // the migration's own error is the one to report
       return makeError(ErrorCode::kIo, "migrating the database to version " +
                                            std::to_string(v + 1) + ": " + s.error().message);
     }
@@ -380,12 +380,14 @@ Result<std::vector<FrameEdge>> Store::statics(const std::string& session) {
   s.bind(1, session);
   if (!s.ok()) return dbError(db_, "reading static transforms");
   std::vector<FrameEdge> out;
-  while (s.step() == SQLITE_ROW) {
+  int rc_s = 0;
+  while ((rc_s = s.step()) == SQLITE_ROW) {
     const json j = json::parse(s.text(0), nullptr, false);
     auto e = parseEdge(j, "stored static transform");
     if (!e.ok()) return makeError(ErrorCode::kIo, e.error().message);
     out.push_back(*e);
   }
+  if (rc_s != SQLITE_DONE) return dbError(db_, "reading the database");
   return out;
 }
 
@@ -402,7 +404,9 @@ Result<std::optional<std::pair<std::string, std::string>>> Store::grid(const std
   Stmt s(db_, "SELECT yaml, image FROM grids WHERE session = ?");
   s.bind(1, session);
   if (!s.ok()) return dbError(db_, "reading a grid");
-  if (s.step() != SQLITE_ROW) return std::optional<std::pair<std::string, std::string>>();
+  const int rc = s.step();
+  if (rc == SQLITE_DONE) return std::optional<std::pair<std::string, std::string>>();
+  if (rc != SQLITE_ROW) return dbError(db_, "reading a grid");
   return std::optional<std::pair<std::string, std::string>>(std::pair(s.text(0), s.text(1)));
 }
 
@@ -528,7 +532,8 @@ Status Store::loadMap(const std::string& session, SemanticMap& map) {
   classes.bind(1, session);
   if (!classes.ok()) return dbError(db_, "reading classes");
   std::size_t n = 0;
-  while (classes.step() == SQLITE_ROW) {
+  int rc_classes = 0;
+  while ((rc_classes = classes.step()) == SQLITE_ROW) {
     if (classes.integer(0) != static_cast<std::int64_t>(n) ||
         map.classId(classes.text(1)) != static_cast<ClassId>(n)) {
       return makeError(ErrorCode::kIo,
@@ -536,6 +541,7 @@ Status Store::loadMap(const std::string& session, SemanticMap& map) {
     }
     ++n;
   }
+  if (rc_classes != SQLITE_DONE) return dbError(db_, "reading classes");
   stored_classes_[session] = n;
   Stmt blocks(db_, "SELECT block, cells FROM blocks WHERE session = ?");
   blocks.bind(1, session);
@@ -559,11 +565,13 @@ Result<std::vector<SemanticObject>> Store::objects(const std::string& session) {
   s.bind(1, session);
   if (!s.ok()) return dbError(db_, "reading objects");
   std::vector<SemanticObject> out;
-  while (s.step() == SQLITE_ROW) {
+  int rc_s = 0;
+  while ((rc_s = s.step()) == SQLITE_ROW) {
     auto o = parseObject(json::parse(s.text(0), nullptr, false));
     if (!o.ok()) return o.error();
     out.push_back(*o);
   }
+  if (rc_s != SQLITE_DONE) return dbError(db_, "reading the database");
   return out;
 }
 
@@ -577,7 +585,8 @@ Result<std::vector<Store::FrameLogEntry>> Store::frames(const std::string& sessi
   s.bind(1, session).bind(2, std::int64_t{after}).bind(3, std::int64_t{limit});
   if (!s.ok()) return dbError(db_, "reading the frame log");
   std::vector<FrameLogEntry> out;
-  while (s.step() == SQLITE_ROW) {
+  int rc_s = 0;
+  while ((rc_s = s.step()) == SQLITE_ROW) {
     FrameLogEntry e;
     e.sequence = static_cast<std::uint32_t>(s.integer(0));
     e.stamp = s.real(1);
@@ -588,6 +597,7 @@ Result<std::vector<Store::FrameLogEntry>> Store::frames(const std::string& sessi
     e.has_raw = s.integer(6) != 0;
     out.push_back(std::move(e));
   }
+  if (rc_s != SQLITE_DONE) return dbError(db_, "reading the database");
   return out;
 }
 
@@ -597,9 +607,11 @@ Result<std::vector<Store::Pose>> Store::trajectory(const std::string& session) {
   s.bind(1, session);
   if (!s.ok()) return dbError(db_, "reading the trajectory");
   std::vector<Pose> out;
-  while (s.step() == SQLITE_ROW) {
+  int rc_s = 0;
+  while ((rc_s = s.step()) == SQLITE_ROW) {
     out.push_back({static_cast<std::uint32_t>(s.integer(0)), s.real(1), s.text(2)});
   }
+  if (rc_s != SQLITE_DONE) return dbError(db_, "reading the database");
   return out;
 }
 
@@ -610,7 +622,9 @@ Result<std::vector<std::pair<std::string, std::string>>> Store::rawParts(const s
   s.bind(1, session).bind(2, std::int64_t{sequence});
   if (!s.ok()) return dbError(db_, "reading a raw frame");
   std::vector<std::pair<std::string, std::string>> out;
-  while (s.step() == SQLITE_ROW) out.emplace_back(s.text(0), s.text(1));
+  int rc = 0;
+  while ((rc = s.step()) == SQLITE_ROW) out.emplace_back(s.text(0), s.text(1));
+  if (rc != SQLITE_DONE) return dbError(db_, "reading a raw frame");
   return out;
 }
 

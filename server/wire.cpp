@@ -227,8 +227,9 @@ Result<SessionSpec> parseSessionSpec(const json& j) {
     if (!c.is_object()) return bad("session.classes must map class names to \"#rrggbb\" colours");
     if (c.size() > 1024) return makeError(ErrorCode::kTooLarge, "more than 1024 class colours");
     for (auto it = c.begin(); it != c.end(); ++it) {
-      const std::string name = normalizeClassName(it.key());
-      if (name.empty() || name.size() > 64) return bad("class names must have 1 to 64 characters");
+      auto checked = checkClassName(it.key(), "session.classes");
+      if (!checked.ok()) return checked.error();
+      const std::string name = *checked;
       if (!it.value().is_string()) return bad("the colour of class " + name + " must be a string");
       auto colour = parseHexColour(it.value().get<std::string>());
       if (!colour.ok()) return bad("class " + name + ": " + colour.error().message);
@@ -305,7 +306,10 @@ json toJson(const SessionSpec& spec) {
 
 ClassRegistry registryOf(const SessionSpec& spec) {
   ClassRegistry r;
-  for (const auto& [name, colour] : spec.colours) r.setColour(name, colour);
+  for (const auto& [name, colour] : spec.colours) {
+    // The names were checked non-empty when the spec was parsed; setColour fails only on empty.
+    (void)r.setColour(name, colour);
+  }
   return r;
 }
 
@@ -382,6 +386,37 @@ json toJson(const FrameEdge& e) {
   j["parent"] = e.parent;
   j["child"] = e.child;
   return j;
+}
+
+json parseRequestJson(std::string_view text) {
+  constexpr int kMaxDepth = 64;
+  bool too_deep = false;
+  json j = json::parse(
+      text,
+      [&](int depth, json::parse_event_t, json&) {
+        if (depth > kMaxDepth) too_deep = true;
+        return !too_deep;
+      },
+      false);
+  return too_deep ? json(json::value_t::discarded) : j;
+}
+
+std::string dumpSafe(const json& j) {
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+Result<std::string> checkClassName(const std::string& name, const std::string& where) {
+  const std::string n = normalizeClassName(name);
+  bool valid_utf8 = true;
+  try {
+    (void)json(n).dump();
+  } catch (const json::exception&) {
+    valid_utf8 = false;
+  }
+  if (n.empty() || n.size() > 64 || !valid_utf8) {
+    return bad(where + " must be a class name of 1 to 64 characters of UTF-8");
+  }
+  return n;
 }
 
 Result<PinholeIntrinsics> parseIntrinsics(const json& j, const std::string& where) {

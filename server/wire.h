@@ -53,6 +53,15 @@ Result<SemanticObject> parseObject(const json& j);
 json toJson(const DetectionResult& d);
 json toJson(const FrameResult& r);
 
+/// Parses JSON from a request, refusing nesting deeper than 64 levels (copies and dumps of
+/// deeper values recurse and could exhaust a thread's stack). Discarded on any error.
+json parseRequestJson(std::string_view text);
+/// dump() that never throws: invalid UTF-8 from a request (a path, a query parameter) is
+/// replaced, so that an error message quoting it can always be sent.
+std::string dumpSafe(const json& j);
+/// A class name from a request: normalized, 1 to 64 characters of valid UTF-8.
+Result<std::string> checkClassName(const std::string& name, const std::string& where);
+
 /// {"width", "height", "fx", "fy", "cx", "cy"}; `where` names the field in messages.
 Result<PinholeIntrinsics> parseIntrinsics(const json& j, const std::string& where);
 

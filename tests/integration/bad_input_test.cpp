@@ -197,6 +197,20 @@ TEST(BadInput, EveryCaseGetsA4xxAndChangesNothing) {
        [&](httplib::Client& cl) {
          return cl.Get(("/v1/sessions/" + id + "/nearest?class=cup&from=1,2").c_str());
        }},
+      {"meta nested 100000 levels deep", 400,
+       part("meta", "{\"stamp\": 0, \"instances\": " + std::string(100000, '[') +
+                        std::string(100000, ']') + "}")},
+      {"invalid UTF-8 in the path", 404,
+       [](httplib::Client& cl) { return cl.Get("/v1/sessions/%FF%FE/objects"); }},
+      {"import with a default class that is not UTF-8", 400,
+       [&](httplib::Client& cl) {
+         return cl.Put(("/v1/sessions/" + id + "/map?default_class=%FF").c_str(), "x",
+                       "application/octet-stream");
+       }},
+      {"nearest of a class that is not UTF-8", 404,
+       [&](httplib::Client& cl) {
+         return cl.Get(("/v1/sessions/" + id + "/nearest?class=%FF&from=0,0,0").c_str());
+       }},
       {"export in an unknown format", 400,
        [&](httplib::Client& cl) {
          return cl.Get(("/v1/sessions/" + id + "/map?format=obj").c_str());

@@ -1318,12 +1318,12 @@ TEST(Metrics, LabelValueEscapes) {
 
 TEST(EventLog, PublishThenWaitReturnsEventsInOrder) {
   EventLog log;
-  EXPECT_EQ(log.lastId(), 0u);
+  const std::uint64_t base = log.lastId();  // ids start from the clock, not from 1
   log.publish("frame", json{{"n", 1}});
   log.publish("objects", json{{"n", 2}});
   log.publish("frame", json{{"n", 3}});
-  EXPECT_EQ(log.lastId(), 3u);
-  const auto all = log.waitAfter(0, std::chrono::milliseconds(0));
+  EXPECT_EQ(log.lastId(), base + 3);
+  const auto all = log.waitAfter(base, std::chrono::milliseconds(0));
   ASSERT_EQ(all.size(), 3u);
   const char* types[] = {"frame", "objects", "frame"};
   for (std::size_t i = 0; i < all.size(); ++i) {
@@ -1352,7 +1352,8 @@ TEST(EventLog, WaitTimesOutEmpty) {
 TEST(EventLog, PublishWakesAWaiter) {
   EventLog log;
   std::vector<EventLog::Event> got;
-  std::thread waiter([&] { got = log.waitAfter(0, std::chrono::seconds(20)); });
+  const std::uint64_t base = log.lastId();
+  std::thread waiter([&] { got = log.waitAfter(base, std::chrono::seconds(20)); });
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   const auto start = std::chrono::steady_clock::now();
   log.publish("frame", json{{"n", 1}});
@@ -1364,13 +1365,14 @@ TEST(EventLog, PublishWakesAWaiter) {
 
 TEST(EventLog, MissedEventsStartWithAResync) {
   EventLog log;
+  const std::uint64_t base = log.lastId();
   for (int i = 1; i <= 300; ++i) log.publish("frame", json{{"n", i}});
-  const auto events = log.waitAfter(0, std::chrono::milliseconds(0));
+  const auto events = log.waitAfter(base, std::chrono::milliseconds(0));
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events[0].type, "resync");
   ASSERT_EQ(events.size(), 257u);  // the resync, then the 256 kept
   EXPECT_LT(events[0].id, events[1].id);
-  EXPECT_EQ(events.back().id, 300u);
+  EXPECT_EQ(events.back().id, base + 300);
   for (std::size_t i = 2; i < events.size(); ++i) {
     EXPECT_EQ(events[i].id, events[i - 1].id + 1);
     EXPECT_EQ(events[i].type, "frame");
@@ -1385,13 +1387,21 @@ TEST(EventLog, MissedEventsStartWithAResync) {
   EXPECT_EQ(missed_one[0].type, "resync");
 }
 
-// A client that reconnects after semmapd restarted sends the id it saw last (Last-Event-ID), which
-// the new log has not reached: it missed everything since, and must be told so.
+// A client that reconnects after semmapd restarted sends the id it saw last (Last-Event-ID). Ids
+// start from the clock, so the old id is below every id of the new log: it missed everything
+// since, and must be told so. An id above the log's (a clock set back) gets a resync too.
 TEST(EventLog, AnIdFromBeforeARestartGetsAResync) {
+  const std::uint64_t earlier_run = EventLog().lastId() + 5;
+  std::this_thread::sleep_for(std::chrono::milliseconds(2));
   EventLog log;
+  EXPECT_GT(log.lastId(), earlier_run);
   for (int i = 1; i <= 3; ++i) log.publish("frame", json{{"n", i}});
-  const auto events = log.waitAfter(1000, std::chrono::milliseconds(100));
-  ASSERT_FALSE(events.empty()) << "no event for a client whose last id (1000) is ahead of the log";
+  auto events = log.waitAfter(earlier_run, std::chrono::milliseconds(100));
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events[0].type, "resync");
+  EXPECT_EQ(events.size(), 4u);  // the resync, then this run's three events
+  events = log.waitAfter(log.lastId() + 1000, std::chrono::milliseconds(100));
+  ASSERT_EQ(events.size(), 1u);
   EXPECT_EQ(events[0].type, "resync");
 }
 
