@@ -459,17 +459,6 @@ std::vector<const json*> subschemas(const json& s) {
 // ---------------------------------------------------------------------------------------------
 // A session with frames, and requests for every route
 
-std::vector<dataset::FrameMessage> syntheticFrames() {
-  const dataset::Sequence& seq = test::syntheticSequence();
-  std::vector<dataset::FrameMessage> frames;
-  for (std::size_t i = 0; i < seq.frames.size(); ++i) {
-    auto m = dataset::frameMessage(seq, i, {}, 0.1);
-    EXPECT_TRUE(m.ok()) << m.error().message;
-    if (m.ok()) frames.push_back(*m);
-  }
-  return frames;
-}
-
 // A free occupancy grid of 20 m x 20 m around the origin: every object is reachable on it.
 std::pair<std::string, std::string> freeGrid() {
   OccupancyGrid g;
@@ -505,7 +494,7 @@ class ContractSession : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_TRUE(Contract::get().loadError().empty()) << Contract::get().loadError();
-    frames_ = syntheticFrames();
+    frames_ = test::syntheticFrames();
     ASSERT_GE(frames_.size(), 10u);
     auto c = server_.client();
     // Raw frames kept, so that the session can be replayed.

@@ -207,8 +207,14 @@ inline bool isApiError(const std::string& body) {
 /// A synthetic recorded sequence of the demo scene (frames x 320 x 240), written once per test
 /// program into a temporary folder.
 inline const dataset::Sequence& syntheticSequence() {
+  // Removed when the test program ends.
+  struct Folder {
+    std::filesystem::path path = uniqueTempDir("semmap-synthetic-seq");
+    ~Folder() { std::filesystem::remove_all(path); }
+  };
+  static const Folder folder;
   static const dataset::Sequence seq = [] {
-    const auto dir = uniqueTempDir("semmap-synthetic-seq");
+    const auto& dir = folder.path;
     sim::RenderOptions r;
     r.intrinsics = PinholeIntrinsics{320, 240, 267.6, 269.6, 160.0, 123.8};
     const auto poses = sim::demoTrajectory(12);
@@ -220,6 +226,18 @@ inline const dataset::Sequence& syntheticSequence() {
     return *s;
   }();
   return seq;
+}
+
+/// The synthetic sequence's frames as the API takes them, 0.1 s apart.
+inline std::vector<dataset::FrameMessage> syntheticFrames() {
+  const dataset::Sequence& seq = syntheticSequence();
+  std::vector<dataset::FrameMessage> frames;
+  for (std::size_t i = 0; i < seq.frames.size(); ++i) {
+    auto m = dataset::frameMessage(seq, i, {}, 0.1);
+    EXPECT_TRUE(m.ok()) << m.error().message;
+    if (m.ok()) frames.push_back(*m);
+  }
+  return frames;
 }
 
 }  // namespace semmap::test

@@ -42,17 +42,6 @@ json postFrame(httplib::Client& c, const std::string& id, const dataset::FrameMe
   return json::parse(r->body, nullptr, false);
 }
 
-std::vector<dataset::FrameMessage> syntheticFrames() {
-  const dataset::Sequence& seq = test::syntheticSequence();
-  std::vector<dataset::FrameMessage> frames;
-  for (std::size_t i = 0; i < seq.frames.size(); ++i) {
-    auto m = dataset::frameMessage(seq, i, {}, 0.1);
-    EXPECT_TRUE(m.ok()) << m.error().message;
-    frames.push_back(*m);
-  }
-  return frames;
-}
-
 // The answers a client would compare: the session's counters, its objects, a nearest query
 // and the whole map.
 struct Answers {
@@ -78,7 +67,7 @@ Answers answers(httplib::Client& c, const std::string& id) {
 
 TEST(Semmapd, MapsASequenceAndAnswersTheSameAfterARestart) {
   const auto dir = test::uniqueTempDir("semmapd-restart");
-  const auto frames = syntheticFrames();
+  const auto frames = test::syntheticFrames();
   const std::size_t half = frames.size() / 2;
   test::Daemon daemon(dir);
   daemon.start();
@@ -143,7 +132,7 @@ TEST(Semmapd, MapsASequenceAndAnswersTheSameAfterARestart) {
 
 TEST(Semmapd, KeepsEveryAcknowledgedFrameThroughKill9) {
   const auto dir = test::uniqueTempDir("semmapd-kill9");
-  const auto frames = syntheticFrames();
+  const auto frames = test::syntheticFrames();
   test::Daemon daemon(dir);
   daemon.start();
   auto c = daemon.newClient();
