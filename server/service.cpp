@@ -703,14 +703,20 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
           "session " + id + " could not be stored; it takes frames again after a restart"));
     }
 
-    std::unique_lock write(session.map_mutex);
-    auto result = session.mapping->ingest(*input);
-    if (!result.ok()) {
+    // Segmentation reads the session only: readers go on meanwhile. This frame holds the
+    // session's turn, so nothing changes the session between prepare and apply.
+    std::shared_lock segmenting(session.map_mutex);
+    auto prepared = session.mapping->prepare(*input);
+    segmenting.unlock();
+    if (!prepared.ok()) {
       // A frame naming frames the tree does not have is a bad frame, not a missing resource.
-      Error e = result.error();
+      Error e = prepared.error();
       if (e.code == ErrorCode::kNotFound) e.code = ErrorCode::kInvalidArgument;
       return reject(e);
     }
+    std::unique_lock write(session.map_mutex);
+    auto result = session.mapping->apply(std::move(*prepared));
+    if (!result.ok()) return reject(result.error());
     const SemanticMap::Touched touched = session.mapping->map().takeTouched();
     write.unlock();
 

@@ -70,6 +70,12 @@ Status MappingSession::setStatic(const std::string& parent, const std::string& c
 }
 
 Result<FrameResult> MappingSession::ingest(const FrameInput& frame) {
+  auto prepared = prepare(frame);
+  if (!prepared.ok()) return prepared.error();
+  return apply(std::move(*prepared));
+}
+
+Result<PreparedFrame> MappingSession::prepare(const FrameInput& frame) const {
   const FrameNames& names = config_.frames;
   // Transforms go into a copy of the tree, which replaces ours only when the frame is fused.
   // A robot's tree has a handful of frames; the limit keeps a hostile frame cheap to check.
@@ -105,7 +111,8 @@ Result<FrameResult> MappingSession::ingest(const FrameInput& frame) {
     if (Status s = frame.intrinsics->validate(); !s.ok()) return s.error();
   }
 
-  FrameResult result;
+  PreparedFrame prepared;
+  FrameResult& result = prepared.result;
   result.sequence = map_.lastSequence() + 1;
   const Eigen::Isometry3d T_map_base = T_map_odom * *T_odom_base;
   result.T_map_sensor = T_map_base * *T_base_sensor;
@@ -121,7 +128,7 @@ Result<FrameResult> MappingSession::ingest(const FrameInput& frame) {
 
   start = std::chrono::steady_clock::now();
   std::mt19937_64 rng(config_.seed ^ (0x9E3779B97F4A7C15ull * result.sequence));
-  FrameUpdate update;
+  FrameUpdate& update = prepared.update;
   update.sequence = result.sequence;
   update.stamp = frame.stamp;
   update.T_map_sensor = result.T_map_sensor;
@@ -156,17 +163,32 @@ Result<FrameResult> MappingSession::ingest(const FrameInput& frame) {
     }
     update.detections.push_back(std::move(o));
   }
-  auto fused = map_.integrate(update);
+  result.times.fusion_ms = msSince(start);  // the poses and O_t; apply() adds the update
+  prepared.tree = std::move(tree);
+  prepared.T_map_base = T_map_base;
+  return prepared;
+}
+
+Result<FrameResult> MappingSession::apply(PreparedFrame prepared) {
+  if (prepared.result.sequence != map_.lastSequence() + 1) {
+    return makeError(ErrorCode::kInvalidArgument, "the frame was prepared for sequence " +
+                                                      std::to_string(prepared.result.sequence) +
+                                                      ", but the map is at " +
+                                                      std::to_string(map_.lastSequence()));
+  }
+  FrameResult& result = prepared.result;
+  auto start = std::chrono::steady_clock::now();
+  auto fused = map_.integrate(prepared.update);
   if (!fused.ok()) return fused.error();
   result.fusion = *fused;
-  result.times.fusion_ms = msSince(start);
+  result.times.fusion_ms += msSince(start);
 
   start = std::chrono::steady_clock::now();
-  objects_.update(map_, result.sequence, frame.stamp);
+  objects_.update(map_, result.sequence, prepared.update.stamp);
   result.times.objects_ms = msSince(start);
-  tree_ = std::move(tree);
-  last_robot_pose_ = T_map_base;
-  return result;
+  tree_ = std::move(prepared.tree);
+  last_robot_pose_ = prepared.T_map_base;
+  return std::move(result);
 }
 
 void MappingSession::setGrid(OccupancyGrid grid, const NavOptions& options) {

@@ -83,6 +83,16 @@ struct FrameResult {
   Eigen::Isometry3d T_map_sensor = Eigen::Isometry3d::Identity();
 };
 
+/// A frame segmented, its poses drawn and its observations placed, but not yet fused: what
+/// MappingSession::prepare() hands to apply(). Points into the FrameInput it came from, which
+/// must outlive it.
+struct PreparedFrame {
+  FrameResult result;  ///< detections and segmentation time so far
+  FrameUpdate update;  ///< for SemanticMap::integrate
+  FrameTree tree;      ///< the session's tree with this frame's transforms
+  Eigen::Isometry3d T_map_base = Eigen::Isometry3d::Identity();
+};
+
 class MappingSession {
  public:
   /// Fails on an invalid configuration.
@@ -101,6 +111,12 @@ class MappingSession {
   /// a covariance
   /// that is not positive semi-definite, or anything integrate() rejects.
   Result<FrameResult> ingest(const FrameInput& frame);
+  /// ingest() in two steps, so that a server can let readers see the map while a frame is
+  /// segmented: prepare() reads the session and changes nothing (it may run alongside readers,
+  /// not alongside a change); apply() fuses and regroups. apply() fails, changing nothing, when
+  /// the session took another frame in between.
+  Result<PreparedFrame> prepare(const FrameInput& frame) const;
+  Result<FrameResult> apply(PreparedFrame prepared);
 
   const SemanticMap& map() const { return map_; }
   SemanticMap& map() { return map_; }

@@ -349,3 +349,33 @@ TEST(MappingSession, IncrementalRegroupingMatchesAFullOne) {
     }
   }
 }
+
+TEST(MappingSession, PrepareChangesNothingAndApplyRefusesAStalePreparation) {
+  const sim::Scene scene = sim::demoScene();
+  const auto poses = sim::demoTrajectory(3);
+  auto session = MappingSession::create(SessionConfig{});
+  ASSERT_TRUE(session.ok());
+  const FrameNames& names = (*session)->config().frames;
+  const FrameInput a = frameOf(scene, poses[0], 1, names);
+  const FrameInput b = frameOf(scene, poses[1], 2, names);
+  // Both prepared from the empty session: preparing leaves it empty.
+  auto pa = (*session)->prepare(a);
+  auto pb = (*session)->prepare(b);
+  ASSERT_TRUE(pa.ok() && pb.ok());
+  EXPECT_EQ((*session)->map().size(), 0u);
+  EXPECT_EQ((*session)->frames(), 0u);
+  ASSERT_TRUE((*session)->apply(std::move(*pa)).ok());
+  const std::size_t cells = (*session)->map().size();
+  EXPECT_GT(cells, 0u);
+  // b was prepared for the sequence a took: refused, nothing changes.
+  const auto stale = (*session)->apply(std::move(*pb));
+  ASSERT_FALSE(stale.ok());
+  EXPECT_EQ((*session)->frames(), 1u);
+  EXPECT_EQ((*session)->map().size(), cells);
+  // Prepared again, it goes in as frame 2, as ingest() would put it.
+  auto again = (*session)->prepare(b);
+  ASSERT_TRUE(again.ok());
+  const auto r = (*session)->apply(std::move(*again));
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->sequence, 2u);
+}
