@@ -57,6 +57,19 @@ class Stmt {
   std::int64_t integer(int col) const { return sqlite3_column_int64(stmt_, col); }
   double real(int col) const { return sqlite3_column_double(stmt_, col); }
 
+  /// Steps through every row, calling row() for each (it returns a Status; an error stops the
+  /// walk and is returned); an SQLite error, also one after the last row, is an error too.
+  template <class F>
+  Status eachRow(const std::string& what, F&& row) {
+    if (!ok()) return dbError(db_, what);
+    int rc = 0;
+    while ((rc = step()) == SQLITE_ROW) {
+      if (Status st = row(); !st.ok()) return st;
+    }
+    if (rc != SQLITE_DONE) return dbError(db_, what);
+    return {};
+  }
+
   /// Runs a statement that returns no rows.
   Status run(const std::string& what) {
     if (!ok()) return dbError(db_, what);
@@ -344,10 +357,8 @@ Result<std::vector<SessionRow>> Store::sessions() {
   Stmt s(db_,
          "SELECT id, name, created, spec, frames, next_object_id, robot_pose FROM sessions "
          "ORDER BY created, id");
-  if (!s.ok()) return dbError(db_, "listing sessions");
   std::vector<SessionRow> out;
-  int rc = 0;
-  while ((rc = s.step()) == SQLITE_ROW) {
+  const Status read = s.eachRow("listing sessions", [&]() -> Status {
     SessionRow r;
     r.id = s.text(0);
     r.name = s.text(1);
@@ -357,8 +368,9 @@ Result<std::vector<SessionRow>> Store::sessions() {
     r.next_object_id = static_cast<std::uint32_t>(s.integer(5));
     r.robot_pose = s.text(6);
     out.push_back(std::move(r));
-  }
-  if (rc != SQLITE_DONE) return dbError(db_, "listing sessions");
+    return {};
+  });
+  if (!read.ok()) return read.error();
   return out;
 }
 
@@ -378,16 +390,14 @@ Result<std::vector<FrameEdge>> Store::statics(const std::string& session) {
   std::lock_guard lock(mutex_);
   Stmt s(db_, "SELECT edge FROM static_transforms WHERE session = ? ORDER BY rowid");
   s.bind(1, session);
-  if (!s.ok()) return dbError(db_, "reading static transforms");
   std::vector<FrameEdge> out;
-  int rc_s = 0;
-  while ((rc_s = s.step()) == SQLITE_ROW) {
-    const json j = json::parse(s.text(0), nullptr, false);
-    auto e = parseEdge(j, "stored static transform");
+  const Status read = s.eachRow("reading static transforms", [&]() -> Status {
+    auto e = parseEdge(json::parse(s.text(0), nullptr, false), "stored static transform");
     if (!e.ok()) return makeError(ErrorCode::kIo, e.error().message);
     out.push_back(*e);
-  }
-  if (rc_s != SQLITE_DONE) return dbError(db_, "reading the database");
+    return {};
+  });
+  if (!read.ok()) return read.error();
   return out;
 }
 
@@ -530,31 +540,24 @@ Status Store::loadMap(const std::string& session, SemanticMap& map) {
   std::lock_guard lock(mutex_);
   Stmt classes(db_, "SELECT id, name FROM classes WHERE session = ? ORDER BY id");
   classes.bind(1, session);
-  if (!classes.ok()) return dbError(db_, "reading classes");
   std::size_t n = 0;
-  int rc_classes = 0;
-  while ((rc_classes = classes.step()) == SQLITE_ROW) {
+  Status read = classes.eachRow("reading classes", [&]() -> Status {
     if (classes.integer(0) != static_cast<std::int64_t>(n) ||
         map.classId(classes.text(1)) != static_cast<ClassId>(n)) {
       return makeError(ErrorCode::kIo,
                        "the stored classes of session " + session + " do not form a sequence");
     }
     ++n;
-  }
-  if (rc_classes != SQLITE_DONE) return dbError(db_, "reading classes");
+    return {};
+  });
+  if (!read.ok()) return read;
   stored_classes_[session] = n;
   Stmt blocks(db_, "SELECT block, cells FROM blocks WHERE session = ?");
   blocks.bind(1, session);
-  if (!blocks.ok()) return dbError(db_, "reading map blocks");
-  int rc = 0;
-  while ((rc = blocks.step()) == SQLITE_ROW) {
-    const std::string bytes = blocks.text(1);
-    if (Status s = decodeBlock(static_cast<std::uint64_t>(blocks.integer(0)), bytes, map);
-        !s.ok()) {
-      return s;
-    }
-  }
-  if (rc != SQLITE_DONE) return dbError(db_, "reading map blocks");
+  read = blocks.eachRow("reading map blocks", [&]() -> Status {
+    return decodeBlock(static_cast<std::uint64_t>(blocks.integer(0)), blocks.text(1), map);
+  });
+  if (!read.ok()) return read;
   map.takeTouched();
   return {};
 }
@@ -563,15 +566,14 @@ Result<std::vector<SemanticObject>> Store::objects(const std::string& session) {
   std::lock_guard lock(mutex_);
   Stmt s(db_, "SELECT body FROM objects WHERE session = ? ORDER BY id");
   s.bind(1, session);
-  if (!s.ok()) return dbError(db_, "reading objects");
   std::vector<SemanticObject> out;
-  int rc_s = 0;
-  while ((rc_s = s.step()) == SQLITE_ROW) {
+  const Status read = s.eachRow("reading objects", [&]() -> Status {
     auto o = parseObject(json::parse(s.text(0), nullptr, false));
     if (!o.ok()) return o.error();
     out.push_back(*o);
-  }
-  if (rc_s != SQLITE_DONE) return dbError(db_, "reading the database");
+    return {};
+  });
+  if (!read.ok()) return read.error();
   return out;
 }
 
@@ -583,10 +585,8 @@ Result<std::vector<Store::FrameLogEntry>> Store::frames(const std::string& sessi
          "EXISTS(SELECT 1 FROM raw_parts r WHERE r.session = f.session AND r.sequence = "
          "f.sequence) FROM frames f WHERE session = ? AND sequence > ? ORDER BY sequence LIMIT ?");
   s.bind(1, session).bind(2, std::int64_t{after}).bind(3, std::int64_t{limit});
-  if (!s.ok()) return dbError(db_, "reading the frame log");
   std::vector<FrameLogEntry> out;
-  int rc_s = 0;
-  while ((rc_s = s.step()) == SQLITE_ROW) {
+  const Status read = s.eachRow("reading the frame log", [&]() -> Status {
     FrameLogEntry e;
     e.sequence = static_cast<std::uint32_t>(s.integer(0));
     e.stamp = s.real(1);
@@ -596,8 +596,9 @@ Result<std::vector<Store::FrameLogEntry>> Store::frames(const std::string& sessi
     e.robot_pose = s.text(5);
     e.has_raw = s.integer(6) != 0;
     out.push_back(std::move(e));
-  }
-  if (rc_s != SQLITE_DONE) return dbError(db_, "reading the database");
+    return {};
+  });
+  if (!read.ok()) return read.error();
   return out;
 }
 
@@ -605,13 +606,12 @@ Result<std::vector<Store::Pose>> Store::trajectory(const std::string& session) {
   std::lock_guard lock(mutex_);
   Stmt s(db_, "SELECT sequence, stamp, robot_pose FROM frames WHERE session = ? ORDER BY sequence");
   s.bind(1, session);
-  if (!s.ok()) return dbError(db_, "reading the trajectory");
   std::vector<Pose> out;
-  int rc_s = 0;
-  while ((rc_s = s.step()) == SQLITE_ROW) {
+  const Status read = s.eachRow("reading the trajectory", [&]() -> Status {
     out.push_back({static_cast<std::uint32_t>(s.integer(0)), s.real(1), s.text(2)});
-  }
-  if (rc_s != SQLITE_DONE) return dbError(db_, "reading the database");
+    return {};
+  });
+  if (!read.ok()) return read.error();
   return out;
 }
 
@@ -620,11 +620,12 @@ Result<std::vector<std::pair<std::string, std::string>>> Store::rawParts(const s
   std::lock_guard lock(mutex_);
   Stmt s(db_, "SELECT name, bytes FROM raw_parts WHERE session = ? AND sequence = ? ORDER BY name");
   s.bind(1, session).bind(2, std::int64_t{sequence});
-  if (!s.ok()) return dbError(db_, "reading a raw frame");
   std::vector<std::pair<std::string, std::string>> out;
-  int rc = 0;
-  while ((rc = s.step()) == SQLITE_ROW) out.emplace_back(s.text(0), s.text(1));
-  if (rc != SQLITE_DONE) return dbError(db_, "reading a raw frame");
+  const Status read = s.eachRow("reading a raw frame", [&]() -> Status {
+    out.emplace_back(s.text(0), s.text(1));
+    return {};
+  });
+  if (!read.ok()) return read.error();
   return out;
 }
 
