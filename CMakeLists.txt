@@ -29,6 +29,7 @@ include(SemmapDependencies)
 
 add_subdirectory(src)
 add_subdirectory(tools)
+add_subdirectory(proto)
 add_subdirectory(server)
 
 if(SEMMAP_BUILD_TESTS)

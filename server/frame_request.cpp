@@ -10,10 +10,12 @@
 #include <nlohmann/json.hpp>
 
 #include "semmap/core/image_size.h"
+#include "semmap/proto/wire.h"
 #include "semmap/segmentation/decode.h"
-#include "wire.h"
 
 namespace semmap::server {
+
+using namespace proto;  // the API's JSON forms
 
 namespace {
 

@@ -16,6 +16,8 @@
 
 namespace semmap::server {
 
+using namespace proto;  // the API's JSON forms
+
 namespace {
 
 using nlohmann::json;

@@ -5,12 +5,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "semmap/proto/wire.h"
 #include "semmap/segmentation/decode.h"
 #include "semmap/segmentation/segmenter.h"
 #include "semmap/sim/scene.h"
-#include "wire.h"
 
 namespace semmap::server {
+
+using namespace proto;  // the API's JSON forms
 
 using nlohmann::json;
 

@@ -17,6 +17,8 @@
 
 namespace semmap::server {
 
+using namespace proto;  // the API's JSON forms
+
 namespace {
 
 using Clock = std::chrono::steady_clock;

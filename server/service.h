@@ -27,10 +27,12 @@
 #include "frame_request.h"
 #include "metrics.h"
 #include "semmap/mapping/map_io.h"
+#include "semmap/proto/wire.h"
 #include "store.h"
-#include "wire.h"
 
 namespace semmap::server {
+
+using nlohmann::json;
 
 struct ServiceOptions {
   std::string data_dir = "semmap-data";  ///< holds semmap.db

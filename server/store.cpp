@@ -6,9 +6,11 @@
 #include <cmath>
 #include <cstring>
 
-#include "wire.h"
+#include "semmap/proto/wire.h"
 
 namespace semmap::server {
+
+using namespace proto;  // the API's JSON forms
 
 namespace {
 

@@ -26,13 +26,14 @@
 
 #include "config.h"
 #include "metrics.h"
+#include "semmap/proto/wire.h"
 #include "service.h"
 #include "store.h"
 #include "test_util.h"
-#include "wire.h"
 
 using namespace semmap;
 using namespace semmap::server;
+using namespace semmap::proto;
 using nlohmann::json;
 
 namespace {

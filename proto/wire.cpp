@@ -1,11 +1,11 @@
-#include "wire.h"
+#include "semmap/proto/wire.h"
 
 #include <cmath>
 #include <cstdlib>
 #include <initializer_list>
 #include <sstream>
 
-namespace semmap::server {
+namespace semmap::proto {
 
 namespace {
 
@@ -558,4 +558,4 @@ Result<Aabb> parseBox(const std::string& text, const std::string& name) {
   return box;
 }
 
-}  // namespace semmap::server
+}  // namespace semmap::proto

@@ -15,7 +15,7 @@
 #include "semmap/mapping/session.h"
 #include "semmap/nav/planner.h"
 
-namespace semmap::server {
+namespace semmap::proto {
 
 using nlohmann::json;
 
@@ -70,4 +70,4 @@ Result<Eigen::Vector3f> parsePoint(const std::string& text, const std::string& n
 /// "minx,miny,minz,maxx,maxy,maxz" as a box.
 Result<Aabb> parseBox(const std::string& text, const std::string& name);
 
-}  // namespace semmap::server
+}  // namespace semmap::proto
