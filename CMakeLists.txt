@@ -31,6 +31,7 @@ add_subdirectory(src)
 add_subdirectory(tools)
 add_subdirectory(proto)
 add_subdirectory(server)
+add_subdirectory(client)
 
 if(SEMMAP_BUILD_TESTS)
   enable_testing()

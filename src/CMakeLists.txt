@@ -42,7 +42,7 @@ target_link_libraries(semmap_mapping
 
 add_library(semmap_sim sim/scene.cpp sim/sequence_writer.cpp)
 target_link_libraries(semmap_sim
-  PUBLIC semmap_segmentation
+  PUBLIC semmap_segmentation semmap_nav
   PRIVATE semmap_options opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 
 add_library(semmap_dataset dataset/tum_sequence.cpp dataset/ground_truth.cpp dataset/frame_message.cpp)

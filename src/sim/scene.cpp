@@ -322,4 +322,34 @@ RenderedFrame renderFrame(const Scene& scene, const Eigen::Isometry3d& T_world_c
   return f;
 }
 
+OccupancyGrid floorPlan(const Scene& scene, double resolution_m) {
+  OccupancyGrid g;
+  g.resolution_m = resolution_m;
+  const double margin = 2.0 * resolution_m;
+  g.origin = Eigen::Vector3d(-scene.half_x_m - margin, -scene.half_y_m - margin, 0.0);
+  g.width = static_cast<int>(std::ceil(2.0 * (scene.half_x_m + margin) / resolution_m));
+  g.height = static_cast<int>(std::ceil(2.0 * (scene.half_y_m + margin) / resolution_m));
+  g.cells.assign(static_cast<std::size_t>(g.width) * static_cast<std::size_t>(g.height),
+                 CellState::kFree);
+  for (int cy = 0; cy < g.height; ++cy) {
+    for (int cx = 0; cx < g.width; ++cx) {
+      const Eigen::Vector2d p = g.cellCentre(cx, cy);
+      bool occupied = std::abs(p.x()) >= scene.half_x_m - resolution_m ||
+                      std::abs(p.y()) >= scene.half_y_m - resolution_m;
+      for (const SceneObject& o : scene.objects) {
+        if (occupied) break;
+        // The cell centre in the object's frame, against its box.
+        const Eigen::Rotation2Dd R(o.yaw_rad);
+        const Eigen::Vector2d local =
+            R.inverse() * (p - o.centre_W.head<2>()) - o.box_centre_m.head<2>();
+        occupied = std::abs(local.x()) <= o.half_extents_m.x() &&
+                   std::abs(local.y()) <= o.half_extents_m.y();
+      }
+      g.cells[static_cast<std::size_t>(cy) * static_cast<std::size_t>(g.width) +
+              static_cast<std::size_t>(cx)] = occupied ? CellState::kOccupied : CellState::kFree;
+    }
+  }
+  return g;
+}
+
 }  // namespace semmap::sim

@@ -206,7 +206,9 @@ Status writeSequence(const std::string& dir, const Scene& scene,
         std::pair{root / "truth_objects.txt", truth.str()},
         std::pair{root / "TUM3.yaml", yaml.str()},
         std::pair{root / "masks" / "masks.json", masks.dump(1)},
-        std::pair{root / "objects.json", json{{"objects", objects}}.dump(1)}}) {
+        std::pair{root / "objects.json", json{{"objects", objects}}.dump(1)},
+        std::pair{root / "grid.yaml", mapServerYaml(floorPlan(scene), "grid.pgm")},
+        std::pair{root / "grid.pgm", encodePgm(floorPlan(scene))}}) {
     if (Status s = writeText(path, text); !s) return s;
   }
   return {};

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "semmap/geometry/camera.h"
+#include "semmap/nav/occupancy_grid.h"
 #include "semmap/segmentation/decode.h"
 
 namespace semmap::sim {
@@ -97,9 +98,15 @@ struct MaskDegradation {
 std::vector<std::uint32_t> degradeMask(const std::vector<std::uint32_t>& ids, int width, int height,
                                        const MaskDegradation& degradation, std::uint64_t seed);
 
+/// The scene's floor plan as a 2D occupancy grid: free floor inside the walls, the walls and
+/// every object's footprint (its bounding box seen from above) occupied, a margin of one
+/// resolution outside the walls.
+OccupancyGrid floorPlan(const Scene& scene, double resolution_m = 0.05);
+
 /// Writes a recorded sequence in the TUM layout of the cabinet data: raw_imgs/, depth_imgs/,
 /// rgb.txt, depth.txt, TUM3.yaml, truth_cam_poses.txt, truth_objects.txt, masks/ (degraded
-/// instance-id PNGs and masks.json), plus gt_ids/ (exact per-pixel ids) and objects.json.
+/// instance-id PNGs and masks.json), plus gt_ids/ (exact per-pixel ids), objects.json and the
+/// floor plan as grid.yaml + grid.pgm (map_server's format).
 Status writeSequence(const std::string& dir, const Scene& scene,
                      const std::vector<Eigen::Isometry3d>& T_world_camera,
                      const RenderOptions& render, const MaskDegradation& degradation,

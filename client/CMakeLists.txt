@@ -1,0 +1,9 @@
+# The client library (typed calls for every route of the API) and the `semmap` CLI.
+add_library(semmap_client client.cpp)
+target_include_directories(semmap_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(semmap_client
+  PUBLIC semmap_proto nlohmann_json::nlohmann_json
+  PRIVATE semmap_options PkgConfig::HTTPLIB Threads::Threads)
+
+add_executable(semmap cli/main.cpp cli/commands.cpp cli/replay.cpp)
+target_link_libraries(semmap PRIVATE semmap_client semmap_dataset semmap_options Threads::Threads)

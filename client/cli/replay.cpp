@@ -1,0 +1,301 @@
+// semmap replay DIR: posts a recorded sequence into a session, frame by frame, in order.
+//
+// Resuming relies on the server's frame log, not on a local state file: frame i is posted with
+// stamp i / rate, and a frame whose stamp the log holds is not posted again. Ctrl-C lets the
+// frame in flight finish (its answer is read), so an interrupted replay knows exactly what the
+// server took.
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <future>
+#include <iostream>
+#include <set>
+
+#include "cli.h"
+#include "semmap/dataset/frame_message.h"
+#include "semmap/dataset/tum_sequence.h"
+
+namespace semmap::cli {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+
+extern "C" void onInterrupt(int) { g_interrupted.store(true); }
+
+/// SIGINT and SIGTERM set the flag once; the handler resets itself, so a second signal stops
+/// the process at once.
+void catchInterrupts() {
+  struct sigaction sa {};
+  sa.sa_handler = onInterrupt;
+  sa.sa_flags = SA_RESETHAND;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+std::string clock(double seconds) {
+  const long s = std::lround(std::max(0.0, seconds));
+  char buf[32];
+  if (s >= 3600) {
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%ld:%02ld", s / 60, s % 60);
+  }
+  return buf;
+}
+
+/// A one-line progress bar on stderr, redrawn at most ten times a second.
+class Progress {
+ public:
+  Progress(std::size_t total, bool enabled) : total_(total), enabled_(enabled) {}
+
+  void update(std::size_t done, bool force = false) {
+    if (!enabled_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (!force && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
+    const double left = rate > 0 ? static_cast<double>(total_ - done) / rate : 0.0;
+    constexpr int kWidth = 30;
+    const int filled =
+        total_ == 0 ? kWidth : static_cast<int>(kWidth * static_cast<double>(done) / total_);
+    std::fprintf(stderr, "\r[%s%s] %zu/%zu frames  %5.1f frames/s  %s left ",
+                 std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                 std::string(static_cast<std::size_t>(kWidth - filled), '.').c_str(), done, total_,
+                 rate, clock(left).c_str());
+    std::fflush(stderr);
+  }
+  void finish() {
+    if (enabled_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::size_t total_;
+  bool enabled_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_{};
+};
+
+/// The stamps the session's frame log holds.
+client::Reply<std::vector<double>> loggedStamps(client::Client& c, const std::string& id) {
+  std::vector<double> stamps;
+  std::uint32_t after = 0;
+  for (;;) {
+    auto page = c.frames(id, after, 1000);
+    if (!page.ok()) return page.error();
+    if (page->empty()) return stamps;
+    for (const auto& f : *page) stamps.push_back(f.stamp);
+    after = page->back().sequence;
+  }
+}
+
+struct Plan {
+  std::vector<std::size_t> post;  ///< frame indices to post, in order
+  std::size_t no_pose = 0;        ///< frames without a ground-truth pose, never posted
+  std::size_t already = 0;        ///< frames the session holds (--resume)
+};
+
+}  // namespace
+
+int replayCommand(Context& ctx) {
+  const Args& a = ctx.args;
+  if (a.positional.size() != 1) return fail(kUsage, "usage: semmap replay DIR (see --help)");
+  const std::string dir = a.positional[0];
+  double rate = 30.0;
+  if (a.has("rate")) {
+    const auto r = parseNumber(a.get("rate"));
+    if (!r || *r <= 0) return fail(kUsage, "--rate needs a positive number of frames per second");
+    rate = *r;
+  }
+  std::size_t limit = SIZE_MAX;
+  if (a.has("limit")) {
+    const auto l = parseNumber(a.get("limit"));
+    if (!l || *l != std::floor(*l)) return fail(kUsage, "--limit needs a whole number");
+    limit = static_cast<std::size_t>(*l);
+  }
+  dataset::DeclaredNoise noise;
+  for (const auto& [flag, out] :
+       {std::pair{"sigma-m", &noise.sigma_m}, std::pair{"sigma-rad", &noise.sigma_rad}}) {
+    if (!a.has(flag)) continue;
+    const auto v = parseNumber(a.get(flag));
+    if (!v) return fail(kUsage, std::string("--") + flag + " needs a non-negative number");
+    *out = *v;
+  }
+  if (ctx.session.empty() == false && a.has("name")) {
+    return fail(kUsage, "--session and --name exclude each other");
+  }
+
+  // The sequence first, so that a bad folder is reported before anything is sent.
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return fail(kBadInput, dir + " is not a folder");
+  auto seq = dataset::openSequence(dir, a.get("masks"));
+  if (!seq.ok()) return fail(kBadInput, "sequence " + dir + ": " + seq.error().message);
+  const std::size_t count = std::min(limit, seq->frames.size());
+  if (count == 0) return fail(kBadInput, "sequence " + dir + " has no frames");
+  std::vector<std::string> missing;
+  for (std::size_t i = 0; i < count; ++i) {
+    const auto& f = seq->frames[i];
+    for (const std::string* p : {&f.colour_path, &f.depth_path, &f.mask_path}) {
+      if (!p->empty() && !fs::is_regular_file(*p, ec)) missing.push_back(*p);
+    }
+  }
+  if (!missing.empty()) {
+    std::string list;
+    for (std::size_t k = 0; k < missing.size() && k < 5; ++k) list += "\n  " + missing[k];
+    if (missing.size() > 5) list += "\n  ... and " + std::to_string(missing.size() - 5) + " more";
+    return fail(kBadInput, "sequence " + dir + ": " + std::to_string(missing.size()) +
+                               " files are missing:" + list);
+  }
+
+  int code = kOk;
+  auto c = connect(ctx, code);
+  if (!c) return code;
+
+  // The session: given, found by name (to resume), or created.
+  std::string id;
+  const std::string name =
+      a.get("name", fs::path(dir).lexically_normal().filename().string().empty()
+                        ? fs::absolute(dir).parent_path().filename().string()
+                        : fs::path(dir).lexically_normal().filename().string());
+  if (!ctx.session.empty()) {
+    auto r = resolveSession(*c, ctx, code);
+    if (!r) return code;
+    id = *r;
+  } else {
+    auto list = c->listSessions();
+    if (!list.ok()) return fail(list.error(), "listing sessions");
+    for (const auto& s : *list) {
+      if (s.name != name) continue;
+      if (!a.has("resume")) {
+        return fail(kFailed, "a session named \"" + name + "\" exists (" + s.id +
+                                 "); --resume continues it, --name NAME picks another name");
+      }
+      id = s.id;
+    }
+    if (id.empty()) {
+      json spec = json::object();
+      if (a.has("spec")) {
+        auto text = dataset::readFile(a.get("spec"));
+        if (!text.ok()) return fail(kBadInput, text.error().message);
+        spec = json::parse(*text, nullptr, false);
+        if (!spec.is_object()) return fail(kBadInput, a.get("spec") + " is not a JSON object");
+      }
+      spec["name"] = name;
+      auto parsed = proto::parseSessionSpec(spec);
+      if (!parsed.ok()) return fail(kUsage, "session specification: " + parsed.error().message);
+      auto d = c->createSession(*parsed);
+      if (!d.ok()) return fail(d.error(), "creating session " + name);
+      id = d->id;
+    }
+  }
+
+  // What to post: every frame with a pose, less those the session holds.
+  Plan plan;
+  std::set<std::size_t> done;
+  auto stamps = loggedStamps(*c, id);
+  if (!stamps.ok()) return fail(stamps.error(), "frame log of " + id);
+  if (!stamps->empty() && !a.has("resume")) {
+    return fail(kFailed, "session " + id + " already holds " + std::to_string(stamps->size()) +
+                             " frames; --resume posts only the frames it lacks");
+  }
+  for (const double s : *stamps) {
+    const double k = std::round(s * rate);
+    if (k < 0 || k >= static_cast<double>(seq->frames.size()) || std::abs(k / rate - s) > 1e-6) {
+      return fail(kFailed, "session " + id + " holds a frame with stamp " + fixed(s, 6) +
+                               ", which is no frame of " + dir + " at --rate " + fixed(rate, 3));
+    }
+    done.insert(static_cast<std::size_t>(k));
+  }
+  for (std::size_t i = 0; i < count; ++i) {
+    if (!seq->frames[i].T_world_camera) {
+      ++plan.no_pose;
+    } else if (done.count(i) != 0) {
+      ++plan.already;
+    } else {
+      plan.post.push_back(i);
+    }
+  }
+
+  catchInterrupts();
+  Progress progress(plan.post.size(), !a.has("no-progress") && ::isatty(2) == 1 && !ctx.json);
+  const double period = 1.0 / rate;
+  auto load = [&](std::size_t i) { return dataset::frameMessage(*seq, i, noise, period); };
+  const auto start = std::chrono::steady_clock::now();
+  std::size_t posted = 0;
+  std::size_t failed = 0;
+  std::uint32_t objects = 0;
+  std::future<Result<dataset::FrameMessage>> next;
+  if (!plan.post.empty()) next = std::async(std::launch::async, load, plan.post[0]);
+  for (std::size_t k = 0; k < plan.post.size() && !g_interrupted.load(); ++k) {
+    const std::size_t i = plan.post[k];
+    auto m = next.get();
+    // The next frame is read from disk while this one is on the wire.
+    if (k + 1 < plan.post.size()) next = std::async(std::launch::async, load, plan.post[k + 1]);
+    if (!m.ok()) {
+      progress.finish();
+      return fail(kBadInput, "frame " + std::to_string(i) + ": " + m.error().message);
+    }
+    client::FrameParts parts{m->meta, m->colour, m->depth, "", m->masks};
+    auto ack = c->postFrame(id, parts);
+    if (!ack.ok()) {
+      if (ack.error().transport || !a.has("keep-going")) {
+        progress.finish();
+        if (next.valid()) next.wait();
+        const int rc = fail(ack.error(), "frame " + std::to_string(i) + " of " + dir);
+        std::cerr << "semmap: " << posted << " frames were posted; --resume continues\n";
+        return rc;
+      }
+      ++failed;
+      std::cerr << "\nsemmap: frame " << i << " refused: " << ack.error().message << "\n";
+    } else {
+      ++posted;
+    }
+    progress.update(posted + failed);
+  }
+  if (next.valid()) next.wait();
+  progress.update(posted + failed, true);
+  progress.finish();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const bool interrupted = g_interrupted.load();
+  if (auto d = c->session(id); d.ok()) objects = d->objects;
+  if (ctx.json) {
+    std::cout << json{{"session", id},
+                      {"posted", posted},
+                      {"failed", failed},
+                      {"already_in_session", plan.already},
+                      {"without_pose", plan.no_pose},
+                      {"interrupted", interrupted},
+                      {"seconds", seconds},
+                      {"frames_per_s", seconds > 0 ? static_cast<double>(posted) / seconds : 0.0},
+                      {"objects", objects}}
+                     .dump(2)
+              << "\n";
+  } else {
+    std::cout << "session " << id << ": posted " << posted << " frames in " << fixed(seconds, 1)
+              << " s (" << fixed(seconds > 0 ? static_cast<double>(posted) / seconds : 0.0, 1)
+              << " frames/s)";
+    if (plan.already > 0) std::cout << ", " << plan.already << " already there";
+    if (plan.no_pose > 0) std::cout << ", " << plan.no_pose << " without a pose skipped";
+    if (failed > 0) std::cout << ", " << failed << " refused";
+    std::cout << "; " << objects << " objects\n";
+  }
+  if (interrupted) {
+    std::cerr << "semmap: interrupted; run the same command with --resume to post the "
+              << plan.post.size() - posted - failed << " frames left\n";
+    return kInterrupted;
+  }
+  return failed > 0 ? kFailed : kOk;
+}
+
+}  // namespace semmap::cli

@@ -1,0 +1,692 @@
+#include "semmap/client/client.h"
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <thread>
+
+// Eigen (through client.h) first: httplib.h pulls in <resolv.h>, whose `_res` macro breaks
+// Eigen's headers.
+#include <httplib.h>
+
+namespace semmap::client {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string percentEncode(const std::string& s) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string out;
+  for (const unsigned char c : s) {
+    if (std::isalnum(c) != 0 || c == '-' || c == '_' || c == '.' || c == '~') {
+      out += static_cast<char>(c);
+    } else {
+      out += '%';
+      out += hex[c >> 4];
+      out += hex[c & 15];
+    }
+  }
+  return out;
+}
+
+/// "?a=1&b=2" from the pairs whose value is not empty.
+std::string query(const std::vector<std::pair<std::string, std::string>>& params) {
+  std::string q;
+  for (const auto& [k, v] : params) {
+    if (v.empty()) continue;
+    q += q.empty() ? '?' : '&';
+    q += k + "=" + percentEncode(v);
+  }
+  return q;
+}
+
+std::string sessionPath(const std::string& id, const std::string& rest = "") {
+  return "/v1/sessions/" + percentEncode(id) + rest;
+}
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+ApiError malformed(const std::string& what, const std::string& detail) {
+  return ApiError{200, "bad_answer", "unexpected answer to " + what + ": " + detail, false};
+}
+
+ApiError fromError(const Error& e, const std::string& what) { return malformed(what, e.message); }
+
+/// What an answer that is not 2xx says: the server's {"error": {code, message}} when it sent one.
+ApiError answerError(const httplib::Response& r) {
+  ApiError e;
+  e.status = r.status;
+  const json j = json::parse(r.body, nullptr, false);
+  if (j.is_object() && j.contains("error") && j["error"].is_object()) {
+    e.code = j["error"].value("code", "");
+    e.message = j["error"].value("message", "");
+  }
+  if (e.code.empty()) e.code = "http_error";
+  if (e.message.empty()) {
+    e.message =
+        "HTTP " + std::to_string(r.status) + (r.body.empty() ? "" : ": " + r.body.substr(0, 200));
+  }
+  return e;
+}
+
+Eigen::Vector3f vector3f(const json& j) {
+  return {j.at(0).get<float>(), j.at(1).get<float>(), j.at(2).get<float>()};
+}
+
+/// Runs parse(j), turning JSON access errors into a malformed-answer error.
+template <typename T, typename F>
+Reply<T> parseAnswer(const json& j, const std::string& what, F&& parse) {
+  try {
+    return parse(j);
+  } catch (const json::exception& e) {
+    return malformed(what, e.what());
+  }
+}
+
+json intrinsicsJson(const PinholeIntrinsics& K) {
+  return {{"width", K.width}, {"height", K.height}, {"fx", K.fx},
+          {"fy", K.fy},       {"cx", K.cx},         {"cy", K.cy}};
+}
+
+Reply<SemanticObject> objectAnswer(const json& j, const std::string& what) {
+  auto o = proto::parseObject(j);
+  if (!o.ok()) return fromError(o.error(), what);
+  return *o;
+}
+
+void summary(const json& j, SessionSummary& s) {
+  s.id = j.at("id").get<std::string>();
+  s.name = j.at("name").get<std::string>();
+  s.created = j.at("created").get<double>();
+  s.frames = j.at("frames").get<std::uint32_t>();
+  s.cells = j.at("cells").get<std::uint64_t>();
+  s.objects = j.at("objects").get<std::uint32_t>();
+  s.last_stamp = j.at("last_stamp").get<double>();
+}
+
+Reply<SessionDetails> details(const json& j) {
+  const std::string what = "a session's details";
+  return parseAnswer<SessionDetails>(j, what, [&](const json& v) -> Reply<SessionDetails> {
+    SessionDetails d;
+    summary(v, d);
+    auto spec = proto::parseSessionSpec(v.at("spec"));
+    if (!spec.ok()) return fromError(spec.error(), what);
+    d.spec = std::move(*spec);
+    d.grid = v.at("grid").get<bool>();
+    if (!v.at("robot_pose").is_null()) {
+      auto T = proto::parseTransform(v.at("robot_pose"), "robot_pose");
+      if (!T.ok()) return fromError(T.error(), what);
+      d.robot_pose = *T;
+    }
+    for (const json& c : v.at("classes")) {
+      d.classes.push_back({c.at("name").get<std::string>(), c.at("colour").get<std::string>(),
+                           c.at("voxels").get<std::uint64_t>(),
+                           c.at("objects").get<std::uint32_t>()});
+    }
+    d.body = v;
+    return d;
+  });
+}
+
+}  // namespace
+
+struct Client::Impl {
+  httplib::Client http;
+  explicit Impl(const std::string& scheme_host_port) : http(scheme_host_port) {}
+};
+
+Result<Client> Client::connect(const Options& options) {
+  std::string url = options.server;
+  while (!url.empty() && url.back() == '/') url.pop_back();
+  if (url.rfind("http://", 0) != 0) {
+    if (url.find("://") != std::string::npos) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "server \"" + options.server + "\": only http:// URLs are supported");
+    }
+    url = "http://" + url;
+  }
+  const std::string host_port = url.substr(7);
+  if (host_port.empty() || host_port.find('/') != std::string::npos) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "server \"" + options.server + "\" is not http://host[:port]");
+  }
+  if (const auto colon = host_port.rfind(':'); colon != std::string::npos) {
+    const std::string port = host_port.substr(colon + 1);
+    if (port.empty() || port.size() > 5 ||
+        !std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }) ||
+        std::stoi(port) > 65535) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "server \"" + options.server + "\" has no valid port");
+    }
+  }
+  if (options.max_attempts < 1 || !(options.timeout_s > 0) || !(options.connect_timeout_s > 0)) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "client options: attempts must be >= 1 and timeouts > 0");
+  }
+  auto impl = std::make_unique<Impl>(url);
+  auto seconds = [](double s, auto set) {
+    const auto whole = static_cast<time_t>(s);
+    set(whole, static_cast<time_t>((s - static_cast<double>(whole)) * 1e6));
+  };
+  httplib::Client& h = impl->http;
+  seconds(options.connect_timeout_s, [&](time_t s, time_t us) { h.set_connection_timeout(s, us); });
+  seconds(options.timeout_s, [&](time_t s, time_t us) { h.set_read_timeout(s, us); });
+  seconds(options.timeout_s, [&](time_t s, time_t us) { h.set_write_timeout(s, us); });
+  h.set_tcp_nodelay(true);
+  h.set_keep_alive(true);
+  if (!options.token.empty()) h.set_bearer_token_auth(options.token.c_str());
+  return Client(options, std::move(impl));
+}
+
+Client::Client(Options options, std::unique_ptr<Impl> impl)
+    : options_(std::move(options)), impl_(std::move(impl)) {}
+Client::Client(Client&&) noexcept = default;
+Client& Client::operator=(Client&&) noexcept = default;
+Client::~Client() = default;
+
+namespace {
+
+enum class Retry { kIdempotent, kUnsentOnly };
+
+/// Sends a request, retrying as the header describes. The answer is returned only when 2xx.
+Reply<httplib::Response> send(httplib::Client& http, const Options& o, Retry retry,
+                              const std::function<httplib::Result(httplib::Client&)>& call) {
+  double backoff = o.backoff_initial_s;
+  for (int attempt = 1;; ++attempt) {
+    httplib::Result r = call(http);
+    double wait = backoff;
+    ApiError error;
+    bool retriable = false;
+    if (!r) {
+      const httplib::Error e = r.error();
+      error = ApiError{0, "unreachable", "cannot reach " + o.server + ": " + httplib::to_string(e),
+                       true};
+      // A POST whose connection broke may have been taken; only one never sent is repeated.
+      retriable = retry == Retry::kIdempotent || e == httplib::Error::Connection;
+    } else if (r->status >= 200 && r->status < 300) {
+      return std::move(*r);
+    } else {
+      error = answerError(*r);
+      retriable = r->status == 503;
+      if (retriable && r->has_header("Retry-After")) {
+        const double after = std::atof(r->get_header_value("Retry-After").c_str());
+        if (after > 0) wait = std::min(after, o.backoff_max_s);
+      }
+    }
+    if (!retriable || attempt >= o.max_attempts) return error;
+    std::this_thread::sleep_for(std::chrono::duration<double>(wait));
+    backoff = std::min(backoff * 2.0, o.backoff_max_s);
+  }
+}
+
+httplib::MultipartFormDataItems frameItems(const FrameParts& p) {
+  httplib::MultipartFormDataItems items = {{"meta", p.meta, "", "application/json"}};
+  if (!p.colour.empty()) items.push_back({"color", p.colour, "color", ""});
+  if (!p.depth.empty()) items.push_back({"depth", p.depth, "depth", ""});
+  if (!p.cloud.empty()) items.push_back({"cloud", p.cloud, "cloud.pcd", ""});
+  if (!p.masks.empty()) items.push_back({"masks", p.masks, "masks.png", "image/png"});
+  return items;
+}
+
+}  // namespace
+
+// The calls. Each sends one request and parses its answer; `get` and friends share the retry.
+namespace {
+
+struct Calls {
+  httplib::Client& http;
+  const Options& o;
+
+  Reply<httplib::Response> get(const std::string& path) {
+    return send(http, o, Retry::kIdempotent, [&](httplib::Client& c) { return c.Get(path); });
+  }
+  Reply<json> getJson(const std::string& path) { return toJson(get(path), "GET " + path); }
+  Reply<json> putJson(const std::string& path, const json& body) {
+    const std::string text = body.dump();
+    return toJson(send(http, o, Retry::kIdempotent,
+                       [&](httplib::Client& c) { return c.Put(path, text, "application/json"); }),
+                  "PUT " + path);
+  }
+  Reply<json> postJson(const std::string& path, const json& body) {
+    const std::string text = body.dump();
+    return toJson(send(http, o, Retry::kUnsentOnly,
+                       [&](httplib::Client& c) { return c.Post(path, text, "application/json"); }),
+                  "POST " + path);
+  }
+  static Reply<json> toJson(Reply<httplib::Response> r, const std::string& what) {
+    if (!r.ok()) return r.error();
+    json j = json::parse(r->body, nullptr, false);
+    if (j.is_discarded()) return malformed(what, "not JSON");
+    return j;
+  }
+};
+
+}  // namespace
+
+Done Client::health() {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson("/healthz");
+  if (!r.ok()) return r.error();
+  return {};
+}
+
+Reply<std::string> Client::metrics() {
+  Calls calls{impl_->http, options_};
+  auto r = calls.get("/metrics");
+  if (!r.ok()) return r.error();
+  return r->body;
+}
+
+Reply<std::vector<ClassInfo>> Client::classes() {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson("/v1/classes");
+  if (!r.ok()) return r.error();
+  return parseAnswer<std::vector<ClassInfo>>(*r, "the class list", [](const json& j) {
+    std::vector<ClassInfo> out;
+    for (const json& c : j.at("classes")) {
+      out.push_back({c.at("name").get<std::string>(), c.at("colour").get<std::string>()});
+    }
+    return out;
+  });
+}
+
+Reply<std::vector<std::string>> Client::methods() {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson("/v1/methods");
+  if (!r.ok()) return r.error();
+  return parseAnswer<std::vector<std::string>>(*r, "the method list", [](const json& j) {
+    return j.at("methods").get<std::vector<std::string>>();
+  });
+}
+
+Reply<SessionDetails> Client::createSession(const proto::SessionSpec& spec) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.postJson("/v1/sessions", proto::toJson(spec));
+  if (!r.ok()) return r.error();
+  return details(*r);
+}
+
+Reply<std::vector<SessionSummary>> Client::listSessions() {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson("/v1/sessions");
+  if (!r.ok()) return r.error();
+  return parseAnswer<std::vector<SessionSummary>>(*r, "the session list", [](const json& j) {
+    std::vector<SessionSummary> out;
+    for (const json& s : j.at("sessions")) summary(s, out.emplace_back());
+    return out;
+  });
+}
+
+Reply<SessionDetails> Client::session(const std::string& id) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson(sessionPath(id));
+  if (!r.ok()) return r.error();
+  return details(*r);
+}
+
+Done Client::deleteSession(const std::string& id) {
+  const std::string path = sessionPath(id);
+  auto r = send(impl_->http, options_, Retry::kIdempotent,
+                [&](httplib::Client& c) { return c.Delete(path); });
+  if (!r.ok()) return r.error();
+  return {};
+}
+
+Reply<SessionDetails> Client::replaySession(const std::string& id, const proto::SessionSpec& spec) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.postJson(sessionPath(id, "/replay"), proto::toJson(spec));
+  if (!r.ok()) return r.error();
+  return details(*r);
+}
+
+Done Client::putTransforms(const std::string& id, const std::vector<FrameEdge>& edges) {
+  Calls calls{impl_->http, options_};
+  json list = json::array();
+  for (const FrameEdge& e : edges) list.push_back(proto::toJson(e));
+  auto r = calls.putJson(sessionPath(id, "/transforms"), {{"transforms", list}});
+  if (!r.ok()) return r.error();
+  return {};
+}
+
+Reply<std::vector<FrameEdge>> Client::transforms(const std::string& id) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson(sessionPath(id, "/transforms"));
+  if (!r.ok()) return r.error();
+  const std::string what = "the transforms";
+  return parseAnswer<std::vector<FrameEdge>>(*r, what,
+                                             [&](const json& j) -> Reply<std::vector<FrameEdge>> {
+                                               std::vector<FrameEdge> out;
+                                               for (const json& e : j.at("transforms")) {
+                                                 auto edge = proto::parseEdge(e, "transform");
+                                                 if (!edge.ok())
+                                                   return fromError(edge.error(), what);
+                                                 out.push_back(*edge);
+                                               }
+                                               return out;
+                                             });
+}
+
+Reply<GridInfo> Client::putGrid(const std::string& id, const std::string& yaml,
+                                const std::string& image) {
+  const std::string path = sessionPath(id, "/grid");
+  const httplib::MultipartFormDataItems items = {{"yaml", yaml, "grid.yaml", "application/yaml"},
+                                                 {"image", image, "grid", ""}};
+  auto r = Calls::toJson(send(impl_->http, options_, Retry::kIdempotent,
+                              [&](httplib::Client& c) { return c.Put(path, {}, items); }),
+                         "PUT " + path);
+  if (!r.ok()) return r.error();
+  return parseAnswer<GridInfo>(*r, "the grid", [](const json& j) {
+    GridInfo g;
+    g.width = j.at("width").get<int>();
+    g.height = j.at("height").get<int>();
+    g.resolution_m = j.at("resolution").get<double>();
+    for (int k = 0; k < 3; ++k) g.origin[k] = j.at("origin").at(k).get<double>();
+    g.body = j;
+    return g;
+  });
+}
+
+Reply<std::string> Client::gridYaml(const std::string& id) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.get(sessionPath(id, "/grid?part=yaml"));
+  if (!r.ok()) return r.error();
+  return r->body;
+}
+
+Reply<std::string> Client::gridImage(const std::string& id) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.get(sessionPath(id, "/grid?part=image"));
+  if (!r.ok()) return r.error();
+  return r->body;
+}
+
+Reply<FrameAck> Client::postFrame(const std::string& id, const FrameParts& parts) {
+  const std::string path = sessionPath(id, "/frames");
+  const auto items = frameItems(parts);
+  auto r = Calls::toJson(send(impl_->http, options_, Retry::kUnsentOnly,
+                              [&](httplib::Client& c) { return c.Post(path, {}, items); }),
+                         "POST " + path);
+  if (!r.ok()) return r.error();
+  return parseAnswer<FrameAck>(*r, "a posted frame", [](const json& j) {
+    FrameAck a;
+    a.sequence = j.at("sequence").get<std::uint32_t>();
+    a.stamp = j.at("stamp").get<double>();
+    for (const json& d : j.at("detections")) a.detections += d.contains("dropped") ? 0 : 1;
+    a.objects = j.at("objects").get<std::uint32_t>();
+    a.total_ms = j.at("times_ms").at("total").get<double>();
+    a.body = j;
+    return a;
+  });
+}
+
+Reply<std::vector<FrameLogEntry>> Client::frames(const std::string& id, std::uint32_t after,
+                                                 std::uint32_t limit) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson(sessionPath(id, "/frames") + query({{"after", std::to_string(after)},
+                                                             {"limit", std::to_string(limit)}}));
+  if (!r.ok()) return r.error();
+  return parseAnswer<std::vector<FrameLogEntry>>(*r, "the frame log", [](const json& j) {
+    std::vector<FrameLogEntry> out;
+    for (const json& f : j.at("frames")) {
+      out.push_back({f.at("sequence").get<std::uint32_t>(), f.at("stamp").get<double>(),
+                     f.at("received").get<double>(), f.at("raw").get<bool>()});
+    }
+    return out;
+  });
+}
+
+Reply<json> Client::frame(const std::string& id, std::uint32_t sequence) {
+  Calls calls{impl_->http, options_};
+  return calls.getJson(sessionPath(id, "/frames/" + std::to_string(sequence)));
+}
+
+Reply<std::vector<TrajectoryPose>> Client::trajectory(const std::string& id) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson(sessionPath(id, "/trajectory"));
+  if (!r.ok()) return r.error();
+  const std::string what = "the trajectory";
+  return parseAnswer<std::vector<TrajectoryPose>>(
+      *r, what, [&](const json& j) -> Reply<std::vector<TrajectoryPose>> {
+        std::vector<TrajectoryPose> out;
+        for (const json& p : j.at("poses")) {
+          auto T = proto::parseTransform(p, "pose");
+          if (!T.ok()) return fromError(T.error(), what);
+          out.push_back({p.at("sequence").get<std::uint32_t>(), p.at("stamp").get<double>(), *T});
+        }
+        return out;
+      });
+}
+
+Reply<std::string> Client::exportMap(const std::string& id, const MapQuery& q) {
+  Calls calls{impl_->http, options_};
+  auto r =
+      calls.get(sessionPath(id, "/map") +
+                query({{"format", q.format},
+                       {"class", q.class_name},
+                       {"box", q.box ? boxParam(*q.box) : ""},
+                       {"min_probability", q.min_probability ? number(*q.min_probability) : ""}}));
+  if (!r.ok()) return r.error();
+  return std::move(r->body);
+}
+
+Reply<ImportAnswer> Client::importMap(const std::string& id, const std::string& bytes,
+                                      const std::string& default_class) {
+  const std::string path = sessionPath(id, "/map") + query({{"default_class", default_class}});
+  auto r = Calls::toJson(
+      send(impl_->http, options_, Retry::kIdempotent,
+           [&](httplib::Client& c) { return c.Put(path, bytes, "application/octet-stream"); }),
+      "PUT " + path);
+  if (!r.ok()) return r.error();
+  return parseAnswer<ImportAnswer>(*r, "an import", [](const json& j) {
+    return ImportAnswer{j.at("cells").get<std::uint64_t>(), j.at("objects").get<std::uint32_t>(),
+                        j};
+  });
+}
+
+Reply<ObjectList> Client::objects(const std::string& id, const ObjectQuery& q) {
+  Calls calls{impl_->http, options_};
+  auto r =
+      calls.getJson(sessionPath(id, "/objects") +
+                    query({{"class", q.class_name},
+                           {"box", q.box ? boxParam(*q.box) : ""},
+                           {"min_confidence", q.min_confidence ? number(*q.min_confidence) : ""}}));
+  if (!r.ok()) return r.error();
+  const std::string what = "the object list";
+  return parseAnswer<ObjectList>(*r, what, [&](const json& j) -> Reply<ObjectList> {
+    ObjectList list;
+    list.sequence = j.at("sequence").get<std::uint32_t>();
+    for (const json& o : j.at("objects")) {
+      auto obj = objectAnswer(o, what);
+      if (!obj.ok()) return obj.error();
+      list.objects.push_back(std::move(*obj));
+    }
+    list.body = j;
+    return list;
+  });
+}
+
+Reply<SemanticObject> Client::object(const std::string& id, std::uint32_t object_id) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson(sessionPath(id, "/objects/" + std::to_string(object_id)));
+  if (!r.ok()) return r.error();
+  return objectAnswer(*r, "an object");
+}
+
+Reply<Nearest> Client::nearest(const std::string& id, const std::string& class_name,
+                               const std::optional<Eigen::Vector3f>& from,
+                               std::optional<double> min_confidence) {
+  Calls calls{impl_->http, options_};
+  auto r =
+      calls.getJson(sessionPath(id, "/nearest") +
+                    query({{"class", class_name},
+                           {"from", from ? pointParam(*from) : ""},
+                           {"min_confidence", min_confidence ? number(*min_confidence) : ""}}));
+  if (!r.ok()) return r.error();
+  const std::string what = "a nearest query";
+  return parseAnswer<Nearest>(*r, what, [&](const json& j) -> Reply<Nearest> {
+    Nearest n;
+    n.from = vector3f(j.at("from"));
+    auto o = objectAnswer(j.at("object"), what);
+    if (!o.ok()) return o.error();
+    n.object = std::move(*o);
+    n.distance_m = j.at("distance_m").get<double>();
+    n.metric = j.at("metric").get<std::string>();
+    if (j.contains("path_length_m")) n.path_length_m = j["path_length_m"].get<double>();
+    n.body = j;
+    return n;
+  });
+}
+
+Reply<Goal> Client::goal(const std::string& id, const GoalQuery& q) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson(sessionPath(id, "/goal") +
+                         query({{"class", q.class_name},
+                                {"object", q.object ? std::to_string(*q.object) : ""},
+                                {"from", q.from ? pointParam(*q.from) : ""}}));
+  if (!r.ok()) return r.error();
+  const std::string what = "a goal query";
+  return parseAnswer<Goal>(*r, what, [&](const json& j) -> Reply<Goal> {
+    Goal g;
+    auto o = objectAnswer(j.at("object"), what);
+    if (!o.ok()) return o.error();
+    g.object = std::move(*o);
+    const json& goal = j.at("goal");
+    for (int k = 0; k < 3; ++k) g.position[k] = goal.at("position").at(k).get<double>();
+    g.yaw = goal.at("yaw").get<double>();
+    const json& q4 = goal.at("orientation");
+    g.orientation = Eigen::Quaterniond(q4.at(3).get<double>(), q4.at(0).get<double>(),
+                                       q4.at(1).get<double>(), q4.at(2).get<double>());
+    g.path_length_m = goal.at("path_length_m").get<double>();
+    g.clearance_m = goal.at("clearance_m").get<double>();
+    g.checked_against_grid = j.at("checked_against_grid").get<bool>();
+    g.body = j;
+    return g;
+  });
+}
+
+Reply<PointAnswer> Client::at(const std::string& id, const Eigen::Vector3f& point) {
+  Calls calls{impl_->http, options_};
+  auto r = calls.getJson(sessionPath(id, "/at") + query({{"point", pointParam(point)}}));
+  if (!r.ok()) return r.error();
+  const std::string what = "a point query";
+  return parseAnswer<PointAnswer>(*r, what, [&](const json& j) -> Reply<PointAnswer> {
+    PointAnswer a;
+    a.point = vector3f(j.at("point"));
+    for (int k = 0; k < 3; ++k) a.key[k] = j.at("key").at(k).get<int>();
+    a.occupied = j.at("occupied").get<bool>();
+    for (const json& c : j.at("classes")) {
+      a.classes.emplace_back(c.at("class").get<std::string>(), c.at("p").get<double>());
+    }
+    if (!j.at("object").is_null()) {
+      auto o = objectAnswer(j.at("object"), what);
+      if (!o.ok()) return o.error();
+      a.object = std::move(*o);
+    }
+    a.body = j;
+    return a;
+  });
+}
+
+Done Client::events(const std::string& id, const std::function<bool(const Event&)>& on_event,
+                    const std::string& last_event_id) {
+  httplib::Headers headers;
+  if (!last_event_id.empty()) headers.emplace("Last-Event-ID", last_event_id);
+  std::string buffer;
+  Event event;
+  std::string data;
+  bool stopped = false;
+  int status = 0;
+  std::string error_body;
+  auto r = impl_->http.Get(
+      sessionPath(id, "/events"), headers,
+      [&](const httplib::Response& response) {
+        status = response.status;
+        return true;
+      },
+      [&](const char* bytes, std::size_t n) {
+        if (status != 200) {
+          error_body.append(bytes, n);
+          return true;
+        }
+        buffer.append(bytes, n);
+        // Events are blocks of "field: value" lines ended by an empty line.
+        for (std::size_t eol; (eol = buffer.find('\n')) != std::string::npos;) {
+          std::string line = buffer.substr(0, eol);
+          buffer.erase(0, eol + 1);
+          if (!line.empty() && line.back() == '\r') line.pop_back();
+          if (line.empty()) {
+            if (!event.type.empty() || !data.empty()) {
+              event.data = json::parse(data, nullptr, false);
+              if (!on_event(event)) {
+                stopped = true;
+                return false;
+              }
+            }
+            event = Event{};
+            data.clear();
+            continue;
+          }
+          if (line[0] == ':') continue;  // a comment (keep-alive)
+          const auto colon = line.find(':');
+          const std::string field = line.substr(0, colon);
+          std::string value = colon == std::string::npos ? "" : line.substr(colon + 1);
+          if (!value.empty() && value[0] == ' ') value.erase(0, 1);
+          if (field == "id") event.id = value;
+          if (field == "event") event.type = value;
+          if (field == "data") data += (data.empty() ? "" : "\n") + value;
+        }
+        return true;
+      });
+  if (stopped) return {};
+  if (status != 0 && status != 200) {
+    httplib::Response response;
+    response.status = status;
+    response.body = error_body;
+    return answerError(response);
+  }
+  if (!r && r.error() != httplib::Error::Canceled) {
+    return ApiError{0, "unreachable",
+                    "event stream from " + options_.server + ": " + httplib::to_string(r.error()),
+                    true};
+  }
+  return {};
+}
+
+Reply<json> Client::segment(const SegmentRequest& request) {
+  httplib::MultipartFormDataItems items = {
+      {"depth", request.depth, "depth", ""},
+      {"intrinsics", intrinsicsJson(request.intrinsics).dump(), "", "application/json"},
+      {"options", request.options.dump(), "", "application/json"}};
+  if (!request.colour.empty()) items.push_back({"colour", request.colour, "colour", ""});
+  if (!request.mask.empty() || request.instances.empty()) {
+    items.push_back({"mask", request.mask, "mask.png", "image/png"});
+    items.push_back({"instances", request.instances.dump(), "", "application/json"});
+  } else {
+    items.push_back({"rle_instances", request.instances.dump(), "", "application/json"});
+  }
+  // Stateless: repeating it changes nothing.
+  return Calls::toJson(send(impl_->http, options_, Retry::kIdempotent,
+                            [&](httplib::Client& c) { return c.Post("/v1/segment", {}, items); }),
+                       "POST /v1/segment");
+}
+
+Reply<json> Client::demoSegmentation(int frame, const std::string& method) {
+  Calls calls{impl_->http, options_};
+  return calls.getJson("/v1/demo/frames/" + std::to_string(frame) + "/segmentation" +
+                       query({{"method", method}}));
+}
+
+std::string pointParam(const Eigen::Vector3f& p) {
+  return number(p.x()) + "," + number(p.y()) + "," + number(p.z());
+}
+
+std::string boxParam(const Aabb& box) { return pointParam(box.min) + "," + pointParam(box.max); }
+
+}  // namespace semmap::client

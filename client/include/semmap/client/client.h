@@ -1,0 +1,283 @@
+#pragma once
+// semmap::client::Client: typed calls for every route of semmapd's API (proto/openapi.yaml).
+//
+// Answers are values: Reply<T> holds a T or an ApiError with the HTTP status and the server's
+// error code and message. Idempotent calls (GET, PUT, DELETE) are retried with exponential
+// backoff when the server answers 503 or the connection fails; a POST is retried only when the
+// server answered 503 (it refused the request and changed nothing) or could not be reached at
+// all, so that no frame is ever posted twice. Connections use TCP_NODELAY and keep-alive.
+//
+// One Client holds one connection and is not safe for concurrent calls; use one per thread.
+// Its header needs neither httplib nor PCL nor OpenCV.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "semmap/core/result.h"
+#include "semmap/geometry/camera.h"
+#include "semmap/geometry/frame_tree.h"
+#include "semmap/mapping/objects.h"
+#include "semmap/proto/wire.h"
+
+namespace semmap::client {
+
+using nlohmann::json;
+
+/// What a call that failed says.
+struct ApiError {
+  int status = 0;          ///< HTTP status; 0 when no answer came (see transport)
+  std::string code;        ///< the server's code ("not_found", ...) or the transport's
+  std::string message;     ///< the server's message, or what went wrong on the way
+  bool transport = false;  ///< the server could not be reached or the connection broke
+};
+
+template <typename T>
+using Reply = Result<T, ApiError>;
+using Done = BasicStatus<ApiError>;
+
+struct Options {
+  std::string server = "http://127.0.0.1:8080";  ///< http://host:port
+  std::string token;                             ///< bearer token; empty for none
+  double connect_timeout_s = 5.0;
+  double timeout_s = 60.0;  ///< read and write timeout of one request
+  int max_attempts = 5;     ///< of a retried call, the first included
+  double backoff_initial_s = 0.1;
+  double backoff_max_s = 2.0;
+};
+
+struct SessionSummary {
+  std::string id;
+  std::string name;
+  double created = 0.0;  ///< Unix seconds
+  std::uint32_t frames = 0;
+  std::uint64_t cells = 0;
+  std::uint32_t objects = 0;
+  double last_stamp = 0.0;
+};
+
+struct ClassCount {
+  std::string name;
+  std::string colour;  ///< "#rrggbb"
+  std::uint64_t voxels = 0;
+  std::uint32_t objects = 0;
+};
+
+struct SessionDetails : SessionSummary {
+  proto::SessionSpec spec;
+  bool grid = false;
+  std::optional<Eigen::Isometry3d> robot_pose;  ///< base_footprint in the map
+  std::vector<ClassCount> classes;
+  json body;  ///< the whole answer, as proto/openapi.yaml documents it
+};
+
+struct ClassInfo {
+  std::string name;
+  std::string colour;
+};
+
+struct GridInfo {
+  int width = 0;
+  int height = 0;
+  double resolution_m = 0.0;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  ///< x, y, yaw
+  json body;  ///< the whole answer, as proto/openapi.yaml documents it
+};
+
+/// The parts of POST .../frames (see proto/openapi.yaml, FrameMeta): meta is JSON; colour and
+/// depth (or cloud) are image bytes as on disk; masks is an instance-id PNG or empty.
+struct FrameParts {
+  std::string meta;
+  std::string colour;
+  std::string depth;
+  std::string cloud;
+  std::string masks;
+};
+
+struct FrameAck {
+  std::uint32_t sequence = 0;
+  double stamp = 0.0;
+  std::uint32_t detections = 0;  ///< detections kept
+  std::uint32_t objects = 0;     ///< objects in the map afterwards
+  double total_ms = 0.0;         ///< the server's time for the frame
+  json body;                     ///< the whole answer (FrameAnswer)
+};
+
+struct FrameLogEntry {
+  std::uint32_t sequence = 0;
+  double stamp = 0.0;
+  double received = 0.0;  ///< Unix seconds
+  bool raw = false;       ///< whether the posted parts are kept
+};
+
+struct TrajectoryPose {
+  std::uint32_t sequence = 0;
+  double stamp = 0.0;
+  Eigen::Isometry3d T_map_base = Eigen::Isometry3d::Identity();
+};
+
+struct MapQuery {
+  std::string format = "ot";  ///< ot, bt, ply or json
+  std::string class_name;     ///< empty: every class
+  std::optional<Aabb> box;
+  std::optional<double> min_probability;
+};
+
+struct ImportAnswer {
+  std::uint64_t cells = 0;
+  std::uint32_t objects = 0;
+  json body;  ///< the whole answer, as proto/openapi.yaml documents it
+};
+
+struct ObjectQuery {
+  std::string class_name;
+  std::optional<double> min_confidence;
+  std::optional<Aabb> box;
+};
+
+struct ObjectList {
+  std::uint32_t sequence = 0;  ///< frames fused when the list was taken
+  std::vector<SemanticObject> objects;
+  json body;  ///< the whole answer, as proto/openapi.yaml documents it
+};
+
+struct Nearest {
+  Eigen::Vector3f from = Eigen::Vector3f::Zero();
+  SemanticObject object;
+  double distance_m = 0.0;  ///< straight line from `from` to the centroid
+  std::string metric;       ///< "path" or "euclidean"
+  std::optional<double> path_length_m;
+  json body;  ///< the whole answer, as proto/openapi.yaml documents it
+};
+
+struct GoalQuery {
+  std::string class_name;               ///< the nearest object of this class, or
+  std::optional<std::uint32_t> object;  ///< this object
+  std::optional<Eigen::Vector3f> from;  ///< default: the robot's last pose
+};
+
+struct Goal {
+  SemanticObject object;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< map frame, z = 0
+  double yaw = 0.0;
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+  double path_length_m = 0.0;
+  double clearance_m = 0.0;
+  bool checked_against_grid = false;
+  json body;  ///< the whole answer, as proto/openapi.yaml documents it
+};
+
+struct PointAnswer {
+  Eigen::Vector3f point = Eigen::Vector3f::Zero();
+  Eigen::Vector3i key = Eigen::Vector3i::Zero();
+  bool occupied = false;
+  std::vector<std::pair<std::string, double>> classes;  ///< class and probability
+  std::optional<SemanticObject> object;
+  json body;  ///< the whole answer, as proto/openapi.yaml documents it
+};
+
+/// A stateless segmentation (POST /v1/segment).
+struct SegmentRequest {
+  std::string depth;   ///< 16-bit PNG or 32-bit float TIFF
+  std::string colour;  ///< optional
+  PinholeIntrinsics intrinsics;
+  std::string mask;  ///< instance-id PNG; empty when the instances carry COCO RLE masks
+  json instances = json::array();
+  json options = json::object();  ///< SegmentOptions
+};
+
+/// One server-sent event of a session's stream.
+struct Event {
+  std::string id;
+  std::string type;  ///< frame, map, objects, grid, reset, resync, deleted
+  json data;
+};
+
+class Client {
+ public:
+  /// Fails when options.server is not an http://host[:port] URL.
+  static Result<Client> connect(const Options& options);
+
+  Client(Client&&) noexcept;
+  Client& operator=(Client&&) noexcept;
+  ~Client();
+
+  const Options& options() const { return options_; }
+
+  // Service
+  Done health();
+  Reply<std::string> metrics();  ///< Prometheus text
+  Reply<std::vector<ClassInfo>> classes();
+  Reply<std::vector<std::string>> methods();  ///< 3D segmentation methods
+
+  // Sessions
+  Reply<SessionDetails> createSession(const proto::SessionSpec& spec);
+  Reply<std::vector<SessionSummary>> listSessions();
+  Reply<SessionDetails> session(const std::string& id);
+  Done deleteSession(const std::string& id);
+  /// A new session fusing the kept raw frames of session `id` again under `spec`.
+  Reply<SessionDetails> replaySession(const std::string& id, const proto::SessionSpec& spec);
+
+  // Frame tree and grid
+  Done putTransforms(const std::string& id, const std::vector<FrameEdge>& edges);
+  Reply<std::vector<FrameEdge>> transforms(const std::string& id);
+  /// A map_server YAML and its image (PGM or PNG).
+  Reply<GridInfo> putGrid(const std::string& id, const std::string& yaml, const std::string& image);
+  Reply<std::string> gridYaml(const std::string& id);
+  Reply<std::string> gridImage(const std::string& id);
+
+  // Frames
+  Reply<FrameAck> postFrame(const std::string& id, const FrameParts& parts);
+  Reply<std::vector<FrameLogEntry>> frames(const std::string& id, std::uint32_t after = 0,
+                                           std::uint32_t limit = 1000);
+  /// The frame log's record of one frame (FrameRecord).
+  Reply<json> frame(const std::string& id, std::uint32_t sequence);
+  Reply<std::vector<TrajectoryPose>> trajectory(const std::string& id);
+
+  // Map
+  Reply<std::string> exportMap(const std::string& id, const MapQuery& query = {});
+  /// An OctoMap .ot or .bt; cells without a class take default_class (empty: the server's).
+  Reply<ImportAnswer> importMap(const std::string& id, const std::string& bytes,
+                                const std::string& default_class = "");
+
+  // Queries
+  Reply<ObjectList> objects(const std::string& id, const ObjectQuery& query = {});
+  Reply<SemanticObject> object(const std::string& id, std::uint32_t object_id);
+  /// from: default the robot's last pose.
+  Reply<Nearest> nearest(const std::string& id, const std::string& class_name,
+                         const std::optional<Eigen::Vector3f>& from = std::nullopt,
+                         std::optional<double> min_confidence = std::nullopt);
+  Reply<Goal> goal(const std::string& id, const GoalQuery& query);
+  Reply<PointAnswer> at(const std::string& id, const Eigen::Vector3f& point);
+
+  /// Reads the session's event stream, calling on_event for each event until it returns false,
+  /// the stream ends or the connection breaks. last_event_id resumes after that event. Not
+  /// retried: the caller decides whether to subscribe again.
+  Done events(const std::string& id, const std::function<bool(const Event&)>& on_event,
+              const std::string& last_event_id = "");
+
+  // Stateless segmentation (POST /v1/segment) and the built-in demo frames.
+  Reply<json> segment(const SegmentRequest& request);
+  Reply<json> demoSegmentation(int frame, const std::string& method = "");
+
+ private:
+  struct Impl;
+  explicit Client(Options options, std::unique_ptr<Impl> impl);
+
+  Options options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// "a,b,c" formatting used in query parameters, with enough digits to round-trip a float.
+std::string pointParam(const Eigen::Vector3f& p);
+/// "minx,miny,minz,maxx,maxy,maxz".
+std::string boxParam(const Aabb& box);
+
+}  // namespace semmap::client
