@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libpcl-dev libopencv-dev liboctomap-dev
   libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  curl python3 python3-requests
 )
 
 missing=()

@@ -74,3 +74,12 @@ target_compile_definitions(semmap_server_tests PRIVATE
   SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>")
 add_dependencies(semmap_server_tests semmapd)
 target_compile_definitions(semmap_integration_tests PRIVATE SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The client library and the semmap CLI, against the service in process and the real semmapd.
+semmap_add_test(semmap_client_tests LABEL integration
+  SOURCES integration/client_test.cpp integration/cli_test.cpp integration/examples_test.cpp
+  LIBS semmap_client semmap_service semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
+target_compile_definitions(semmap_client_tests PRIVATE
+  SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>"
+  SEMMAP_CLI_PATH="$<TARGET_FILE:semmap>")
+add_dependencies(semmap_client_tests semmapd semmap)

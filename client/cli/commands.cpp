@@ -196,7 +196,7 @@ int sessionCreate(Context& ctx, Client& c) {
   if (ctx.args.has("voxel")) {
     const auto v = parseNumber(ctx.args.get("voxel"));
     if (!v) return fail(kUsage, "--voxel needs a number of metres");
-    spec["map"]["voxel_m"] = *v;
+    spec["voxel_m"] = *v;
   }
   if (ctx.args.has("method")) spec["segmentation"]["method"] = ctx.args.get("method");
   if (ctx.args.has("keep-raw")) spec["keep_raw_frames"] = true;

@@ -57,7 +57,8 @@ const std::vector<Command>& commands() {
        "       semmap session show [ID|NAME]\n"
        "       semmap session delete ID|NAME\n"
        "create: --spec is a session specification (proto/openapi.yaml, SessionSpecRequest);\n"
-       "  --voxel sets map.voxel_m, --method the 3D segmentation method (direct, erosion,\n"
+       "  --voxel sets voxel_m (the map resolution), --method the 3D segmentation method (direct, "
+       "erosion,\n"
        "  expansion), --keep-raw keeps every posted frame's parts for a later replay.\n"},
       {"replay",
        replayCommand,

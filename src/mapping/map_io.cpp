@@ -78,7 +78,12 @@ struct TreeFile {
   double resolution = 0.0;
   bool empty = false;  // the header's size is 0
   std::size_t data_offset = 0;
+  std::vector<std::pair<Rgb, std::string>> classes;  // "# semmap class #rrggbb NAME" lines
 };
+
+// The comment line that names a class of an exported ColorOcTree, so that an import into
+// another session finds names the colours alone cannot tell.
+constexpr std::string_view kClassComment = "# semmap class ";
 
 Result<TreeFile> parseTreeHeader(std::string_view bytes) {
   TreeFile f;
@@ -90,6 +95,21 @@ Result<TreeFile> parseTreeHeader(std::string_view bytes) {
     if (end == std::string_view::npos) break;
     const std::string_view line = bytes.substr(start, end - start);
     pos = end;
+    if (line.rfind(kClassComment, 0) == 0) {
+      const std::string_view rest = line.substr(kClassComment.size());
+      auto colour = parseHexColour(rest.substr(0, 7));
+      if (colour.ok() && rest.size() > 8 && rest[7] == ' ') {
+        // A name the map could not hold (not UTF-8, too long) is left to the colour lookup.
+        std::string name = normalizeClassName(rest.substr(8));
+        bool utf8 = true;
+        try {
+          (void)nlohmann::json(name).dump();
+        } catch (const nlohmann::json::exception&) {
+          utf8 = false;
+        }
+        if (utf8 && !name.empty() && name.size() <= 64) f.classes.emplace_back(*colour, name);
+      }
+    }
     if (line.empty() || line[0] == '#') continue;
     if (line == "data") {
       if (f.id.empty() || !has_res) break;
@@ -197,6 +217,12 @@ ExportResult exportColorOcTree(const SemanticMap& map, const ExportFilter& filte
   std::ostringstream ss;
   tree.write(ss);
   out.bytes = ss.str();
+  // Class names after OctoMap's first line, which readers check; they skip comment lines.
+  std::string names;
+  for (const std::string& n : map.classNames()) {
+    names += std::string(kClassComment) + toHexColour(map.registry().colourOf(n)) + " " + n + "\n";
+  }
+  out.bytes.insert(out.bytes.find('\n') + 1, names);
   return out;
 }
 
@@ -326,6 +352,9 @@ Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
   const float threshold = static_cast<float>(map.options().prune_below);
   auto classOfColour = [&](const octomap::ColorOcTreeNode::Color& c) {
     const Rgb rgb{c.r, c.g, c.b};
+    for (const auto& [colour, name] : header->classes) {
+      if (colour == rgb) return name;
+    }
     for (const std::string& n : map.classNames()) {
       if (map.registry().colourOf(n) == rgb) return n;
     }

@@ -151,6 +151,7 @@ class Daemon {
     c->set_connection_timeout(5, 0);
     return c;
   }
+  int port() const { return port_; }
   std::string dbPath() const { return (data_dir_ / "db" / "semmap.db").string(); }
   std::string logText() const {
     std::ifstream in(data_dir_ / "semmapd.log");

@@ -28,9 +28,10 @@ struct ExportResult {
 };
 
 /// OctoMap ColorOcTree (.ot): each cell with its top class's colour and the log-odds of that
-/// class's probability (clamped to [0.001, 0.9999]). Opens in octovis; note that viewers draw
-/// only nodes above their occupancy threshold (0.5 by default) while the map's objects start at
-/// min_probability. octomap::AbstractOcTree::read gives a ColorOcTree back.
+/// class's probability (clamped to [0.001, 0.9999]). The header names the classes in comment
+/// lines "# semmap class #rrggbb NAME", which OctoMap's readers skip. Opens in octovis; note that
+/// viewers draw only nodes above their occupancy threshold (0.5 by default) while the map's objects
+/// start at min_probability. octomap::AbstractOcTree::read gives a ColorOcTree back.
 ExportResult exportColorOcTree(const SemanticMap& map, const ExportFilter& filter = {});
 
 /// OctoMap binary occupancy (.bt) of the same cells, all occupied.
@@ -46,11 +47,12 @@ ExportResult exportJson(const SemanticMap& map, const ExportFilter& filter = {})
 
 /// Reads a .ot ColorOcTree, or a .ot / .bt OcTree, into the map. ColorOcTree leaves whose
 /// probability is above the map's prune_below set that class's probability in their cells, the
-/// class being the one whose colour (the map's classes first, then the registry's) equals the
-/// node's, else `default_class`; OcTree leaves count only when occupied (OctoMap's threshold),
-/// as `default_class`. Fails, changing nothing, on bytes that are not one complete OctoMap tree
-/// (the file is walked before OctoMap reads it), another tree type, a resolution other than the
-/// map's, or more than 2^24 cells. Returns the number of cells set.
+/// class being the one whose colour equals the node's (the file's "# semmap class" lines first,
+/// then the map's classes, then the registry's), else `default_class`; OcTree leaves count only
+/// when occupied (OctoMap's threshold), as `default_class`. Fails, changing nothing, on bytes that
+/// are not one complete OctoMap tree (the file is walked before OctoMap reads it), another tree
+/// type, a resolution other than the map's, or more than 2^24 cells. Returns the number of cells
+/// set.
 Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
                                  const std::string& default_class = "unknown");
 
