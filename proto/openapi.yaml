@@ -525,7 +525,8 @@ paths:
         Exports the cells whose most likely class reaches min_probability (default: the
         session's fusion.min_probability), optionally of one class and with centres inside a
         box. Formats: json (MapJson), ot (OctoMap ColorOcTree, each cell with its class colour
-        and the log-odds of its probability), bt (OctoMap binary occupancy of the same cells),
+        and the log-odds of its probability; the header names the classes in comment lines
+        "# semmap class #rrggbb NAME", which an import reads first), bt (OctoMap binary occupancy of the same cells),
         ply (binary little-endian PLY of the cell centres with colour, class index and
         probability; the classes are named in the comment line "comment classes a,b,c").
         The header X-Semmap-Cells gives the number of cells written.
