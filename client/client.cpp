@@ -208,8 +208,11 @@ Reply<httplib::Response> send(httplib::Client& http, const Options& o, Retry ret
       const httplib::Error e = r.error();
       error = ApiError{0, "unreachable", "cannot reach " + o.server + ": " + httplib::to_string(e),
                        true};
-      // A POST whose connection broke may have been taken; only one never sent is repeated.
-      retriable = retry == Retry::kIdempotent || e == httplib::Error::Connection;
+      // A POST whose answer was lost may have been taken; one that could not be sent whole
+      // (no connection, or a write that failed, e.g. on a kept-alive connection the server had
+      // closed) cannot have been, and is repeated.
+      retriable = retry == Retry::kIdempotent || e == httplib::Error::Connection ||
+                  e == httplib::Error::Write;
     } else if (r->status >= 200 && r->status < 300) {
       return std::move(*r);
     } else {

@@ -426,6 +426,20 @@ TEST(Client, RetriesIdempotentCallsOnConnectionLossButNeverRepostsAFrame) {
   EXPECT_NE(h.error().message.find("cannot reach"), std::string::npos);
 }
 
+TEST(Client, PostsAfterTheServerClosedAnIdleConnection) {
+  test::InProcessServer server;
+  Client c = connectTo(server.port());
+  auto s = c.createSession(spec("idle"));
+  ASSERT_TRUE(s.ok());
+  const auto frames = test::syntheticFrames();
+  ASSERT_TRUE(c.postFrame(s->id, parts(frames[0])).ok());
+  // Past the server's keep-alive timeout (5 s), which closes the connection the client keeps.
+  std::this_thread::sleep_for(std::chrono::milliseconds(5500));
+  auto again = c.postFrame(s->id, parts(frames[1]));
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->sequence, 2u);
+}
+
 TEST(Client, AMalformedAnswerIsAnErrorNotACrash) {
   StandIn server([](int) { return httpAnswer(200, R"({"sessions":[{"id":3}]})"); });
   Client c = connectTo(server.port(), fastRetries());

@@ -4,8 +4,8 @@
 // Answers are values: Reply<T> holds a T or an ApiError with the HTTP status and the server's
 // error code and message. Idempotent calls (GET, PUT, DELETE) are retried with exponential
 // backoff when the server answers 503 or the connection fails; a POST is retried only when the
-// server answered 503 (it refused the request and changed nothing) or could not be reached at
-// all, so that no frame is ever posted twice. Connections use TCP_NODELAY and keep-alive.
+// server answered 503 (it refused the request and changed nothing) or the request could not be
+// sent whole, never when its answer was lost, so that no frame is ever posted twice. Connections use TCP_NODELAY and keep-alive.
 //
 // One Client holds one connection and is not safe for concurrent calls; use one per thread.
 // Its header needs neither httplib nor PCL nor OpenCV.
