@@ -14,16 +14,11 @@
 
 #include "semmap/core/result.h"
 #include "semmap/mapping/session.h"
+#include "semmap/proto/wire.h"
 
 namespace semmap::server {
 
-struct FrameParts {
-  std::string meta;
-  std::string colour;
-  std::string depth;
-  std::string cloud;
-  std::string masks;
-};
+using proto::FrameParts;
 
 struct FrameLimits {
   std::uint64_t max_image_pixels = 4096ull * 4096ull;  ///< per image, checked before decoding

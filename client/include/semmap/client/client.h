@@ -91,15 +91,7 @@ struct GridInfo {
   json body;  ///< the whole answer, as proto/openapi.yaml documents it
 };
 
-/// The parts of POST .../frames (see proto/openapi.yaml, FrameMeta): meta is JSON; colour and
-/// depth (or cloud) are image bytes as on disk; masks is an instance-id PNG or empty.
-struct FrameParts {
-  std::string meta;
-  std::string colour;
-  std::string depth;
-  std::string cloud;
-  std::string masks;
-};
+using proto::FrameParts;
 
 struct FrameAck {
   std::uint32_t sequence = 0;

@@ -19,6 +19,16 @@ namespace semmap::proto {
 
 using nlohmann::json;
 
+/// The parts of POST .../frames (FrameMeta in proto/openapi.yaml): meta is JSON; colour and
+/// depth (or cloud) are image bytes as on disk; masks is an instance-id PNG or empty.
+struct FrameParts {
+  std::string meta;
+  std::string colour;
+  std::string depth;
+  std::string cloud;
+  std::string masks;
+};
+
 /// What a client asks for when it creates a session.
 struct SessionSpec {
   std::string name;
