@@ -16,8 +16,9 @@ info:
 
 
     Authentication: when the server runs with a token (--token or SEMMAP_TOKEN), every request
-    but GET /healthz needs the header "Authorization: Bearer <token>"; otherwise the answer is
-    401 with a WWW-Authenticate header. Without a token no request needs one.
+    but GET /healthz and the web viewer's own files (GET /, /index.html, /assets/...: code, no
+    data) needs the header "Authorization: Bearer <token>"; otherwise the answer is 401 with a
+    WWW-Authenticate header. Without a token no request needs one.
 
 
     Errors: every error answer is an Error object ({"error": {"code", "message"}}) with a 4xx or
@@ -43,15 +44,19 @@ paths:
   /:
     get:
       tags: [service]
-      summary: a short HTML page pointing to the API
+      summary: the web viewer, or a short HTML page pointing to the API
+      description: >
+        With a web root (--web-root, by default the build's web/ beside bin/), the viewer's
+        index.html; its scripts and styles are served from /assets/ beside it, not as routes of
+        this document. Without one, a page of links. Both need no token.
       operationId: index
+      security: []
       responses:
         '200':
           description: the page
           content:
             text/html:
               schema: {type: string}
-        '401': {$ref: '#/components/responses/Unauthorized'}
   /healthz:
     get:
       tags: [service]
@@ -527,14 +532,39 @@ paths:
         box. Formats: json (MapJson), ot (OctoMap ColorOcTree, each cell with its class colour
         and the log-odds of its probability), bt (OctoMap binary occupancy of the same cells),
         ply (binary little-endian PLY of the cell centres with colour, class index and
-        probability; the classes are named in the comment line "comment classes a,b,c").
+        probability; the classes are named in the comment line "comment classes a,b,c"),
+        voxels (the web viewer's binary pages, below).
         The header X-Semmap-Cells gives the number of cells written.
+
+
+        format=voxels answers one page of at most `limit` cells in the order of their keys,
+        starting after the cursor `after` (from the start without it). All numbers little
+        endian: the 4 bytes "SMVX"; uint32 version (1); uint32 n; n bytes of JSON
+        {"voxel_m", "sequence" (the last frame fused into the map read), "classes": [{"name",
+        "colour"}], "cells" (in this page), "total" (cells the filter admits in the whole map),
+        "next" (the cursor of the next page as a decimal string, or null on the last page)},
+        padded with spaces so that the records start on a 4-byte boundary; then 16 bytes per
+        cell: int32 kx, ky, kz (the integer cell key, as in the map events: cell k spans
+        [k, k + 1) * voxel_m), uint16 class (index into "classes"), uint16 probability times
+        65535. Pages read while frames arrive may each show a later map; a client that listens
+        to the event stream before the first page and applies the map events after the last
+        page ends up with the current map.
       operationId: exportMap
       parameters:
         - name: format
           in: query
           required: false
-          schema: {type: string, enum: [ot, bt, ply, json], default: json}
+          schema: {type: string, enum: [ot, bt, ply, json, voxels], default: json}
+        - name: after
+          in: query
+          required: false
+          description: format=voxels only, the "next" cursor of the previous page
+          schema: {type: string, example: '4611690417105223680'}
+        - name: limit
+          in: query
+          required: false
+          description: format=voxels only, the most cells in the page
+          schema: {type: integer, minimum: 1, maximum: 1048576, default: 262144}
         - {$ref: '#/components/parameters/ClassFilter'}
         - {$ref: '#/components/parameters/BoxFilter'}
         - name: min_probability

@@ -1,6 +1,7 @@
 #include "config.h"
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -126,6 +127,20 @@ const std::vector<Option>& options() {
          c.http.threads = static_cast<int>(n);
          return {};
        }},
+      {"web-root",
+       "directory of the built web viewer, served at / (default: ../web beside the "
+       "executable's directory, when built; none: no viewer)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         if (v.empty()) return bad("web-root must not be empty (none: no viewer)");
+         if (v != "none" &&
+             !std::filesystem::is_regular_file(std::filesystem::path(v) / "index.html")) {
+           return bad("web-root " + v +
+                      " has no index.html (build the viewer: cmake --build "
+                      "BUILD --target semmap_web)");
+         }
+         c.web_root = v;
+         return {};
+       }},
       {"log-requests", "true or false: one JSON line per request on stdout (default true)",
        [](ServerConfig& c, const std::string& v) -> Status {
          if (v != "true" && v != "false") return bad("log-requests must be true or false");
@@ -170,6 +185,14 @@ Status readFile(const std::string& path, ServerConfig& c) {
 }
 
 }  // namespace
+
+std::string defaultWebRoot() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return "";
+  const std::filesystem::path root = exe.parent_path().parent_path() / "web";
+  return std::filesystem::is_regular_file(root / "index.html", ec) ? root.string() : "";
+}
 
 std::string usage() {
   std::string u =

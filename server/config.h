@@ -1,6 +1,7 @@
 #pragma once
 // semmapd's configuration: embedded defaults, then a JSON file (--config), then flags.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,7 +16,14 @@ struct ServerConfig {
   int port = 8080;
   HttpOptions http;
   ServiceOptions service;
+  /// --web-root as given: unset means the default beside the executable (defaultWebRoot), "none"
+  /// no viewer.
+  std::optional<std::string> web_root;
 };
+
+/// The viewer's files of a build or an installation: ../web beside the directory of the
+/// executable (build/bin/semmapd -> build/web), when it holds index.html; empty otherwise.
+std::string defaultWebRoot();
 
 /// The usage text, with every option and its default.
 std::string usage();

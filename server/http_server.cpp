@@ -126,6 +126,38 @@ Result<std::optional<Aabb>> optionalBox(const httplib::Request& req) {
   return std::optional<Aabb>(*b);
 }
 
+// The viewer's voxel pages: at most this many cells each unless `limit` says fewer.
+constexpr std::uint32_t kDefaultPageCells = 1u << 18;
+constexpr std::uint32_t kMaxPageCells = 1u << 20;
+
+// `after` (a page's "next" cursor, a packed cell key) and `limit` of format=voxels.
+Result<std::pair<std::optional<std::uint64_t>, std::size_t>> pageParameters(
+    const httplib::Request& req) {
+  std::optional<std::uint64_t> after;
+  if (req.has_param("after")) {
+    const std::string text = param(req, "after");
+    // Packed keys use 63 bits: 19 digits at most, below 2^63.
+    if (text.empty() || text.size() > 19 ||
+        text.find_first_not_of("0123456789") != std::string::npos ||
+        std::stoull(text) >= (std::uint64_t{1} << 63)) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "after must be the \"next\" cursor of an earlier page");
+    }
+    after = std::stoull(text);
+  }
+  std::uint32_t limit = kDefaultPageCells;
+  if (req.has_param("limit")) {
+    auto l = parseCount(param(req, "limit"), "limit");
+    if (!l.ok()) return l.error();
+    if (*l < 1 || *l > kMaxPageCells) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "limit must be in [1, " + std::to_string(kMaxPageCells) + "]");
+    }
+    limit = *l;
+  }
+  return std::pair{after, static_cast<std::size_t>(limit)};
+}
+
 // Compares in time independent of where the strings differ, so that the token cannot be guessed
 // byte by byte from response times.
 bool sameSecret(const std::string& a, const std::string& b) {
@@ -147,7 +179,10 @@ constexpr const char* kIndex = R"(<!doctype html>
 <li><a href="/metrics"><code>GET /metrics</code></a>: Prometheus metrics</li>
 <li><a href="/v1/demo/frames/0/segmentation"><code>GET /v1/demo/frames/{0..23}/segmentation</code></a>:
 the built-in synthetic scene, segmented</li>
-</ul></body></html>
+</ul>
+<p>The web viewer is not served: this server has no built viewer (build the target
+<code>semmap_web</code>, which needs node and npm, or give <code>--web-root</code>).</p>
+</body></html>
 )";
 
 std::vector<Route> routes(Service* svc) {
@@ -294,7 +329,12 @@ std::vector<Route> routes(Service* svc) {
                    filter.min_probability = *m;
                  }
                  const std::string format = req.has_param("format") ? param(req, "format") : "json";
-                 auto out = svc->exportMap(p.at("id"), format, filter);
+                 auto out = [&]() -> Result<MapExport> {
+                   if (format != "voxels") return svc->exportMap(p.at("id"), format, filter);
+                   auto page = pageParameters(req);
+                   if (!page.ok()) return page.error();
+                   return svc->exportVoxels(p.at("id"), filter, page->first, page->second);
+                 }();
                  if (!out.ok()) return sendError(res, out.error());
                  res.set_header("X-Semmap-Cells", std::to_string(out->cells));
                  res.set_content(std::move(out->bytes), out->content_type);
@@ -441,6 +481,11 @@ std::pair<std::string, std::vector<std::string>> toPattern(const std::string& pa
 
 }  // namespace
 
+bool isViewerFile(const std::string& method, const std::string& path) {
+  if (method != "GET" && method != "HEAD") return false;
+  return path == "/" || path == "/index.html" || path.rfind("/assets/", 0) == 0;
+}
+
 std::vector<std::pair<std::string, std::string>> routeTable() {
   // The table is built from the same list that registerRoutes() serves; the handlers need a
   // service but are never called here.
@@ -459,6 +504,15 @@ void registerRoutes(httplib::Server& server, Service& service, const HttpOptions
   const int threads = std::max(4, options.threads);
   server.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
 
+  // The viewer's files are looked up before the routes: with a web root, / is its index.html.
+  if (!options.web_root.empty()) {
+    server.set_mount_point("/", options.web_root);
+    server.set_file_request_handler([](const httplib::Request&, httplib::Response& res) {
+      // The bundle's names do not change between builds; a reload must see a new build.
+      res.set_header("Cache-Control", "no-cache");
+    });
+  }
+
   const bool log = options.log_requests;
   server.set_logger([log, &service](const httplib::Request& req, const httplib::Response& res) {
     const std::string code = std::to_string(res.status);
@@ -474,8 +528,9 @@ void registerRoutes(httplib::Server& server, Service& service, const HttpOptions
   });
   server.set_pre_routing_handler(
       [token = options.token](const httplib::Request& req, httplib::Response& res) {
-        if (token.empty() || req.path == "/healthz")
+        if (token.empty() || req.path == "/healthz" || isViewerFile(req.method, req.path)) {
           return httplib::Server::HandlerResponse::Unhandled;
+        }
         if (sameSecret(req.get_header_value("Authorization"), "Bearer " + token)) {
           return httplib::Server::HandlerResponse::Unhandled;
         }

@@ -20,7 +20,14 @@ struct HttpOptions {
   std::size_t max_body_bytes = 64u << 20;  ///< larger bodies get 413
   bool log_requests = true;                ///< one JSON line per request on stdout
   int threads = 16;                        ///< request threads (event streams hold one each)
+  /// Directory of the built web viewer (index.html, assets/), served at /; empty: none, and /
+  /// is a page of links.
+  std::string web_root;
 };
+
+/// Whether a request is for the viewer's own files (the page and its scripts), which hold no
+/// data and need no token: the page asks for the token itself.
+bool isViewerFile(const std::string& method, const std::string& path);
 
 /// Every route: (method, path template as in proto/openapi.yaml).
 std::vector<std::pair<std::string, std::string>> routeTable();

@@ -63,6 +63,12 @@ int main(int argc, char** argv) {
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - opened_at)
             .count()}});
 
+  if (!config->web_root) {
+    config->http.web_root = semmap::server::defaultWebRoot();
+  } else if (*config->web_root != "none") {
+    config->http.web_root = *config->web_root;
+  }
+
   httplib::Server server;
   semmap::server::registerRoutes(server, **service, config->http);
   int port = config->port;
@@ -87,7 +93,9 @@ int main(int argc, char** argv) {
   });
   log({{"msg", "listening"},
        {"url", "http://" + config->host + ":" + std::to_string(port) + "/"},
-       {"auth", config->http.token.empty() ? "none" : "bearer"}});
+       {"auth", config->http.token.empty() ? "none" : "bearer"},
+       {"viewer", config->http.web_root.empty() ? nlohmann::json(nullptr)
+                                                : nlohmann::json(config->http.web_root)}});
   server.listen_after_bind();
   if (server.is_running()) server.stop();
   // listen_after_bind() returns only after stop(); if it failed on its own, wake the stopper.

@@ -885,11 +885,21 @@ Result<MapExport> Service::exportMap(const std::string& id, const std::string& f
     exporter = exportJson;
     type = "application/json";
   } else {
-    return makeError(ErrorCode::kInvalidArgument, "format must be ot, bt, ply or json");
+    return makeError(ErrorCode::kInvalidArgument, "format must be ot, bt, ply, json or voxels");
   }
   std::shared_lock lock((*s)->map_mutex);
   ExportResult r = exporter((*s)->mapping->map(), filter);
   return MapExport{std::move(r.bytes), type, r.cells};
+}
+
+Result<MapExport> Service::exportVoxels(const std::string& id, const ExportFilter& filter,
+                                        std::optional<std::uint64_t> after,
+                                        std::size_t limit) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  std::shared_lock lock((*s)->map_mutex);
+  ExportResult r = exportVoxelPage((*s)->mapping->map(), filter, after, limit);
+  return MapExport{std::move(r.bytes), "application/octet-stream", r.cells};
 }
 
 Result<json> Service::importMap(const std::string& id, const std::string& bytes,

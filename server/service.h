@@ -118,6 +118,10 @@ class Service {
   /// format: ot, bt, ply or json.
   Result<MapExport> exportMap(const std::string& id, const std::string& format,
                               const ExportFilter& filter) const;
+  /// One page of the viewer's binary voxels (exportVoxelPage): at most `limit` cells after the
+  /// cursor `after`.
+  Result<MapExport> exportVoxels(const std::string& id, const ExportFilter& filter,
+                                 std::optional<std::uint64_t> after, std::size_t limit) const;
   /// Replaces the session's map with a .ot/.bt tree; its objects are regrouped.
   Result<json> importMap(const std::string& id, const std::string& bytes,
                          const std::string& default_class);

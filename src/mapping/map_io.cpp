@@ -10,6 +10,7 @@
 #include <cstring>
 #include <memory>
 #include <sstream>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -20,22 +21,21 @@ constexpr int kOctoMapHalfRange = 32768;  // octomap::OcTreeKey of coordinate 0
 constexpr double kMinExportP = 0.001;
 constexpr double kMaxExportP = 0.9999;
 
-// Calls f(key, class, p) for every cell the filter admits, in the order of the packed keys, so
-// that equal maps export equal bytes whatever order their cells are stored in.
-template <typename F>
-void forEachExported(const SemanticMap& map, const ExportFilter& filter, F&& f) {
+struct Exported {
+  std::uint64_t key;  // packVoxelKey
+  ClassId c;
+  float p;
+};
+
+// The cells the filter admits, in the map's storage order.
+std::vector<Exported> exportedCells(const SemanticMap& map, const ExportFilter& filter) {
+  std::vector<Exported> cells;
   const double min_p = filter.min_probability.value_or(map.options().min_probability);
   ClassId only = kNoClass;
   if (filter.class_name) {
     only = map.findClass(*filter.class_name);
-    if (only == kNoClass) return;  // a class the map never saw: nothing to write
+    if (only == kNoClass) return cells;  // a class the map never saw: nothing to write
   }
-  struct Exported {
-    std::uint64_t key;
-    ClassId c;
-    float p;
-  };
-  std::vector<Exported> cells;
   map.forEach([&](const VoxelKey& key, const MapCell& cell) {
     const int top = cell.topSlot();
     if (top < 0 || cell.p[top] < min_p) return;
@@ -43,8 +43,17 @@ void forEachExported(const SemanticMap& map, const ExportFilter& filter, F&& f) 
     if (filter.region && !filter.region->contains(map.centreOf(key))) return;
     cells.push_back({packVoxelKey(key), cell.classes[top], cell.p[top]});
   });
-  std::sort(cells.begin(), cells.end(),
-            [](const Exported& a, const Exported& b) { return a.key < b.key; });
+  return cells;
+}
+
+bool byKey(const Exported& a, const Exported& b) { return a.key < b.key; }
+
+// Calls f(key, class, p) for every cell the filter admits, in the order of the packed keys, so
+// that equal maps export equal bytes whatever order their cells are stored in.
+template <typename F>
+void forEachExported(const SemanticMap& map, const ExportFilter& filter, F&& f) {
+  std::vector<Exported> cells = exportedCells(map, filter);
+  std::sort(cells.begin(), cells.end(), byKey);
   for (const Exported& e : cells) f(unpackVoxelKey(e.key), e.c, e.p);
 }
 
@@ -270,6 +279,61 @@ ExportResult exportJson(const SemanticMap& map, const ExportFilter& filter) {
                              {"classes", std::move(classes)},
                              {"voxels", std::move(voxels)}}
                   .dump();
+  return out;
+}
+
+ExportResult exportVoxelPage(const SemanticMap& map, const ExportFilter& filter,
+                             std::optional<std::uint64_t> after, std::size_t limit) {
+  std::vector<Exported> cells = exportedCells(map, filter);
+  const std::size_t total = cells.size();
+  if (after) {
+    cells.erase(std::remove_if(cells.begin(), cells.end(),
+                               [&](const Exported& e) { return e.key <= *after; }),
+                cells.end());
+  }
+  // Only the page is sorted: the cells after it need only be known to exist.
+  const bool more = cells.size() > limit;
+  if (more) {
+    std::nth_element(cells.begin(), cells.begin() + static_cast<std::ptrdiff_t>(limit), cells.end(),
+                     byKey);
+    cells.resize(limit);
+  }
+  std::sort(cells.begin(), cells.end(), byKey);
+
+  nlohmann::json classes = nlohmann::json::array();
+  for (std::size_t i = 0; i < map.classNames().size(); ++i) {
+    classes.push_back({{"name", map.classNames()[i]},
+                       {"colour", toHexColour(map.classColour(static_cast<ClassId>(i)))}});
+  }
+  std::string header =
+      nlohmann::json{{"voxel_m", map.options().voxel_m},
+                     {"sequence", map.lastSequence()},
+                     {"classes", std::move(classes)},
+                     {"cells", cells.size()},
+                     {"total", total},
+                     {"next", more ? nlohmann::json(std::to_string(cells.back().key))
+                                   : nlohmann::json(nullptr)}}
+          .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  // Spaces after the JSON put the records on a 4-byte boundary, so that a reader may view them
+  // as 32-bit arrays in place.
+  header.resize((header.size() + kVoxelPagePrelude + 3) / 4 * 4 - kVoxelPagePrelude, ' ');
+
+  ExportResult out;
+  out.bytes.reserve(kVoxelPagePrelude + header.size() + cells.size() * kVoxelRecordBytes);
+  out.bytes.append(kVoxelPageMagic, 4);
+  appendLittleEndian(out.bytes, kVoxelPageVersion);
+  appendLittleEndian(out.bytes, static_cast<std::uint32_t>(header.size()));
+  out.bytes += header;
+  for (const Exported& e : cells) {
+    const VoxelKey k = unpackVoxelKey(e.key);
+    appendLittleEndian(out.bytes, k.x);
+    appendLittleEndian(out.bytes, k.y);
+    appendLittleEndian(out.bytes, k.z);
+    appendLittleEndian(out.bytes, static_cast<std::uint16_t>(e.c));
+    appendLittleEndian(
+        out.bytes, static_cast<std::uint16_t>(std::lround(std::clamp(e.p, 0.0f, 1.0f) * 65535)));
+  }
+  out.cells = cells.size();
   return out;
 }
 

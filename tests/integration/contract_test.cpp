@@ -2,10 +2,14 @@
 // registers, and what the server really answers (status, media type, headers, JSON body) is what
 // the document says for that operation.
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -490,6 +494,53 @@ Reply openStream(httplib::Client& c, const std::string& path) {
   return out;
 }
 
+// One page of format=voxels as proto/openapi.yaml describes it, read independently of the
+// server's writer.
+struct VoxelPage {
+  json header;
+  std::vector<std::pair<std::array<long, 3>, std::size_t>> cells;  // key, class index
+  std::string problem;                                             // empty when well formed
+};
+
+VoxelPage readVoxelPage(const std::string& bytes) {
+  VoxelPage page;
+  auto u32 = [&](std::size_t at) {
+    std::uint32_t v = 0;
+    for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(bytes[at + i]);
+    return v;
+  };
+  if (bytes.size() < 12 || bytes.compare(0, 4, "SMVX") != 0 || u32(4) != 1) {
+    page.problem = "no SMVX version 1 prelude";
+    return page;
+  }
+  const std::size_t n = u32(8);
+  const std::size_t start = 12 + n;
+  if (start > bytes.size() || start % 4 != 0 || (bytes.size() - start) % 16 != 0) {
+    page.problem = "the records do not start on a 4-byte boundary or are truncated";
+    return page;
+  }
+  page.header = json::parse(bytes.substr(12, n), nullptr, false);
+  if (!page.header.is_object()) {
+    page.problem = "the header is not a JSON object";
+    return page;
+  }
+  for (std::size_t at = start; at < bytes.size(); at += 16) {
+    std::array<long, 3> k{};
+    for (int i = 0; i < 3; ++i) k[i] = static_cast<std::int32_t>(u32(at + 4 * i));
+    const std::size_t class_index = u32(at + 12) & 0xFFFF;
+    const double p = (u32(at + 12) >> 16) / 65535.0;
+    if (class_index >= page.header["classes"].size() || p <= 0.0) {
+      page.problem = "a cell with an unknown class or no probability";
+      return page;
+    }
+    page.cells.push_back({k, class_index});
+  }
+  if (page.header.value("cells", std::size_t{0}) != page.cells.size()) {
+    page.problem = "the header's cells differ from the records";
+  }
+  return page;
+}
+
 class ContractSession : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -842,6 +893,45 @@ TEST_F(ContractSession, QueriesAndErrorsMatchTheDocument) {
     EXPECT_FALSE(r.body.empty()) << format;
     EXPECT_TRUE(conforms("GET", "/v1/sessions/{id}/map", r));
   }
+  // The viewer's pages, three cells at a time, hold the JSON export's cells, each once.
+  const json exported = json::parse(c.Get(s + "/map?format=json")->body);
+  const double voxel_m = exported["voxel_m"];
+  std::multiset<std::tuple<long, long, long, std::string>> expected, paged;
+  for (const json& v : exported["voxels"]) {
+    expected.insert({std::lround(std::floor(v[0].get<double>() / voxel_m)),
+                     std::lround(std::floor(v[1].get<double>() / voxel_m)),
+                     std::lround(std::floor(v[2].get<double>() / voxel_m)),
+                     exported["classes"][v[3].get<std::size_t>()]["name"]});
+  }
+  ASSERT_GT(expected.size(), 6u);
+  std::string cursor;
+  int pages = 0;
+  for (bool more = true; more && pages < 100000; ++pages) {
+    const Reply r = replyOf(
+        c.Get(s + "/map?format=voxels&limit=3" + (cursor.empty() ? "" : "&after=" + cursor)));
+    ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+    EXPECT_TRUE(conforms("GET", "/v1/sessions/{id}/map", r));
+    const VoxelPage page = readVoxelPage(r.body);
+    ASSERT_TRUE(page.problem.empty()) << page.problem;
+    EXPECT_EQ(page.header["total"], expected.size());
+    EXPECT_EQ(page.header["voxel_m"], voxel_m);
+    EXPECT_EQ(r.headers.find("X-Semmap-Cells")->second, std::to_string(page.cells.size()));
+    EXPECT_LE(page.cells.size(), 3u);
+    for (const auto& [k, class_index] : page.cells) {
+      paged.insert({k[0], k[1], k[2], page.header["classes"][class_index]["name"]});
+    }
+    more = !page.header["next"].is_null();
+    if (more) cursor = page.header["next"];
+  }
+  EXPECT_EQ(pages, static_cast<int>((expected.size() + 2) / 3));
+  EXPECT_EQ(paged, expected);
+  const VoxelPage one = readVoxelPage(c.Get(s + "/map?format=voxels&class=" + cls)->body);
+  ASSERT_TRUE(one.problem.empty()) << one.problem;
+  EXPECT_TRUE(one.header["next"].is_null());
+  for (const auto& [k, class_index] : one.cells) {
+    EXPECT_EQ(one.header["classes"][class_index]["name"], cls);
+  }
+
   EXPECT_TRUE(conforms("GET", "/v1/sessions/{id}/objects",
                        replyOf(c.Get(s + "/objects?class=" + cls + "&box=-5,-5,-1,5,5,3"))));
   EXPECT_TRUE(conforms("GET", "/v1/sessions/{id}/goal",
@@ -918,6 +1008,10 @@ TEST_F(ContractSession, QueriesAndErrorsMatchTheDocument) {
            [&] { return c.Get(s + "/frames/999"); }},
           {"GET", "/v1/sessions/{id}/map", 400, [&] { return c.Get(s + "/map?format=obj"); }},
           {"GET", "/v1/sessions/{id}/map", 400, [&] { return c.Get(s + "/map?box=1,2,3"); }},
+          {"GET", "/v1/sessions/{id}/map", 400,
+           [&] { return c.Get(s + "/map?format=voxels&after=first"); }},
+          {"GET", "/v1/sessions/{id}/map", 400,
+           [&] { return c.Get(s + "/map?format=voxels&limit=0"); }},
           {"PUT", "/v1/sessions/{id}/map", 415,
            [&] { return c.Put((s + "/map").c_str(), "x", "text/plain"); }},
           {"PUT", "/v1/sessions/{id}/map", 400,
@@ -1070,6 +1164,37 @@ TEST_F(ContractSession, EventsMatchTheDocument) {
   }
 }
 
+TEST(Contract, TheViewersFilesAreServedWithoutTheToken) {
+  const auto root = test::uniqueTempDir("semmap-web-root");
+  std::filesystem::create_directories(root / "assets");
+  std::ofstream(root / "index.html") << "<!doctype html><title>viewer</title>";
+  std::ofstream(root / "assets" / "viewer.js") << "console.log('viewer');";
+  server::HttpOptions http;
+  http.token = "viewer-token";
+  http.web_root = root.string();
+  {
+    test::InProcessServer server(http);
+    auto bare = server.client();
+    const Reply index = replyOf(bare.Get("/"));
+    EXPECT_EQ(index.status, 200);
+    EXPECT_EQ(index.body, "<!doctype html><title>viewer</title>");
+    EXPECT_TRUE(conforms("GET", "/", index));
+    auto script = bare.Get("/assets/viewer.js");
+    ASSERT_TRUE(script);
+    EXPECT_EQ(script->status, 200);
+    EXPECT_EQ(script->body, "console.log('viewer');");
+    EXPECT_EQ(
+        mediaType(script->get_header_value("Content-Type")).find("javascript") != std::string::npos,
+        true)
+        << script->get_header_value("Content-Type");
+    // The data still needs the token, and nothing outside the root is served.
+    EXPECT_EQ(replyOf(bare.Get("/v1/sessions")).status, 401);
+    EXPECT_EQ(replyOf(bare.Get("/assets/../../etc/passwd")).status, 404);
+    EXPECT_EQ(replyOf(bare.Get("/assets/none.js")).status, 404);
+  }
+  std::filesystem::remove_all(root);
+}
+
 TEST(Contract, AuthenticationLimitsAndBusyAnswersMatchTheDocument) {
   ASSERT_TRUE(Contract::get().loadError().empty()) << Contract::get().loadError();
   server::HttpOptions http;
@@ -1083,7 +1208,15 @@ TEST(Contract, AuthenticationLimitsAndBusyAnswersMatchTheDocument) {
   EXPECT_EQ(health.status, 200);
   EXPECT_TRUE(conforms("GET", "/healthz", health));
   for (const auto& [method, path] : server::routeTable()) {
-    if (path == "/healthz") continue;
+    // Operations the document opens to everyone (security: []) answer without the token.
+    const json* op = Contract::get().operation(method, path);
+    ASSERT_NE(op, nullptr) << method << " " << path;
+    if (op->contains("security") && op->at("security").empty()) {
+      const Reply open = replyOf(bare.Get(path));
+      EXPECT_EQ(open.status, 200) << method << " " << path;
+      EXPECT_TRUE(conforms(method, path, open));
+      continue;
+    }
     const std::string filled =
         fill(path, {{"id", "0123456789ab"}, {"frame", "0"}, {"sequence", "1"}, {"object", "1"}});
     Reply r;

@@ -3,6 +3,8 @@
 // OctoMap's cell (k) spans [k, k + 1) * resolution exactly as semmap's, so cells map one to one
 // (within OctoMap's +-32768 cells of the origin; cells beyond are skipped and counted).
 
+#include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -43,6 +45,24 @@ ExportResult exportPly(const SemanticMap& map, const ExportFilter& filter = {});
 /// JSON: {"voxel_m", "classes": [{"name", "colour"}], "voxels": [[x, y, z, class, p], ...]}
 /// with x, y, z the cell centres and class an index into "classes".
 ExportResult exportJson(const SemanticMap& map, const ExportFilter& filter = {});
+
+/// The viewer's binary format (format=voxels), one page of cells in packed-key order:
+///   "SMVX", uint32 version (1), uint32 n, n bytes of JSON {"voxel_m", "sequence" (last fused
+///   frame), "classes": [{"name", "colour"}], "cells" (in this page), "total" (all the filter
+///   admits), "next" (cursor of the following page, a decimal string, or null)} padded with
+///   spaces to a 4-byte boundary, then per cell 16 bytes: int32 kx, ky, kz (cell k spans
+///   [k, k + 1) * voxel_m, as in the map events), uint16 class index into "classes", uint16
+///   probability * 65535. All little endian. Integer keys rather than centres, so that a cell of
+///   a page and the same cell of a later map event compare equal.
+inline constexpr char kVoxelPageMagic[] = "SMVX";
+inline constexpr std::uint32_t kVoxelPageVersion = 1;
+inline constexpr std::size_t kVoxelPagePrelude = 12;  ///< magic, version, n
+inline constexpr std::size_t kVoxelRecordBytes = 16;
+
+/// One page of at most `limit` cells with packed keys above `after` (all from the first when
+/// unset).
+ExportResult exportVoxelPage(const SemanticMap& map, const ExportFilter& filter,
+                             std::optional<std::uint64_t> after, std::size_t limit);
 
 /// Reads a .ot ColorOcTree, or a .ot / .bt OcTree, into the map. ColorOcTree leaves whose
 /// probability is above the map's prune_below set that class's probability in their cells, the

@@ -1,0 +1,418 @@
+// The viewer's page: picks a session, loads its map, objects, trajectory and grid, keeps them
+// live from the session's event stream, and answers nearest-object queries.
+import { Api } from './api.js';
+import { gridFloor, parseGridYaml, parsePgm } from './grid.js';
+import { MapView } from './scene.js';
+import { decodeVoxelPage } from './voxels.js';
+
+const $ = (selector) => document.querySelector(selector);
+const RATE_WINDOW_MS = 5000;
+
+const api = new Api();
+api.askToken = async () => window.prompt('This semmapd needs its access token:');
+const view = new MapView($('#view'));
+
+// The state of the open session; replaced when another one is picked.
+let current = null;
+
+// What the browser tests read: the drawn state, not the API's.
+const hook = {
+  state: 'starting',  // loading, ready, error
+  session: null,
+  sequence: 0,  // the last frame whose cells are drawn
+  frames: 0,
+  objects: 0,
+  lastNearest: null,
+  error: null,
+  counts: () => view.voxels.counts(),
+  visible: () => Object.fromEntries([...view.voxels.layers.keys()].map(
+      (name) => [name, view.voxels.isVisible(name)])),
+  drawCalls: () => view.lastDrawCalls,
+  poses: () => current?.poses.length ?? 0,
+  voxelLayers: () => view.voxels.group.children.filter((m) => m.visible &&
+                                                           m.geometry.instanceCount > 0).length,
+};
+window.semmapViewer = hook;
+
+function message(text) {
+  $('#message').textContent = text;
+}
+
+function fmt(x, digits = 2) {
+  return Number(x).toFixed(digits);
+}
+
+function point(p) {
+  return p.map((x) => fmt(x)).join(', ');
+}
+
+class SessionView {
+  constructor(id) {
+    this.id = id;
+    this.path = `/v1/sessions/${id}`;
+    this.abort = new AbortController();
+    this.colours = new Map();  // class name -> '#rrggbb'
+    this.objects = [];
+    this.poses = [];
+    this.frameTimes = [];
+    this.pending = [];  // map events that arrived while the map was downloading
+    this.loading = true;
+    this.selected = null;
+    this.nearest = null;
+    this.startPoint = null;
+  }
+
+  close() {
+    this.abort.abort();
+  }
+
+  async open() {
+    hook.state = 'loading';
+    hook.session = this.id;
+    view.voxels.clear();
+    view.setGrid(null);
+    view.setTrajectory([]);
+    for (const tag of ['selected', 'nearest', 'nearest-line', 'goal', 'start']) {
+      view.clearOverlays(tag);
+    }
+    // Listening first: every frame fused from then on lists its cells, so that the cells of
+    // frames fused during the download are not lost.
+    const connected = new Promise((resolve) => {
+      this.streaming = api.stream(`${this.path}/events`, {
+        signal: this.abort.signal,
+        onOpen: resolve,
+        onEvent: (type, data) => this.onEvent(type, data),
+        onError: (e) => message(`event stream: ${e.message}`),
+      });
+    });
+    await connected;
+    await this.reload();
+  }
+
+  async reload() {
+    this.loading = true;
+    this.pending = [];
+    const details = await api.json(this.path);
+    for (const c of details.classes) this.colours.set(c.name, c.colour);
+    hook.frames = details.frames;
+    $('#frames').textContent = details.frames;
+    await this.loadMap();
+    const [objects, trajectory] = await Promise.all([
+      api.json(`${this.path}/objects`), api.json(`${this.path}/trajectory`)]);
+    this.setObjects(objects.objects);
+    this.poses = trajectory.poses;
+    view.setTrajectory(this.poses);
+    if (details.grid) await this.loadGrid();
+    if (this.abort.signal.aborted) return;
+    view.frameAll();
+    hook.state = 'ready';
+  }
+
+  async loadMap() {
+    view.voxels.clear();
+    let after = null;
+    let first = null;
+    let last = null;
+    do {
+      const query = after === null ? '' : `&after=${after}`;
+      const page = decodeVoxelPage(await api.binary(`${this.path}/map?format=voxels${query}`));
+      if (this.abort.signal.aborted) return;
+      first ??= page.header;
+      last = page.header;
+      for (const c of page.header.classes) this.colours.set(c.name, c.colour);
+      view.voxels.addPage(page);
+      after = page.header.next;
+    } while (after !== null);
+    // Every page was read at or after the first one's frame: older events are in the pages,
+    // newer ones are applied on top, in order (each sets its cells to their state then).
+    this.loading = false;
+    const pending = this.pending.filter((e) => e.sequence > first.sequence);
+    this.pending = [];
+    hook.sequence = last.sequence;
+    for (const e of pending) this.applyMap(e);
+    this.updateLegend();
+    view.requestRender();
+  }
+
+  async loadGrid() {
+    const [yaml, image] = await Promise.all([
+      api.text(`${this.path}/grid?part=yaml`), api.binary(`${this.path}/grid?part=image`)]);
+    view.setGrid(gridFloor(parseGridYaml(yaml), parsePgm(image)));
+  }
+
+  onEvent(type, data) {
+    if (this.abort.signal.aborted) return;
+    switch (type) {
+      case 'frame':
+        this.onFrame(data);
+        break;
+      case 'map':
+        if (data.omitted) {
+          this.reloadSoon();
+        } else if (this.loading) {
+          this.pending.push(data);
+        } else {
+          this.applyMap(data);
+        }
+        break;
+      case 'objects':
+        this.setObjects(data.objects);
+        break;
+      case 'grid':
+        this.loadGrid();
+        break;
+      case 'reset':
+      case 'resync':
+        this.reloadSoon();
+        break;
+      case 'deleted':
+        message('this session was deleted');
+        this.close();
+        refreshSessions();
+        break;
+      default:
+        break;
+    }
+  }
+
+  reloadSoon() {
+    if (this.reloading) return;
+    this.reloading = setTimeout(async () => {
+      this.reloading = null;
+      await this.reload();
+    }, 200);
+  }
+
+  onFrame(data) {
+    hook.frames = data.sequence;
+    $('#frames').textContent = data.sequence;
+    const now = performance.now();
+    this.frameTimes.push(now);
+    while (this.frameTimes.length && now - this.frameTimes[0] > RATE_WINDOW_MS) {
+      this.frameTimes.shift();
+    }
+    const span = this.frameTimes.length > 1 ? now - this.frameTimes[0] : RATE_WINDOW_MS;
+    $('#rate').textContent = fmt((this.frameTimes.length - 1) / (span / 1000) || 0, 1);
+    if (data.robot_pose) {
+      this.poses.push({ sequence: data.sequence, stamp: data.stamp, ...data.robot_pose });
+      view.setTrajectory(this.poses);
+    }
+  }
+
+  applyMap(event) {
+    view.voxels.applyEvent(event, (name) => this.colours.get(name));
+    hook.sequence = Math.max(hook.sequence, event.sequence);
+    this.updateLegend();
+    view.requestRender();
+  }
+
+  setObjects(objects) {
+    this.objects = objects;
+    hook.objects = objects.length;
+    for (const o of objects) {
+      if (!this.colours.has(o.class)) this.colours.set(o.class, '#999999');
+    }
+    const body = $('#objects tbody');
+    body.replaceChildren(...objects.map((o) => {
+      const row = document.createElement('tr');
+      row.dataset.object = o.id;
+      row.innerHTML = `<td>${o.id}</td><td><span class="swatch"></span> ${escapeHtml(o.class)}</td>` +
+          `<td class="n">${fmt(o.confidence)}</td><td class="n">${o.observations}</td>` +
+          `<td class="n">${fmt(o.last_seen, 1)}</td>`;
+      row.querySelector('.swatch').style.background = this.colours.get(o.class);
+      row.classList.toggle('selected', o.id === this.selected);
+      row.classList.toggle('nearest', o.id === this.nearest);
+      row.addEventListener('click', () => this.select(o.id));
+      return row;
+    }));
+    if (this.selected !== null) this.showSelected(false);
+    this.updateLegend();
+    this.updateClassChoice();
+  }
+
+  select(id) {
+    this.selected = id;
+    for (const row of document.querySelectorAll('#objects tbody tr')) {
+      row.classList.toggle('selected', Number(row.dataset.object) === id);
+    }
+    this.showSelected(true);
+  }
+
+  showSelected(frame) {
+    const o = this.objects.find((x) => x.id === this.selected);
+    if (!o) {
+      view.clearOverlays('selected');
+      $('#details').textContent = '';
+      return;
+    }
+    view.showBox('selected', o.box, '#0969da');
+    if (frame) view.frame(o.box);
+    $('#details').textContent = [
+      `object ${o.id}: ${o.class}`,
+      `confidence ${fmt(o.confidence, 3)}, ${o.voxels} voxels, ${o.observations} observations`,
+      `centroid ${point(o.centroid)} m`,
+      `box ${point(o.box.min)} .. ${point(o.box.max)} m`,
+      `first seen ${fmt(o.first_seen, 2)} s, last seen ${fmt(o.last_seen, 2)} s`,
+    ].join('\n');
+  }
+
+  updateLegend() {
+    const counts = view.voxels.counts();
+    const objects = {};
+    for (const o of this.objects) objects[o.class] = (objects[o.class] ?? 0) + 1;
+    const names = [...new Set([...Object.keys(counts), ...Object.keys(objects)])].sort();
+    const body = $('#legend tbody');
+    const rows = new Map([...body.children].map((r) => [r.dataset.class, r]));
+    body.replaceChildren(...names.map((name) => {
+      let row = rows.get(name);
+      if (!row) {
+        row = document.createElement('tr');
+        row.dataset.class = name;
+        row.innerHTML = '<td><span class="swatch"></span></td><td class="name"></td>' +
+            '<td class="n voxels"></td><td class="n objects"></td>';
+        row.querySelector('.name').textContent = name;
+        row.addEventListener('click', () => {
+          view.voxels.setVisible(name, !view.voxels.isVisible(name));
+          row.classList.toggle('hidden', !view.voxels.isVisible(name));
+          view.requestRender();
+        });
+      }
+      row.querySelector('.swatch').style.background = this.colours.get(name) ?? '#999999';
+      row.querySelector('.voxels').textContent = counts[name] ?? 0;
+      row.querySelector('.objects').textContent = objects[name] ?? 0;
+      row.classList.toggle('hidden', !view.voxels.isVisible(name));
+      return row;
+    }));
+  }
+
+  updateClassChoice() {
+    const select = $('#nearest-class');
+    const names = [...new Set(this.objects.map((o) => o.class))].sort();
+    const chosen = select.value;
+    if ([...select.options].map((o) => o.value).join() === names.join()) return;
+    select.replaceChildren(...names.map((name) => new Option(name, name)));
+    if (names.includes(chosen)) select.value = chosen;
+  }
+
+  setStart(p) {
+    this.startPoint = p;
+    $('#start-point').textContent = `(${point(p)})`;
+    document.querySelector('input[name=start][value=point]').checked = true;
+    view.showStart(p);
+  }
+
+  async findNearest() {
+    const cls = $('#nearest-class').value;
+    const result = $('#nearest-result');
+    result.className = '';
+    if (!cls) {
+      result.textContent = 'no objects yet';
+      return;
+    }
+    const fromPoint = document.querySelector('input[name=start]:checked').value === 'point';
+    if (fromPoint && !this.startPoint) {
+      result.textContent = 'click the map to pick the start';
+      return;
+    }
+    const from = fromPoint ? `&from=${this.startPoint.join(',')}` : '';
+    const q = `class=${encodeURIComponent(cls)}${from}`;
+    try {
+      const answer = await api.json(`${this.path}/nearest?${q}`);
+      const o = answer.object;
+      this.nearest = o.id;
+      for (const row of document.querySelectorAll('#objects tbody tr')) {
+        row.classList.toggle('nearest', Number(row.dataset.object) === o.id);
+      }
+      view.showBox('nearest', o.box, '#e36209', 3);
+      view.showNearest(answer.from, o.centroid, '#e36209');
+      if (!fromPoint) view.clearOverlays('start');
+      let text = `${o.class} #${o.id} at ${fmt(answer.distance_m)} m`;
+      if (answer.path_length_m !== undefined) text += ` (path ${fmt(answer.path_length_m)} m)`;
+      let goal = null;
+      try {
+        const g = await api.json(`${this.path}/goal?object=${o.id}${from}`);
+        goal = g.goal;
+        view.showGoal(goal.position, goal.yaw);
+        text += `; goal ${point(goal.position.slice(0, 2))}, yaw ${fmt(goal.yaw)} rad`;
+      } catch (e) {
+        view.clearOverlays('goal');
+        text += `; no goal: ${e.message}`;
+      }
+      result.textContent = text;
+      result.className = 'found';
+      hook.lastNearest = { class: cls, object: o.id, distance_m: answer.distance_m,
+                           from: answer.from, metric: answer.metric, goal };
+    } catch (e) {
+      result.textContent = e.message;
+      view.clearOverlays('nearest');
+      view.clearOverlays('nearest-line');
+      view.clearOverlays('goal');
+      hook.lastNearest = { class: cls, object: null, error: e.message };
+    }
+  }
+}
+
+function escapeHtml(text) {
+  const div = document.createElement('div');
+  div.textContent = text;
+  return div.innerHTML;
+}
+
+async function openSession(id) {
+  current?.close();
+  current = null;
+  message('');
+  if (!id) return;
+  const session = new SessionView(id);
+  current = session;
+  const url = new URL(window.location);
+  url.searchParams.set('session', id);
+  window.history.replaceState(null, '', url);
+  try {
+    await session.open();
+  } catch (e) {
+    hook.state = 'error';
+    hook.error = e.message;
+    message(e.message);
+  }
+}
+
+async function refreshSessions() {
+  const { sessions } = await api.json('/v1/sessions');
+  const select = $('#session');
+  const chosen = current?.id ?? new URL(window.location).searchParams.get('session');
+  select.replaceChildren(...sessions.map((s) => new Option(
+      `${s.name} (${s.frames} frames)`, s.id)));
+  if (sessions.length === 0) {
+    message('no sessions yet: create one and post frames (see the README)');
+    hook.state = 'ready';
+    return null;
+  }
+  const id = sessions.some((s) => s.id === chosen) ? chosen : sessions[sessions.length - 1].id;
+  select.value = id;
+  return id;
+}
+
+// A click that did not move the camera picks a point.
+let down = null;
+$('#view').addEventListener('pointerdown', (e) => {
+  down = [e.clientX, e.clientY];
+});
+$('#view').addEventListener('pointerup', (e) => {
+  if (!down || !current) return;
+  const moved = Math.hypot(e.clientX - down[0], e.clientY - down[1]);
+  down = null;
+  if (moved > 4) return;
+  const hit = view.pick(e.clientX, e.clientY);
+  if (hit) current.setStart(hit.point);
+});
+$('#session').addEventListener('change', (e) => openSession(e.target.value));
+$('#nearest-go').addEventListener('click', () => current?.findNearest());
+// Each event asks for its own render; the camera's own changes ask through the controls.
+window.addEventListener('resize', () => view.resize());
+
+refreshSessions().then(openSession).catch((e) => {
+  hook.state = 'error';
+  hook.error = e.message;
+  message(e.message);
+});
