@@ -24,7 +24,9 @@ const hook = {
   objects: 0,
   lastNearest: null,
   error: null,
-  counts: () => view.voxels.counts(),
+  // Instances per class in the draw calls of the last render.
+  counts: () => view.voxels.drawnCounts(),
+  idle: () => !view.renderPending,
   visible: () => Object.fromEntries([...view.voxels.layers.keys()].map(
       (name) => [name, view.voxels.isVisible(name)])),
   drawCalls: () => view.lastDrawCalls,

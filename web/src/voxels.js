@@ -281,6 +281,16 @@ export class VoxelMap {
     return out;
   }
 
+  /** Instances per class as the last flush handed them to the GPU. */
+  drawnCounts() {
+    const out = {};
+    for (const [name, layer] of this.layers) {
+      const n = layer.mesh.geometry.instanceCount;
+      if (n > 0) out[name] = n;
+    }
+    return out;
+  }
+
   flush() {
     for (const layer of this.layers.values()) layer.flush();
   }

@@ -33,8 +33,26 @@ describe('the web viewer', { timeout: 10 * TIMEOUT_MS }, () => {
   const viewer = (f, arg) => page.evaluate(f, arg);
   // The page has drawn the cells of frame `sequence` (or later) and has nothing pending.
   const drawn = (sequence) => page.waitForFunction(
-      (s) => window.semmapViewer.state === 'ready' && window.semmapViewer.sequence >= s,
+      (s) => window.semmapViewer.state === 'ready' && window.semmapViewer.sequence >= s &&
+             window.semmapViewer.idle(),
       sequence, { timeout: TIMEOUT_MS });
+  // Pixels of the canvas close to magenta (the oven's #ff00ff under any light): no other
+  // class of the scene has red and blue alike without green.
+  const magentaPixels = () => viewer(() => {
+    const canvas = document.querySelector('#view');
+    const copy = document.createElement('canvas');
+    copy.width = canvas.width;
+    copy.height = canvas.height;
+    const ctx = copy.getContext('2d');
+    ctx.drawImage(canvas, 0, 0);
+    const { data } = ctx.getImageData(0, 0, copy.width, copy.height);
+    let n = 0;
+    for (let i = 0; i < data.length; i += 4) {
+      const [r, g, b] = [data[i], data[i + 1], data[i + 2]];
+      if (r > 90 && b > 90 && Math.abs(r - b) < 30 && g < 0.4 * r) ++n;
+    }
+    return n;
+  });
   const apiVoxels = async () => Object.fromEntries(
       (await api('')).classes.filter((c) => c.voxels > 0).map((c) => [c.name, c.voxels]));
 
@@ -77,11 +95,14 @@ describe('the web viewer', { timeout: 10 * TIMEOUT_MS }, () => {
     const counts = await viewer(() => window.semmapViewer.counts());
     const layersBefore = await viewer(() => window.semmapViewer.voxelLayers());
     const callsBefore = await viewer(() => window.semmapViewer.drawCalls());
+    const magentaBefore = await magentaPixels();
+    assert.ok(magentaBefore > 500, `the oven covers only ${magentaBefore} pixels`);
     const row = page.locator('#legend tr[data-class="oven"]');
     await row.click();
     await page.waitForFunction(() => window.semmapViewer.visible().oven === false);
     // Wait for the render after the click.
     await page.waitForFunction((n) => window.semmapViewer.drawCalls() === n - 1, callsBefore);
+    assert.equal(await magentaPixels(), 0);
     const visible = await viewer(() => window.semmapViewer.visible());
     for (const name of Object.keys(counts)) assert.equal(visible[name], name !== 'oven', name);
     assert.equal(await viewer(() => window.semmapViewer.voxelLayers()), layersBefore - 1);
@@ -92,6 +113,7 @@ describe('the web viewer', { timeout: 10 * TIMEOUT_MS }, () => {
     await page.waitForFunction(() => window.semmapViewer.visible().oven === true);
     await page.waitForFunction((n) => window.semmapViewer.drawCalls() === n, callsBefore);
     assert.equal(await viewer(() => window.semmapViewer.voxelLayers()), layersBefore);
+    assert.equal(await magentaPixels(), magentaBefore);
   });
 
   it('answers the nearest query from the robot and from a clicked point as the API does', async () => {
