@@ -76,12 +76,13 @@ add_dependencies(semmap_server_tests semmapd)
 target_compile_definitions(semmap_integration_tests PRIVATE SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The web viewer in Debian's Chromium (headless) against a real semmapd fed a synthetic
-# sequence (web/test/viewer.test.mjs). It exits 77, a skip, when Chromium, playwright-core or
-# the bundle is missing; without node the viewer is not built and the test only says so.
+# sequence by the semmap CLI (web/test/viewer.test.mjs). It exits 77, a skip, when Chromium,
+# playwright-core or the bundle is missing; without node the viewer is not built and the test
+# only says so.
 if(SEMMAP_WEB_DIR)
   add_test(NAME web.viewer COMMAND ${SEMMAP_NODE} ${PROJECT_SOURCE_DIR}/web/test/viewer.test.mjs)
   set_tests_properties(web.viewer PROPERTIES
-    ENVIRONMENT "SEMMAPD=$<TARGET_FILE:semmapd>;SEMMAP_DATA=$<TARGET_FILE:semmap-data>;SEMMAP_WEB_ROOT=${SEMMAP_WEB_DIR};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
+    ENVIRONMENT "SEMMAPD=$<TARGET_FILE:semmapd>;SEMMAP_DATA=$<TARGET_FILE:semmap-data>;SEMMAP_CLI=$<TARGET_FILE:semmap>;SEMMAP_WEB_ROOT=${SEMMAP_WEB_DIR};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
     LABELS "integration;browser" SKIP_RETURN_CODE 77 TIMEOUT 600)
 else()
   add_test(NAME web.viewer COMMAND sh -c

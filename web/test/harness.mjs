@@ -1,7 +1,7 @@
 // What the browser tests and the screenshot script share: a real semmapd on a free port, a
-// synthetic recorded sequence, the frames posted into a session, and headless Chromium.
+// synthetic recorded sequence, the semmap CLI posting it into a session, and headless Chromium.
 import { spawn, spawnSync } from 'node:child_process';
-import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { existsSync, mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -14,6 +14,7 @@ export function tools() {
   return {
     semmapd: process.env.SEMMAPD ?? join(build, 'bin/semmapd'),
     semmapData: process.env.SEMMAP_DATA ?? join(build, 'bin/semmap-data'),
+    semmap: process.env.SEMMAP_CLI ?? join(build, 'bin/semmap'),
     webRoot: process.env.SEMMAP_WEB_ROOT ?? join(build, 'web'),
     chromium: process.env.CHROMIUM ?? '/usr/bin/chromium',
   };
@@ -30,6 +31,7 @@ export async function missing(t) {
     return 'playwright-core is not installed (npm ci in web/)';
   }
   for (const [what, path] of [['semmapd', t.semmapd], ['semmap-data', t.semmapData],
+                              ['semmap', t.semmap],
                               ['the bundled viewer', join(t.webRoot, 'index.html')]]) {
     if (!existsSync(path)) return `${what} is not built (${path})`;
   }
@@ -98,118 +100,37 @@ export async function getJson(url) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Posting a recorded sequence: frames [from, to) of the TUM-layout folder `dir`, in order.
-// The one place that feeds frames, so that the semmap CLI's replay can take it over.
+// Feeding a session with the semmap CLI
 
-export async function postFrames(url, session, dir, from, to) {
-  const seq = readSequence(dir);
-  for (let i = from; i < Math.min(to, seq.frames.length); ++i) {
-    const f = seq.frames[i];
-    const form = new FormData();
-    form.append('meta', new Blob([JSON.stringify(frameMeta(seq, i))],
-                                 { type: 'application/json' }));
-    form.append('color', new Blob([readFileSync(f.colour)], { type: 'image/png' }), 'color.png');
-    form.append('depth', new Blob([readFileSync(f.depth)], { type: 'image/png' }), 'depth.png');
-    form.append('masks', new Blob([readFileSync(f.mask)], { type: 'image/png' }), 'masks.png');
-    const res = await fetch(`${url}/v1/sessions/${session}/frames`, { method: 'POST', body: form });
-    if (res.status !== 201) throw new Error(`frame ${i}: ${res.status} ${await res.text()}`);
-    await res.arrayBuffer();
-  }
+function cli(t, url, args) {
+  return new Promise((resolveRun, reject) => {
+    const child = spawn(t.semmap, ['--server', url, ...args],
+                        { stdio: ['ignore', 'pipe', 'pipe'] });
+    let output = '';
+    child.stdout.on('data', (d) => { output += d; });
+    child.stderr.on('data', (d) => { output += d; });
+    child.on('error', reject);
+    child.on('exit', (code) => {
+      if (code === 0) resolveRun(output);
+      else reject(new Error(`semmap ${args.join(' ')} exited with ${code}: ${output}`));
+    });
+  });
 }
 
-// The index of a sequence as semmap's dataset reader takes it (src/dataset/tum_sequence.cpp):
-// rgb.txt and depth.txt in order, the i-th line of truth_cam_poses.txt for frame i,
-// masks/NNNN_mask.png with masks/masks.json, intrinsics and depth factor from TUM3.yaml.
-function readSequence(dir) {
-  const lines = (name) => readFileSync(join(dir, name), 'utf8').split('\n')
-      .map((l) => l.trim()).filter((l) => l && !l.startsWith('#'));
-  const files = (name) => lines(name).map((l) => join(dir, l.split(/\s+/)[1]));
-  const colours = files('rgb.txt');
-  const depths = files('depth.txt');
-  const poses = lines('truth_cam_poses.txt').map((l) => l.split(/\s+/).slice(1).map(Number));
-  const yaml = {};
-  for (const l of lines('TUM3.yaml')) {
-    const m = l.match(/^([\w.]+):\s*([-\d.eE+]+)/);
-    if (m) yaml[m[1]] = Number(m[2]);
-  }
-  const masks = JSON.parse(readFileSync(join(dir, 'masks/masks.json'), 'utf8'));
-  return {
-    intrinsics: { width: yaml['Camera.width'], height: yaml['Camera.height'],
-                  fx: yaml['Camera.fx'], fy: yaml['Camera.fy'], cx: yaml['Camera.cx'],
-                  cy: yaml['Camera.cy'] },
-    depthScale: yaml.DepthMapFactor,
-    instances: masks.instances.map((m) => ({ id: m.id, class: m.class, score: m.score })),
-    frames: colours.map((colour, i) => ({
-      colour, depth: depths[i], pose: poses[i],
-      mask: join(dir, 'masks', `${String(i).padStart(4, '0')}_mask.png`),
-    })),
-  };
+/**
+ * Posts the recorded sequence in `dir` into `session` with `semmap replay`: the first `limit`
+ * frames, or with `resume` every frame the session's log does not hold yet.
+ */
+export function replay(t, url, session, dir, { limit, resume } = {}) {
+  const args = ['replay', dir, '--session', session, '--no-progress'];
+  if (limit !== undefined) args.push('--limit', String(limit));
+  if (resume) args.push('--resume');
+  return cli(t, url, args);
 }
 
-// The frame's meta as dataset::frameMessage writes it: the camera pose split into map ->
-// base_footprint (on the floor under the camera, with its heading) -> camera_optical_frame,
-// stamps 0.1 s apart, an exact pose.
-function frameMeta(seq, i) {
-  const [tx, ty, tz, qx, qy, qz, qw] = seq.frames[i].pose;
-  const R = rotation(qx, qy, qz, qw);
-  let fx = R[0][2];
-  let fy = R[1][2];
-  if (Math.hypot(fx, fy) < 1e-6) [fx, fy] = [-R[0][1], -R[1][1]];
-  const yaw = Math.atan2(fy, fx);
-  const c = Math.cos(yaw);
-  const s = Math.sin(yaw);
-  // T_base_camera = T_map_base^-1 * T_map_camera with T_map_base = (Rz(yaw), [tx, ty, 0]): the
-  // camera stands tz above the base, turned by Rz(yaw)^T * R.
-  const t = [0, 0, tz];
-  const Rb = [0, 1, 2].map((r) => [0, 1, 2].map((k) => {
-    const rz = [[c, s, 0], [-s, c, 0], [0, 0, 1]][r];  // Rz(yaw)^T
-    return rz[0] * R[0][k] + rz[1] * R[1][k] + rz[2] * R[2][k];
-  }));
-  const covariance = new Array(36).fill(0);
-  return {
-    stamp: 0.1 * i,
-    intrinsics: seq.intrinsics,
-    depth_scale: seq.depthScale,
-    transforms: [
-      { parent: 'map', child: 'base_footprint', translation: [tx, ty, 0],
-        rotation: [0, 0, Math.sin(yaw / 2), Math.cos(yaw / 2)] },
-      { parent: 'base_footprint', child: 'camera_optical_frame', translation: t,
-        rotation: quaternion(Rb) },
-    ],
-    covariance,
-    instances: seq.instances,
-  };
-}
-
-function rotation(x, y, z, w) {
-  const n = Math.hypot(x, y, z, w);
-  [x, y, z, w] = [x / n, y / n, z / n, w / n];
-  return [
-    [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-    [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-    [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-  ];
-}
-
-// A unit quaternion [x, y, z, w] of a rotation matrix (Shepperd's method).
-function quaternion(m) {
-  const trace = m[0][0] + m[1][1] + m[2][2];
-  let q;
-  if (trace > 0) {
-    const s = Math.sqrt(trace + 1) * 2;
-    q = [(m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s, s / 4];
-  } else if (m[0][0] > m[1][1] && m[0][0] > m[2][2]) {
-    const s = Math.sqrt(1 + m[0][0] - m[1][1] - m[2][2]) * 2;
-    q = [s / 4, (m[0][1] + m[1][0]) / s, (m[0][2] + m[2][0]) / s, (m[2][1] - m[1][2]) / s];
-  } else if (m[1][1] > m[2][2]) {
-    const s = Math.sqrt(1 + m[1][1] - m[0][0] - m[2][2]) * 2;
-    q = [(m[0][1] + m[1][0]) / s, s / 4, (m[1][2] + m[2][1]) / s, (m[0][2] - m[2][0]) / s];
-  } else {
-    const s = Math.sqrt(1 + m[2][2] - m[0][0] - m[1][1]) * 2;
-    q = [(m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, s / 4, (m[1][0] - m[0][1]) / s];
-  }
-  const n = Math.hypot(...q);
-  return q.map((v) => v / n);
+/** Sets the sequence's floor plan (grid.yaml + grid.pgm) as the session's occupancy grid. */
+export function setGrid(t, url, session, dir) {
+  return cli(t, url, ['--session', session, 'grid', 'set', join(dir, 'grid.yaml')]);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -61,7 +61,8 @@ describe('the web viewer', { timeout: 10 * TIMEOUT_MS }, () => {
     sequence = h.syntheticSequence(t, ALL_FRAMES);
     server = await h.startServer(t, dataDir);
     session = await h.createSession(server.url, 'viewer-test');
-    await h.postFrames(server.url, session, sequence, 0, FIRST_FRAMES);
+    await h.setGrid(t, server.url, session, sequence);
+    await h.replay(t, server.url, session, sequence, { limit: FIRST_FRAMES });
     browser = await h.launchBrowser(t);
     page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
     page.on('pageerror', (e) => console.log(`page error: ${e.message}`));
@@ -153,7 +154,8 @@ describe('the web viewer', { timeout: 10 * TIMEOUT_MS }, () => {
     const framesBefore = await viewer(() => window.semmapViewer.frames);
     assert.equal(framesBefore, FIRST_FRAMES);
     const trajectoryBefore = await viewer(() => window.semmapViewer.poses());
-    await h.postFrames(server.url, session, sequence, FIRST_FRAMES, ALL_FRAMES);
+    // The rest of the sequence, from another process, while the page is open.
+    await h.replay(t, server.url, session, sequence, { resume: true });
     await drawn(ALL_FRAMES);
     await page.waitForFunction((n) => window.semmapViewer.frames === n, ALL_FRAMES);
     assert.equal(await viewer(() => window.notReloaded), true);
