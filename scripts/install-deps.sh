@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every Debian package that semmap's build, tests, benchmarks and tools need.
+# Installs every Debian package that semmap's build, tests, benchmarks, tools and web viewer
+# need (chromium: the headless browser of the viewer's tests).
 # Safe to run again: apt-get skips what is already installed.
 set -euo pipefail
 
@@ -8,7 +9,12 @@ packages=(
   libeigen3-dev libpcl-dev libopencv-dev liboctomap-dev
   libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  chromium
 )
+# The web viewer's build and browser tests need node and npm; Debian's (node 18) unless this
+# machine already has them from elsewhere.
+command -v node >/dev/null 2>&1 || packages+=(nodejs)
+command -v npm >/dev/null 2>&1 || packages+=(npm)
 
 missing=()
 for p in "${packages[@]}"; do

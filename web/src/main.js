@@ -7,6 +7,7 @@ import { decodeVoxelPage } from './voxels.js';
 
 const $ = (selector) => document.querySelector(selector);
 const RATE_WINDOW_MS = 5000;
+const GREY = '#999999';  // a class whose colour is not known yet
 
 const api = new Api();
 api.askToken = async () => window.prompt('This semmapd needs its access token:');
@@ -21,11 +22,13 @@ const hook = {
   session: null,
   sequence: 0,  // the last frame whose cells are drawn
   frames: 0,
+  rate: 0,  // frames/s, as shown
   objects: 0,
   lastNearest: null,
   error: null,
   // Instances per class in the draw calls of the last render.
   counts: () => view.voxels.drawnCounts(),
+  colours: () => Object.fromEntries([...view.voxels.layers].map(([n, l]) => [n, l.colour])),
   idle: () => !view.renderPending,
   visible: () => Object.fromEntries([...view.voxels.layers.keys()].map(
       (name) => [name, view.voxels.isVisible(name)])),
@@ -62,10 +65,13 @@ class SessionView {
     this.selected = null;
     this.nearest = null;
     this.startPoint = null;
+    // The rate falls back to 0 when frames stop arriving.
+    this.rateTimer = setInterval(() => this.showRate(), 1000);
   }
 
   close() {
     this.abort.abort();
+    clearInterval(this.rateTimer);
   }
 
   async open() {
@@ -95,6 +101,7 @@ class SessionView {
     this.loading = true;
     this.pending = [];
     const details = await api.json(this.path);
+    this.name = details.name;
     for (const c of details.classes) this.colours.set(c.name, c.colour);
     hook.frames = details.frames;
     $('#frames').textContent = details.frames;
@@ -106,7 +113,7 @@ class SessionView {
     view.setTrajectory(this.poses);
     if (details.grid) await this.loadGrid();
     if (this.abort.signal.aborted) return;
-    view.frameAll();
+    this.frameOnce();
     hook.state = 'ready';
   }
 
@@ -188,21 +195,59 @@ class SessionView {
   onFrame(data) {
     hook.frames = data.sequence;
     $('#frames').textContent = data.sequence;
-    const now = performance.now();
-    this.frameTimes.push(now);
-    while (this.frameTimes.length && now - this.frameTimes[0] > RATE_WINDOW_MS) {
-      this.frameTimes.shift();
-    }
-    const span = this.frameTimes.length > 1 ? now - this.frameTimes[0] : RATE_WINDOW_MS;
-    $('#rate').textContent = fmt((this.frameTimes.length - 1) / (span / 1000) || 0, 1);
+    const option = [...$('#session').options].find((o) => o.value === this.id);
+    if (option) option.textContent = `${this.name} (${data.sequence} frames)`;
+    this.frameTimes.push(performance.now());
+    this.showRate();
     if (data.robot_pose) {
       this.poses.push({ sequence: data.sequence, stamp: data.stamp, ...data.robot_pose });
       view.setTrajectory(this.poses);
     }
   }
 
+  // Frames per second over the last RATE_WINDOW_MS: the frames that arrived in it, over the
+  // window (or, while it fills, over the time since the first of them).
+  showRate() {
+    const now = performance.now();
+    while (this.frameTimes.length && now - this.frameTimes[0] > RATE_WINDOW_MS) {
+      this.frameTimes.shift();
+    }
+    const n = this.frameTimes.length;
+    const span = n > 1 ? Math.max(now - this.frameTimes[0], 1000) : RATE_WINDOW_MS;
+    const rate = n > 1 ? (n - 1) / (span / 1000) : 0;
+    hook.rate = rate;
+    $('#rate').textContent = fmt(rate, 1);
+  }
+
+  // Points the camera at the map the first time it has cells.
+  frameOnce() {
+    if (this.framed || view.voxels.index.size === 0) return;
+    this.framed = true;
+    view.frameAll();
+  }
+
+  // The colour of a class, or undefined (drawn grey) until the session's details name it: an
+  // event names a class it has never shown, the details list every class's colour.
+  colourOf(name) {
+    const colour = this.colours.get(name);
+    if (colour === undefined && !this.colourRequest) {
+      this.colourRequest = api.json(this.path).then((details) => {
+        for (const c of details.classes) {
+          this.colours.set(c.name, c.colour);
+          if (view.voxels.layers.has(c.name)) view.voxels.layer(c.name, c.colour);
+        }
+        this.setObjects(this.objects);
+        view.requestRender();
+      }).catch((e) => message(e.message)).finally(() => {
+        this.colourRequest = null;
+      });
+    }
+    return colour;
+  }
+
   applyMap(event) {
-    view.voxels.applyEvent(event, (name) => this.colours.get(name));
+    view.voxels.applyEvent(event, (name) => this.colourOf(name));
+    this.frameOnce();
     hook.sequence = Math.max(hook.sequence, event.sequence);
     this.updateLegend();
     view.requestRender();
@@ -211,9 +256,6 @@ class SessionView {
   setObjects(objects) {
     this.objects = objects;
     hook.objects = objects.length;
-    for (const o of objects) {
-      if (!this.colours.has(o.class)) this.colours.set(o.class, '#999999');
-    }
     const body = $('#objects tbody');
     body.replaceChildren(...objects.map((o) => {
       const row = document.createElement('tr');
@@ -221,7 +263,7 @@ class SessionView {
       row.innerHTML = `<td>${o.id}</td><td><span class="swatch"></span> ${escapeHtml(o.class)}</td>` +
           `<td class="n">${fmt(o.confidence)}</td><td class="n">${o.observations}</td>` +
           `<td class="n">${fmt(o.last_seen, 1)}</td>`;
-      row.querySelector('.swatch').style.background = this.colours.get(o.class);
+      row.querySelector('.swatch').style.background = this.colourOf(o.class) ?? GREY;
       row.classList.toggle('selected', o.id === this.selected);
       row.classList.toggle('nearest', o.id === this.nearest);
       row.addEventListener('click', () => this.select(o.id));
@@ -279,7 +321,7 @@ class SessionView {
           view.requestRender();
         });
       }
-      row.querySelector('.swatch').style.background = this.colours.get(name) ?? '#999999';
+      row.querySelector('.swatch').style.background = this.colourOf(name) ?? GREY;
       row.querySelector('.voxels').textContent = counts[name] ?? 0;
       row.querySelector('.objects').textContent = objects[name] ?? 0;
       row.classList.toggle('hidden', !view.voxels.isVisible(name));

@@ -55,6 +55,8 @@ describe('the web viewer', { timeout: 10 * TIMEOUT_MS }, () => {
   });
   const apiVoxels = async () => Object.fromEntries(
       (await api('')).classes.filter((c) => c.voxels > 0).map((c) => [c.name, c.voxels]));
+  const apiColours = async () => Object.fromEntries(
+      (await api('')).classes.filter((c) => c.voxels > 0).map((c) => [c.name, c.colour]));
 
   before(async () => {
     dataDir = h.tempDir('semmap-viewer-test');
@@ -81,6 +83,7 @@ describe('the web viewer', { timeout: 10 * TIMEOUT_MS }, () => {
     const expected = await apiVoxels();
     assert.ok(Object.keys(expected).length >= 5, `too few classes: ${JSON.stringify(expected)}`);
     assert.deepEqual(await viewer(() => window.semmapViewer.counts()), expected);
+    assert.deepEqual(await viewer(() => window.semmapViewer.colours()), await apiColours());
     assert.equal(await viewer(() => window.semmapViewer.voxelLayers()),
                  Object.keys(expected).length);
     // The legend says the same.
@@ -165,5 +168,29 @@ describe('the web viewer', { timeout: 10 * TIMEOUT_MS }, () => {
                  trajectoryBefore + ALL_FRAMES - FIRST_FRAMES);
     const objects = (await api('/objects')).objects;
     await page.waitForFunction((n) => window.semmapViewer.objects === n, objects.length);
+  });
+
+  it('draws a session that was empty when it opened, in the API\'s colours', async () => {
+    const fresh = await h.createSession(server.url, 'viewer-live');
+    const live = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+    try {
+      await live.goto(`${server.url}/?session=${fresh}`);
+      await live.waitForFunction(() => window.semmapViewer.state === 'ready');
+      assert.deepEqual(await live.evaluate(() => window.semmapViewer.counts()), {});
+      await h.replay(t, server.url, fresh, sequence, { limit: 3 });
+      await live.waitForFunction(() => window.semmapViewer.sequence >= 3 &&
+                                       window.semmapViewer.idle(), null, { timeout: TIMEOUT_MS });
+      const details = await h.getJson(`${server.url}/v1/sessions/${fresh}`);
+      const classes = details.classes.filter((c) => c.voxels > 0);
+      assert.deepEqual(await live.evaluate(() => window.semmapViewer.counts()),
+                       Object.fromEntries(classes.map((c) => [c.name, c.voxels])));
+      // The events name classes only; their colours come from the session's details.
+      await live.waitForFunction((n) => Object.values(window.semmapViewer.colours())
+          .filter((c) => c !== '#999999').length === n, classes.length);
+      assert.deepEqual(await live.evaluate(() => window.semmapViewer.colours()),
+                       Object.fromEntries(classes.map((c) => [c.name, c.colour])));
+    } finally {
+      await live.close();
+    }
   });
 });

@@ -6,14 +6,17 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -504,6 +507,100 @@ TEST(MapIoJson, EmptyMapHasEmptyArrays) {
   EXPECT_TRUE(j.at("classes").empty());
   EXPECT_TRUE(j.at("voxels").is_array());
   EXPECT_TRUE(j.at("voxels").empty());
+}
+
+// ------------------------------------------------------------------------------------------
+// Voxel pages (the viewer's binary format)
+
+/// A page read byte by byte, as the format's comment in map_io.h describes it.
+struct ReadPage {
+  nlohmann::json header;
+  std::vector<std::pair<VoxelKey, std::pair<std::string, float>>> cells;  // in page order
+};
+
+ReadPage readPage(const std::string& bytes) {
+  ReadPage page;
+  EXPECT_EQ(bytes.substr(0, 4), "SMVX");
+  std::uint32_t version = 0;
+  std::uint32_t n = 0;
+  std::memcpy(&version, bytes.data() + 4, 4);
+  std::memcpy(&n, bytes.data() + 8, 4);
+  EXPECT_EQ(version, 1u);
+  const std::size_t start = kVoxelPagePrelude + n;
+  EXPECT_EQ(start % 4, 0u) << "records off a 4-byte boundary";
+  EXPECT_EQ((bytes.size() - start) % kVoxelRecordBytes, 0u);
+  page.header = nlohmann::json::parse(bytes.substr(kVoxelPagePrelude, n));
+  for (std::size_t at = start; at + kVoxelRecordBytes <= bytes.size(); at += kVoxelRecordBytes) {
+    std::int32_t k[3];
+    std::uint16_t cls = 0;
+    std::uint16_t p = 0;
+    std::memcpy(k, bytes.data() + at, 12);
+    std::memcpy(&cls, bytes.data() + at + 12, 2);
+    std::memcpy(&p, bytes.data() + at + 14, 2);
+    page.cells.push_back({VoxelKey{k[0], k[1], k[2]},
+                          {page.header["classes"].at(cls)["name"].get<std::string>(),
+                           static_cast<float>(p) / 65535.0f}});
+  }
+  EXPECT_EQ(page.header["cells"].get<std::size_t>(), page.cells.size());
+  return page;
+}
+
+TEST(MapIoVoxelPages, PagesHoldEveryExportedCellOnceInKeyOrder) {
+  SemanticMap map(testOptions());
+  fillSample(map);
+  const auto expected = sampleExported();
+  std::map<VoxelKey, Expected> seen;
+  std::optional<std::uint64_t> after;
+  std::vector<std::size_t> sizes;
+  std::vector<std::uint64_t> order;  // packed keys as the pages list them
+  for (int guard = 0; guard < 10; ++guard) {
+    const ExportResult out = exportVoxelPage(map, {}, after, 4);
+    const ReadPage page = readPage(out.bytes);
+    EXPECT_EQ(out.cells, page.cells.size());
+    EXPECT_EQ(page.header["total"], expected.size());
+    EXPECT_DOUBLE_EQ(page.header["voxel_m"].get<double>(), 0.05);
+    EXPECT_EQ(page.header["sequence"], map.lastSequence());
+    sizes.push_back(page.cells.size());
+    for (const auto& [key, cell] : page.cells) {
+      EXPECT_EQ(seen.count(key), 0u) << "a cell in two pages";
+      order.push_back(packVoxelKey(key));
+      seen[key] = Expected{cell.first, cell.second};
+    }
+    if (page.header["next"].is_null()) break;
+    after = std::stoull(page.header["next"].get<std::string>());
+    EXPECT_EQ(*after, order.back());
+  }
+  EXPECT_EQ(sizes, (std::vector<std::size_t>{4, 2}));
+  EXPECT_TRUE(std::adjacent_find(order.begin(), order.end(), std::greater_equal<>()) == order.end())
+      << "cells out of key order";
+  ASSERT_EQ(seen.size(), expected.size());
+  for (const auto& [key, e] : expected) {
+    ASSERT_EQ(seen.count(key), 1u) << key.x << "," << key.y << "," << key.z;
+    EXPECT_EQ(seen[key].cls, e.cls);
+    EXPECT_NEAR(seen[key].p, e.p, 0.5 / 65535.0 + 1e-7);
+  }
+}
+
+TEST(MapIoVoxelPages, FiltersApplyAndAnEmptyPageIsWellFormed) {
+  SemanticMap map(testOptions());
+  fillSample(map);
+  ExportFilter chairs;
+  chairs.class_name = "chair";
+  const ReadPage page = readPage(exportVoxelPage(map, chairs, std::nullopt, 100).bytes);
+  EXPECT_EQ(page.header["total"], 2u);
+  ASSERT_EQ(page.cells.size(), 2u);
+  for (const auto& [key, cell] : page.cells) EXPECT_EQ(cell.first, "chair");
+  EXPECT_TRUE(page.header["next"].is_null());
+  // After the last cell: an empty last page.
+  const std::uint64_t last = packVoxelKey(page.cells.back().first);
+  const ReadPage none = readPage(exportVoxelPage(map, chairs, last, 100).bytes);
+  EXPECT_TRUE(none.cells.empty());
+  EXPECT_EQ(none.header["total"], 2u);
+  EXPECT_TRUE(none.header["next"].is_null());
+  SemanticMap empty(testOptions());
+  const ReadPage nothing = readPage(exportVoxelPage(empty, {}, std::nullopt, 10).bytes);
+  EXPECT_TRUE(nothing.cells.empty());
+  EXPECT_TRUE(nothing.header["classes"].empty());
 }
 
 // ------------------------------------------------------------------------------------------

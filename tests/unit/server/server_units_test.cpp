@@ -1160,6 +1160,27 @@ TEST_F(ConfigTest, BadInputIsAnError) {
   }
 }
 
+TEST_F(ConfigTest, WebRootMustHoldTheViewer) {
+  bool help = false;
+  auto unset = parseConfig({}, help);
+  ASSERT_TRUE(unset.ok());
+  EXPECT_FALSE(unset->web_root.has_value());  // the default beside the executable, if built
+  auto none = parseConfig({"--web-root", "none"}, help);
+  ASSERT_TRUE(none.ok()) << none.error().message;
+  EXPECT_EQ(none->web_root, "none");
+  auto empty_dir = parseConfig({"--web-root", dir_.string()}, help);
+  ASSERT_FALSE(empty_dir.ok());
+  EXPECT_TRUE(contains(empty_dir.error().message, "index.html")) << empty_dir.error().message;
+  writeFile("index.html", "<!doctype html>");
+  auto built = parseConfig({"--web-root", dir_.string()}, help);
+  ASSERT_TRUE(built.ok()) << built.error().message;
+  EXPECT_EQ(built->web_root, dir_.string());
+  const std::string file = writeFile("web.json", R"({"web_root": ")" + dir_.string() + R"("})");
+  auto from_file = parseConfig({"--config", file}, help);
+  ASSERT_TRUE(from_file.ok()) << from_file.error().message;
+  EXPECT_EQ(from_file->web_root, dir_.string());
+}
+
 TEST_F(ConfigTest, HelpAndUsage) {
   bool help = false;
   auto c = parseConfig({"--help"}, help);
@@ -1172,8 +1193,8 @@ TEST_F(ConfigTest, HelpAndUsage) {
 
   const std::string u = usage();
   for (const char* option : {"config", "host", "port", "token", "data-dir", "sync", "max-body-mb",
-                             "max-image-pixels", "max-instances", "queue-frames", "frame-workers",
-                             "frame-nice", "threads", "log-requests"}) {
+                             "web-root", "max-image-pixels", "max-instances", "queue-frames",
+                             "frame-workers", "frame-nice", "threads", "log-requests"}) {
     EXPECT_TRUE(contains(u, std::string("--") + option + " ")) << option;
   }
   // Every option the usage names is one parseConfig knows.
@@ -1191,7 +1212,7 @@ TEST_F(ConfigTest, HelpAndUsage) {
       EXPECT_FALSE(contains(r.error().message, "unknown option")) << name;
     }
   }
-  EXPECT_EQ(named, 14);
+  EXPECT_EQ(named, 15);
 }
 
 // ---------------------------------------------------------------------------------------------
