@@ -34,6 +34,23 @@ const hook = {
       (name) => [name, view.voxels.isVisible(name)])),
   drawCalls: () => view.lastDrawCalls,
   poses: () => current?.poses.length ?? 0,
+  // The last download of the map: pages, cells and milliseconds from the first request to the
+  // last page's cells being in the instance buffers.
+  lastLoad: null,
+  // Mean milliseconds of `frames` renders, each waited for by reading a pixel back (for
+  // web/bench/).
+  renderMs: (frames) => {
+    const gl = view.renderer.getContext();
+    const pixel = new Uint8Array(4);
+    const start = performance.now();
+    for (let i = 0; i < frames; ++i) {
+      view.controls.rotateLeft(0.01);
+      view.controls.update();
+      view.render();
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+    }
+    return (performance.now() - start) / frames;
+  },
   voxelLayers: () => view.voxels.group.children.filter((m) => m.visible &&
                                                            m.geometry.instanceCount > 0).length,
 };
@@ -118,7 +135,9 @@ class SessionView {
   }
 
   async loadMap() {
+    const start = performance.now();
     view.voxels.clear();
+    let pages = 0;
     let after = null;
     let first = null;
     let last = null;
@@ -130,8 +149,10 @@ class SessionView {
       last = page.header;
       for (const c of page.header.classes) this.colours.set(c.name, c.colour);
       view.voxels.addPage(page);
+      ++pages;
       after = page.header.next;
     } while (after !== null);
+    hook.lastLoad = { pages, cells: view.voxels.index.size, ms: performance.now() - start };
     // Every page was read at or after the first one's frame: older events are in the pages,
     // newer ones are applied on top, in order (each sets its cells to their state then).
     this.loading = false;

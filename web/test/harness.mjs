@@ -133,6 +133,11 @@ export function setGrid(t, url, session, dir) {
   return cli(t, url, ['--session', session, 'grid', 'set', join(dir, 'grid.yaml')]);
 }
 
+/** Replaces the session's map with an OctoMap file (semmap import). */
+export function importMap(t, url, session, file) {
+  return cli(t, url, ['--session', session, 'import', file]);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The browser
 
