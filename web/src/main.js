@@ -78,6 +78,7 @@ class SessionView {
     this.poses = [];
     this.frameTimes = [];
     this.pending = [];  // map events that arrived while the map was downloading
+    this.objectsSequence = 0;
     this.loading = true;
     this.selected = null;
     this.nearest = null;
@@ -102,15 +103,20 @@ class SessionView {
     }
     // Listening first: every frame fused from then on lists its cells, so that the cells of
     // frames fused during the download are not lost.
+    let streaming;
     const connected = new Promise((resolve) => {
-      this.streaming = api.stream(`${this.path}/events`, {
+      streaming = api.stream(`${this.path}/events`, {
         signal: this.abort.signal,
         onOpen: resolve,
         onEvent: (type, data) => this.onEvent(type, data),
         onError: (e) => message(`event stream: ${e.message}`),
       });
     });
-    await connected;
+    // The stream returns only for good (the session is gone, or another one was picked).
+    const ended = streaming.then(() => {
+      throw new Error('the session has no event stream (deleted?)');
+    });
+    await Promise.race([connected, ended]);
     await this.reload();
   }
 
@@ -125,7 +131,7 @@ class SessionView {
     await this.loadMap();
     const [objects, trajectory] = await Promise.all([
       api.json(`${this.path}/objects`), api.json(`${this.path}/trajectory`)]);
-    this.setObjects(objects.objects);
+    this.setObjects(objects.objects, objects.sequence);
     this.poses = trajectory.poses;
     view.setTrajectory(this.poses);
     if (details.grid) await this.loadGrid();
@@ -186,7 +192,7 @@ class SessionView {
         }
         break;
       case 'objects':
-        this.setObjects(data.objects);
+        this.setObjects(data.objects, data.sequence);
         break;
       case 'grid':
         this.loadGrid();
@@ -220,7 +226,8 @@ class SessionView {
     if (option) option.textContent = `${this.name} (${data.sequence} frames)`;
     this.frameTimes.push(performance.now());
     this.showRate();
-    if (data.robot_pose) {
+    const last = this.poses[this.poses.length - 1];
+    if (data.robot_pose && !(last && last.sequence >= data.sequence)) {
       this.poses.push({ sequence: data.sequence, stamp: data.stamp, ...data.robot_pose });
       view.setTrajectory(this.poses);
     }
@@ -274,7 +281,10 @@ class SessionView {
     view.requestRender();
   }
 
-  setObjects(objects) {
+  // The objects after frame `sequence`; an older list (a fetch overtaken by events) is ignored.
+  setObjects(objects, sequence = this.objectsSequence) {
+    if (sequence < this.objectsSequence) return;
+    this.objectsSequence = sequence;
     this.objects = objects;
     hook.objects = objects.length;
     const body = $('#objects tbody');
