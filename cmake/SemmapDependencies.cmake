@@ -1,6 +1,6 @@
 # Every third-party dependency is found here, once; scripts/install-deps.sh installs them all.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 find_package(octomap REQUIRED)
 # VTK 9 (pulled in by PCL's io component) names MPI::MPI_C in its targets without finding MPI.
 find_package(MPI QUIET COMPONENTS C)
@@ -32,6 +32,9 @@ endif()
 
 if(SEMMAP_BUILD_TESTS)
   find_package(GTest REQUIRED)
+  # The 2D segmentation tests build their ONNX models with Debian's python3-onnx: Debian's own
+  # interpreter, never another python3 that PATH may list first.
+  find_program(SEMMAP_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 endif()
 if(SEMMAP_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian package that semmap's build, tests, benchmarks and tools need.
-# Safe to run again: apt-get skips what is already installed.
+# Safe to run again: apt-get skips what is already installed. python3-onnx and python3-numpy
+# write the small ONNX models of the 2D segmentation tests.
 set -euo pipefail
 
 packages=(
@@ -8,6 +9,7 @@ packages=(
   libeigen3-dev libpcl-dev libopencv-dev liboctomap-dev
   libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3-onnx python3-numpy
 )
 
 missing=()

@@ -23,12 +23,13 @@ add_library(semmap_segmentation
   segmentation/expansion.cpp
   segmentation/expansion_reference.cpp
   segmentation/support_plane.cpp
-  segmentation/octree_export.cpp)
+  segmentation/octree_export.cpp
+  segmentation/onnx_segmenter.cpp)
 target_include_directories(semmap_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_segmentation
   PUBLIC semmap_geometry
-  PRIVATE semmap_options opencv_core opencv_imgproc opencv_imgcodecs semmap_pcl semmap_octomap
-          nlohmann_json::nlohmann_json)
+  PRIVATE semmap_options opencv_core opencv_imgproc opencv_imgcodecs opencv_dnn semmap_pcl
+          semmap_octomap nlohmann_json::nlohmann_json)
 
 add_library(semmap_mapping
   mapping/semantic_map.cpp

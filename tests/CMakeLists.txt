@@ -26,6 +26,14 @@ semmap_add_test(semmap_unit_tests LABEL unit
   LIBS semmap_eval semmap_sim)
 target_link_libraries(semmap_unit_tests PRIVATE opencv_core opencv_imgcodecs semmap_octomap)
 
+# The 2D segmentation: ONNX models written during the test run by tests/models/.
+semmap_add_test(semmap_image_segmentation_tests LABEL unit
+  SOURCES unit/segmentation/image_segmenter_test.cpp
+  LIBS semmap_segmentation)
+target_compile_definitions(semmap_image_segmentation_tests PRIVATE
+  SEMMAP_PYTHON3="${SEMMAP_PYTHON3}"
+  SEMMAP_MODEL_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/models/make_test_models.py")
+
 # Modules without PCL get their own programs, which build in seconds.
 semmap_add_test(semmap_geometry_tests LABEL unit
   SOURCES

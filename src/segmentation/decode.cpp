@@ -221,6 +221,30 @@ Result<InstanceInfo> parseOneInstance(const json& j, std::size_t index) {
     }
     info.score = static_cast<float>(s);
   }
+  const auto box = j.find("box");
+  if (box != j.end()) {
+    // COCO's [x, y, width, height] in pixels; a pixel is in the box when its centre is.
+    const std::string msg = where +
+                            ".box must be [x, y, width, height]: 4 finite numbers (pixels) " +
+                            "with width and height above 0, within 1e6";
+    if (!box->is_array() || box->size() != 4) return makeError(ErrorCode::kInvalidArgument, msg);
+    double v[4];
+    for (int k = 0; k < 4; ++k) {
+      if (!(*box)[k].is_number()) return makeError(ErrorCode::kInvalidArgument, msg);
+      v[k] = (*box)[k].get<double>();
+      if (!std::isfinite(v[k]) || std::fabs(v[k]) > 1e6) {
+        return makeError(ErrorCode::kInvalidArgument, msg);
+      }
+    }
+    if (!(v[2] > 0.0 && v[3] > 0.0)) return makeError(ErrorCode::kInvalidArgument, msg);
+    info.box =
+        PixelBox{static_cast<int>(std::ceil(v[0] - 0.5)), static_cast<int>(std::ceil(v[1] - 0.5)),
+                 static_cast<int>(std::floor(v[0] + v[2] - 0.5)),
+                 static_cast<int>(std::floor(v[1] + v[3] - 0.5))};
+    if (info.box->empty()) {
+      return makeError(ErrorCode::kInvalidArgument, where + ".box holds no pixel centre");
+    }
+  }
   return info;
 }
 
@@ -498,9 +522,19 @@ Result<InstanceMask> decodeRleInstances(std::string_view text, int expected_widt
   std::uint64_t painted = 0;
   for (std::size_t i = 0; i < infos->size(); ++i) {
     const auto rle = (*arr)[i].find("rle");
+    const bool box_only = (*infos)[i].box.has_value();
+    if (rle == (*arr)[i].end() && box_only) {
+      runs.emplace_back();  // its pixels are its box's
+      continue;
+    }
+    if (box_only) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "instances[" + std::to_string(i) +
+                           "] has both \"rle\" and \"box\": give a mask or a box, not both");
+    }
     if (rle == (*arr)[i].end()) {
       return makeError(ErrorCode::kInvalidArgument,
-                       "instances[" + std::to_string(i) + "] has no \"rle\"");
+                       "instances[" + std::to_string(i) + "] has neither \"rle\" nor \"box\"");
     }
     auto r = parseRleRuns(*rle, expected_width, expected_height);
     if (!r) {

@@ -157,6 +157,27 @@ class ExpansionSegmenter final : public Segmenter {
     std::int32_t chosen = static_cast<std::int32_t>(
         std::max_element(component_points.begin(), component_points.end()) -
         component_points.begin());
+    if (det.box_only && !paper) {
+      // A box holds the background around the object too, often more of it than of the object
+      // (a chair, a cup before a wall): the growth starts from the box's centre, as the paper's
+      // does, but from the component holding most points of the box's central third rather than
+      // from one pixel, which may have no depth or fall in a hole of the object.
+      const int bw = det.box.u_max - det.box.u_min + 1;
+      const int bh = det.box.v_max - det.box.v_min + 1;
+      const int u0 = det.box.u_min + bw / 3, u1 = det.box.u_max - bw / 3;
+      const int v0 = det.box.v_min + bh / 3, v1 = det.box.v_max - bh / 3;
+      std::vector<std::int64_t> central(nv, 0);
+      for (std::size_t k = 0; k < pixels.size(); ++k) {
+        const int u = pixels[k] % cloud.width;
+        const int v = pixels[k] / cloud.width;
+        const std::int32_t c = component[static_cast<std::size_t>(point_voxel[k])];
+        if (c >= 0 && point_conducts[k] && u >= u0 && u <= u1 && v >= v0 && v <= v1) {
+          ++central[static_cast<std::size_t>(c)];
+        }
+      }
+      const auto best = std::max_element(central.begin(), central.end());
+      if (*best > 0) chosen = static_cast<std::int32_t>(best - central.begin());
+    }
     if (options_.expansion.seed == ExpansionOptions::Seed::kCentrePixel &&
         filter.usable(centre_pixel)) {
       const Eigen::Vector3f p = cloud.points_C[static_cast<std::size_t>(centre_pixel)] - anchor;

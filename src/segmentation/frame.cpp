@@ -28,6 +28,21 @@ std::vector<Detection2D> splitDetections(const InstanceMask& mask) {
     d.box.v_max = std::max(d.box.v_max, v);
     d.pixels.push_back(static_cast<std::int32_t>(i));
   }
+  for (std::size_t k = 0; k < mask.instances.size(); ++k) {
+    if (!mask.instances[k].box) continue;
+    Detection2D& d = out[k];
+    const PixelBox& b = *mask.instances[k].box;
+    d.box = PixelBox{std::max(b.u_min, 0), std::max(b.v_min, 0), std::min(b.u_max, mask.width - 1),
+                     std::min(b.v_max, mask.height - 1)};
+    d.box_only = true;
+    d.pixels.clear();
+    if (d.box.empty()) continue;
+    d.pixels.reserve(static_cast<std::size_t>(d.box.u_max - d.box.u_min + 1) *
+                     static_cast<std::size_t>(d.box.v_max - d.box.v_min + 1));
+    for (int v = d.box.v_min; v <= d.box.v_max; ++v) {
+      for (int u = d.box.u_min; u <= d.box.u_max; ++u) d.pixels.push_back(v * mask.width + u);
+    }
+  }
   return out;
 }
 
