@@ -1013,6 +1013,17 @@ components:
         class_name: {type: string, description: 'accepted instead of class'}
         score: {type: number, minimum: 0, maximum: 1, default: 1}
         rle: {$ref: '#/components/schemas/CocoRle'}
+        box:
+          type: array
+          description: >
+            a box-only instance (a box detector's output): x, y of its top-left corner, width
+            and height, in pixels (COCO's bbox); the pixels whose centres lie in it are the
+            instance's. Without a mask ("rle" or its id in the "masks" part, which it must not
+            have), the 3D segmentation grows the object from the box's centre, leaving the
+            background inside the box out. Width and height above 0; it must overlap the image
+          items: {type: number}
+          minItems: 4
+          maxItems: 4
       anyOf:
         - required: [class]
         - required: [class_name]
@@ -1154,12 +1165,21 @@ components:
           additionalProperties: {$ref: '#/components/schemas/Colour'}
         navigation: {$ref: '#/components/schemas/NavigationSettings'}
         keep_raw_frames: {type: boolean, default: false, description: 'store the posted parts of every frame with the frame log'}
+        segmenter_2d:
+          type: string
+          nullable: true
+          default: null
+          description: >
+            one of the server's 2D segmenters (the "segmenters" of its configuration), which
+            segments the colour image of every frame posted without "instances"; an unknown
+            name is a 400. Null: frames bring their own instances
     SessionSpec:
       description: the whole specification of a session, every default written out
       allOf:
         - {$ref: '#/components/schemas/SessionSpecRequest'}
         - type: object
-          required: [name, voxel_m, segmentation, fusion, frames, classes, navigation, keep_raw_frames]
+          required: [name, voxel_m, segmentation, fusion, frames, classes, navigation, keep_raw_frames,
+                     segmenter_2d]
           properties:
             segmentation:
               allOf:
@@ -1283,8 +1303,10 @@ components:
         instances:
           type: array
           description: >
-            the frame's instances (at most the server's limit, 256 by default); give "rle" to
-            every instance or send the "masks" part
+            the frame's instances (at most the server's limit, 256 by default); give each a
+            mask ("rle", or its id in the "masks" part) or a "box". Without this field, a session
+            with a 2D segmenter (SessionSpec.segmenter_2d) segments the colour image itself; an
+            empty list says the client's segmenter found nothing
           items: {$ref: '#/components/schemas/Instance'}
     StoredTimes:
       type: object
@@ -1296,6 +1318,7 @@ components:
         segmentation: {type: number}
         fusion: {type: number}
         objects: {type: number}
+        segment_2d: {type: number, description: 'the 2D segmentation by the session''s segmenter, when it ran'}
         store: {type: number}
         total: {type: number}
     FrameDetection:
@@ -1351,6 +1374,32 @@ components:
         T_map_sensor: {$ref: '#/components/schemas/Transform'}
         times_ms: {$ref: '#/components/schemas/StoredTimes'}
         objects: {type: integer}
+        segmented_2d:
+          type: object
+          description: >
+            present when the session's 2D segmenter segmented the frame: the instances it found,
+            whose ids are the detections' "instance"
+          required: [segmenter, instances]
+          additionalProperties: false
+          properties:
+            segmenter: {type: string}
+            instances:
+              type: array
+              items:
+                type: object
+                required: [id, class, score, box, pixels]
+                additionalProperties: false
+                properties:
+                  id: {type: integer}
+                  class: {type: string}
+                  score: {type: number}
+                  box:
+                    type: array
+                    description: x, y, width, height in pixels
+                    items: {type: integer}
+                    minItems: 4
+                    maxItems: 4
+                  pixels: {type: integer, description: 'pixels of its mask (of its box when it has none)'}
     FrameAnswer:
       description: the answer to a posted frame
       allOf:

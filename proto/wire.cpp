@@ -183,7 +183,7 @@ Result<SessionSpec> parseSessionSpec(const json& j) {
   if (!j.is_object()) return bad("the session must be a JSON object");
   if (Status s = onlyKeys(j,
                           {"name", "voxel_m", "segmentation", "fusion", "frames", "classes",
-                           "navigation", "keep_raw_frames"},
+                           "navigation", "keep_raw_frames", "segmenter_2d"},
                           "session");
       !s.ok()) {
     return s.error();
@@ -254,6 +254,16 @@ Result<SessionSpec> parseSessionSpec(const json& j) {
   if (Status s = readBool(j, "keep_raw_frames", "session", spec.keep_raw_frames); !s.ok()) {
     return s.error();
   }
+  if (j.contains("segmenter_2d") && !j["segmenter_2d"].is_null()) {
+    // Whether the server has it is checked when the session is created.
+    if (!j["segmenter_2d"].is_string() || j["segmenter_2d"].get<std::string>().empty() ||
+        j["segmenter_2d"].get<std::string>().size() > 64) {
+      return bad(
+          "session.segmenter_2d must be null or the name of one of the server's 2D "
+          "segmenters (1 to 64 characters)");
+    }
+    spec.segmenter_2d = j["segmenter_2d"].get<std::string>();
+  }
   if (Status s = validate(spec.config); !s.ok()) return s.error();
   return spec;
 }
@@ -301,7 +311,8 @@ json toJson(const SessionSpec& spec) {
        {{"robot_radius_m", spec.nav.robot_radius_m},
         {"standoff_m", spec.nav.standoff_m},
         {"unknown_is_free", spec.nav.unknown_is_free}}},
-      {"keep_raw_frames", spec.keep_raw_frames}};
+      {"keep_raw_frames", spec.keep_raw_frames},
+      {"segmenter_2d", spec.segmenter_2d.empty() ? json(nullptr) : json(spec.segmenter_2d)}};
 }
 
 ClassRegistry registryOf(const SessionSpec& spec) {

@@ -1,10 +1,14 @@
 #include "config.h"
 
+#include <cctype>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+
+#include "semmap/core/class_registry.h"
 
 namespace semmap::server {
 
@@ -126,6 +130,14 @@ const std::vector<Option>& options() {
          c.http.threads = static_cast<int>(n);
          return {};
        }},
+      {"dnn-threads",
+       "threads one 2D segmentation (an ONNX model) may use; 0 = every core (default 1)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long n = 0;
+         if (Status s = toLong(v, 0, 256, "dnn-threads", n); !s.ok()) return s;
+         c.service.dnn_threads = static_cast<int>(n);
+         return {};
+       }},
       {"log-requests", "true or false: one JSON line per request on stdout (default true)",
        [](ServerConfig& c, const std::string& v) -> Status {
          if (v != "true" && v != "false") return bad("log-requests must be true or false");
@@ -143,6 +155,82 @@ const Option* findOption(const std::string& name) {
   return nullptr;
 }
 
+// One entry of "segmenters": {"model": "yolo11n-seg.onnx", "layout": "yolov8-seg", ...}. A
+// relative model path is taken from the configuration file's folder.
+Status readSegmenter(const std::string& name, const nlohmann::json& j,
+                     const std::filesystem::path& base, OnnxSegmenterOptions& o) {
+  const std::string w = "segmenters." + name;
+  if (!j.is_object()) return bad(w + " must be an object");
+  static const char* const kKeys[] = {"model",
+                                      "layout",
+                                      "input_width",
+                                      "input_height",
+                                      "classes",
+                                      "score_threshold",
+                                      "nms_threshold",
+                                      "mask_threshold",
+                                      "max_instances",
+                                      "min_area_px",
+                                      "ignore_classes",
+                                      "mean",
+                                      "std"};
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool known = false;
+    for (const char* k : kKeys) known = known || it.key() == k;
+    if (!known) return bad(w + ": unknown key \"" + it.key() + "\"");
+  }
+  if (!j.contains("model") || !j["model"].is_string()) return bad(w + ".model must be a path");
+  std::filesystem::path model = j["model"].get<std::string>();
+  o.model_path = (model.is_relative() ? base / model : model).lexically_normal().string();
+  if (j.contains("layout")) {
+    auto layout = j["layout"].is_string() ? parseOnnxLayout(j["layout"].get<std::string>())
+                                          : Result<OnnxLayout>(bad("not a string"));
+    if (!layout.ok()) return bad(w + ".layout: " + layout.error().message);
+    o.layout = *layout;
+  }
+  for (auto [key, out] : {std::pair<const char*, int*>{"input_width", &o.input_width},
+                          {"input_height", &o.input_height},
+                          {"max_instances", &o.max_instances},
+                          {"min_area_px", &o.min_area_px}}) {
+    if (!j.contains(key)) continue;
+    if (!j[key].is_number_integer() || j[key].get<long long>() < 0 ||
+        j[key].get<long long>() > 1000000) {
+      return bad(w + "." + key + " must be a non-negative integer");
+    }
+    *out = j[key].get<int>();
+  }
+  for (auto [key, out] : {std::pair<const char*, float*>{"score_threshold", &o.score_threshold},
+                          {"nms_threshold", &o.nms_threshold},
+                          {"mask_threshold", &o.mask_threshold}}) {
+    if (!j.contains(key)) continue;
+    if (!j[key].is_number()) return bad(w + "." + key + " must be a number");
+    *out = j[key].get<float>();
+  }
+  for (auto [key, out] : {std::pair<const char*, std::vector<std::string>*>{"classes", &o.classes},
+                          {"ignore_classes", &o.ignore_classes}}) {
+    if (!j.contains(key)) continue;
+    if (!j[key].is_array()) return bad(w + "." + key + " must be an array of class names");
+    out->clear();
+    for (const auto& c : j[key]) {
+      if (!c.is_string()) return bad(w + "." + key + " must be an array of class names");
+      out->push_back(normalizeClassName(c.get<std::string>()));
+    }
+  }
+  for (auto [key, out] : {std::pair<const char*, float*>{"mean", o.mean}, {"std", o.stddev}}) {
+    if (!j.contains(key)) continue;
+    if (!j[key].is_array() || j[key].size() != 3) {
+      return bad(w + "." + key + " must be 3 numbers (R, G, B, on values in [0, 1])");
+    }
+    for (int k = 0; k < 3; ++k) {
+      if (!j[key][k].is_number()) return bad(w + "." + key + " must be 3 numbers");
+      out[k] = j[key][k].get<float>();
+    }
+  }
+  if (!j.contains("classes")) return bad(w + ".classes must list the model's class names");
+  if (Status s = validate(o); !s.ok()) return bad(w + ": " + s.error().message);
+  return {};
+}
+
 Status readFile(const std::string& path, ServerConfig& c) {
   std::ifstream in(path);
   if (!in) return makeError(ErrorCode::kIo, "cannot read the configuration file " + path);
@@ -152,6 +240,26 @@ Status readFile(const std::string& path, ServerConfig& c) {
   if (j.is_discarded() || !j.is_object()) return bad(path + " is not a JSON object");
   for (auto it = j.begin(); it != j.end(); ++it) {
     // JSON keys use underscores: "data_dir" for --data-dir.
+    if (it.key() == "segmenters") {
+      if (!it->is_object()) return bad(path + ": \"segmenters\" must map names to models");
+      for (auto m = it->begin(); m != it->end(); ++m) {
+        const std::string& name = m.key();
+        bool ok_name = !name.empty() && name.size() <= 64;
+        for (char ch : name)
+          ok_name = ok_name && (std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' ||
+                                ch == '_' || ch == '.');
+        if (!ok_name) {
+          return bad(path + ": segmenter names have 1 to 64 letters, digits, '-', '_' or '.'");
+        }
+        OnnxSegmenterOptions o;
+        const auto base = std::filesystem::absolute(path).parent_path();
+        if (Status s = readSegmenter(name, *m, base, o); !s.ok()) {
+          return bad(path + ": " + s.error().message);
+        }
+        c.service.segmenters_2d[name] = o;
+      }
+      continue;
+    }
     std::string name = it.key();
     for (char& ch : name) ch = ch == '_' ? '-' : ch;
     const Option* o = findOption(name);
@@ -175,7 +283,12 @@ std::string usage() {
   std::string u =
       "usage: semmapd [--config FILE.json] [--OPTION VALUE]...\n"
       "The JSON file holds the same options with underscores (\"data_dir\": \"/var/lib/semmap\");\n"
-      "flags override it, wherever they stand.\n\noptions:\n";
+      "flags override it, wherever they stand. Only the file can hold 2D segmenters:\n"
+      "  \"segmenters\": {\"NAME\": {\"model\": \"FILE.onnx\", \"layout\": "
+      "\"yolov8-seg\"|\"yolov8\"|"
+      "\"semantic\",\n"
+      "                 \"classes\": [...], \"input_width\": 640, \"input_height\": 640, ...}}\n"
+      "(see the README); sessions name one in \"segmenter_2d\".\n\noptions:\n";
   u += "  --config FILE          JSON configuration file\n";
   for (const Option& o : options()) {
     std::string flag = std::string("  --") + o.name + " VALUE";

@@ -68,7 +68,7 @@ Result<OrganizedCloud> readPostedPcd(const std::string& bytes, const FrameLimits
 
 }  // namespace
 
-Result<FrameInput> decodeFrame(const FrameParts& parts, const FrameLimits& limits) {
+Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& limits) {
   if (parts.meta.empty()) return bad("the \"meta\" part (JSON) is required");
   const json meta = parseRequestJson(parts.meta);
   if (meta.is_discarded()) {
@@ -196,16 +196,36 @@ Result<FrameInput> decodeFrame(const FrameParts& parts, const FrameLimits& limit
     auto list = parseInstanceList(instances.dump());
     if (!list.ok()) return bad("meta.instances: " + list.error().message);
     if (parts.masks.empty()) {
-      if (!list->empty()) return bad("the instances need the \"masks\" part or RLE masks");
-      in.mask =
-          InstanceMask{w, h, std::vector<std::uint32_t>(static_cast<std::size_t>(w) * h, 0), {}};
+      for (const InstanceInfo& i : *list) {
+        if (!i.box) {
+          return bad("instance " + std::to_string(i.id) +
+                     " needs a mask (the \"masks\" part or RLE) or a \"box\"");
+        }
+      }
+      in.mask = InstanceMask{w, h, std::vector<std::uint32_t>(static_cast<std::size_t>(w) * h, 0),
+                             std::move(*list)};
     } else {
       auto mask = decodeInstanceMask(parts.masks, std::move(*list), w, h);
       if (!mask.ok()) return bad("masks: " + mask.error().message);
       in.mask = std::move(*mask);
+      // A box-only instance has no mask: its id in the masks part would be a second one.
+      std::vector<bool> boxed(65536, false);
+      for (const InstanceInfo& i : in.mask.instances) boxed[i.id] = i.box.has_value();
+      for (std::uint32_t id : in.mask.ids) {
+        if (id != 0 && boxed[id]) {
+          return bad("instance " + std::to_string(id) +
+                     " has a \"box\" and pixels in the masks part: give a mask or a box, not both");
+        }
+      }
     }
   }
-  return in;
+  for (const InstanceInfo& i : in.mask.instances) {
+    if (i.box && (i.box->u_max < 0 || i.box->v_max < 0 || i.box->u_min >= w || i.box->v_min >= h)) {
+      return bad("the box of instance " + std::to_string(i.id) + " lies outside the " +
+                 std::to_string(w) + "x" + std::to_string(h) + " image");
+    }
+  }
+  return DecodedFrame{std::move(in), meta.contains("instances")};
 }
 
 }  // namespace semmap::server

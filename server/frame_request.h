@@ -7,7 +7,9 @@
 // meta: {"stamp": s, "intrinsics": {"width", "height", "fx", "fy", "cx", "cy"},
 //        "depth_scale": 5000, "transforms": [{"parent", "child", "translation", "rotation"}],
 //        "covariance": [36 numbers, row-major, x y z roll pitch yaw],
-//        "instances": [{"id", "class", "score", "rle"?}]}
+//        "instances": [{"id", "class", "score", "rle"? | "box"?}]}
+// An instance with "box" ([x, y, width, height], pixels) and no mask is box-only. A frame
+// without "instances" is segmented by the session's 2D segmenter, when it has one.
 
 #include <cstddef>
 #include <string>
@@ -31,10 +33,19 @@ struct FrameLimits {
   std::string temp_dir = ".";  ///< where a posted PCD is written for PCL to read
 };
 
+/// A decoded frame, and whether it brought its own instances.
+struct DecodedFrame {
+  FrameInput input;
+  /// meta has "instances" (possibly empty: the robot's segmenter found nothing). Without it,
+  /// a session with a 2D segmenter segments the colour image itself.
+  bool has_instances = false;
+};
+
 /// Decodes and checks every part; fails without side effects on anything malformed: bad JSON,
 /// missing parts, images whose size disagrees with the intrinsics or is beyond the limits,
-/// masks naming unlisted instances, non-finite or non-unit transforms, a covariance that is not
-/// 36 finite numbers (positive semi-definiteness is checked by the session).
-Result<FrameInput> decodeFrame(const FrameParts& parts, const FrameLimits& limits);
+/// masks naming unlisted instances, boxes outside the image or of instances that also have a
+/// mask, non-finite or non-unit transforms, a covariance that is not 36 finite numbers
+/// (positive semi-definiteness is checked by the session).
+Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& limits);
 
 }  // namespace semmap::server

@@ -166,6 +166,7 @@ struct Service::Session {
   SessionSpec spec;
   json spec_json;
   std::unique_ptr<MappingSession> mapping;
+  std::shared_ptr<const ImageSegmenter> segmenter_2d;  ///< null without one
   mutable std::shared_mutex map_mutex;
   Turnstile turns;
   std::shared_ptr<const Snapshot> snapshot_;
@@ -257,6 +258,17 @@ Result<std::unique_ptr<Service>> Service::open(const ServiceOptions& options) {
   }
   if (service->options_.limits.temp_dir == ".")
     service->options_.limits.temp_dir = options.data_dir;
+  // The models before the store: a model that cannot serve is an error at start, not at the
+  // first frame.
+  setImageSegmenterThreads(options.dnn_threads);
+  for (const auto& [name, o] : options.segmenters_2d) {
+    auto segmenter = createOnnxSegmenter(o);
+    if (!segmenter.ok()) {
+      return makeError(segmenter.error().code,
+                       "2D segmenter \"" + name + "\": " + segmenter.error().message);
+    }
+    service->segmenters_2d_[name] = std::move(*segmenter);
+  }
   auto store = Store::open(options.data_dir + "/semmap.db", options.sync);
   if (!store.ok()) return store.error();
   service->store_ = std::move(*store);
@@ -278,6 +290,11 @@ Result<std::unique_ptr<Service>> Service::open(const ServiceOptions& options) {
   m.describe("semmap_http_request_seconds", "histogram", "HTTP request latency by route.");
   m.describe("semmap_errors_total", "counter", "Error answers by error code.");
   m.describe("semmap_queue_rejections_total", "counter", "Frames refused with 503 (queue full).");
+  m.describe("semmap_segment_2d_instances_total", "counter",
+             "Instances found by the server's 2D segmenters, by segmenter.");
+  for (const auto& [name, seg] : service->segmenters_2d_) {
+    m.add("semmap_segment_2d_instances_total", "segmenter=\"" + labelValue(name) + "\"", 0.0);
+  }
   m.add("semmap_frames_total", "result=\"ok\"", 0.0);
   m.add("semmap_queue_rejections_total", "", 0.0);
   return service;
@@ -303,6 +320,9 @@ Result<std::shared_ptr<Service::Session>> Service::load(const SessionRow& row) {
   auto mapping = MappingSession::create(spec->config, registryOf(*spec));
   if (!mapping.ok()) return mapping.error();
   s->mapping = std::move(*mapping);
+  auto segmenter = segmenter2d(spec->segmenter_2d);
+  if (!segmenter.ok()) return segmenter.error();
+  s->segmenter_2d = *segmenter;
   auto statics = store_->statics(row.id);
   if (!statics.ok()) return statics.error();
   for (const FrameEdge& e : *statics) {
@@ -334,6 +354,20 @@ Result<std::shared_ptr<Service::Session>> Service::load(const SessionRow& row) {
   return s;
 }
 
+Result<std::shared_ptr<const ImageSegmenter>> Service::segmenter2d(const std::string& name) const {
+  if (name.empty()) return std::shared_ptr<const ImageSegmenter>();
+  const auto it = segmenters_2d_.find(name);
+  if (it != segmenters_2d_.end()) return it->second;
+  std::string known;
+  for (const auto& [n, seg] : segmenters_2d_) known += (known.empty() ? "" : ", ") + n;
+  return makeError(ErrorCode::kInvalidArgument,
+                   "segmenter_2d \"" + name + "\" is not one of the server's 2D segmenters (" +
+                       (known.empty() ? std::string("it has none; see \"segmenters\" in the "
+                                                    "configuration")
+                                      : "known: " + known) +
+                       ")");
+}
+
 Result<std::shared_ptr<Service::Session>> Service::find(const std::string& id) const {
   std::shared_lock lock(sessions_mutex_);
   const auto it = sessions_.find(id);
@@ -363,7 +397,10 @@ Result<json> Service::createSession(const json& body) {
   if (!spec.ok()) return spec.error();
   auto mapping = MappingSession::create(spec->config, registryOf(*spec));
   if (!mapping.ok()) return mapping.error();
+  auto segmenter = segmenter2d(spec->segmenter_2d);
+  if (!segmenter.ok()) return segmenter.error();
   auto s = std::make_shared<Session>();
+  s->segmenter_2d = *segmenter;
   s->id = newSessionId();
   s->name = spec->name;
   s->created = unixNow();
@@ -694,9 +731,51 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
   std::unique_ptr<Turn> turn;
   auto work = [&]() -> Result<json> {
     // Decoding runs in parallel with the frames ahead of this one.
-    auto input = decodeFrame(parts, options_.limits);
+    auto decoded = decodeFrame(parts, options_.limits);
     const double decode_ms = msSince(start);
-    if (!input.ok()) return reject(input.error());
+    if (!decoded.ok()) return reject(decoded.error());
+    FrameInput* input = &decoded->input;
+    // The session's 2D segmenter, for a frame without instances; in parallel with the frames
+    // ahead of this one, like the decoding.
+    json segmented_2d;
+    double segment_2d_ms = -1.0;
+    if (session.segmenter_2d && !decoded->has_instances) {
+      if (input->cloud.colours.empty()) {
+        return reject(makeError(ErrorCode::kInvalidArgument,
+                                "session " + id + " segments frames without instances with \"" +
+                                    session.spec.segmenter_2d +
+                                    "\": such a frame needs the color part (or an RGB cloud)"));
+      }
+      const auto t0 = Clock::now();
+      auto image_seg = session.segmenter_2d->segment(
+          ColourImage{input->cloud.width, input->cloud.height, input->cloud.colours});
+      segment_2d_ms = msSince(t0);
+      if (!image_seg.ok()) {
+        metrics_.add("semmap_frames_total", "result=\"failed\"");
+        return makeError(ErrorCode::kInternal, "2D segmentation with \"" +
+                                                   session.spec.segmenter_2d +
+                                                   "\": " + image_seg.error().message);
+      }
+      if (image_seg->instances.size() > options_.limits.max_instances) {
+        image_seg->instances.resize(options_.limits.max_instances);  // the highest scores
+      }
+      input->mask = toInstanceMask(*image_seg);
+      json found = json::array();
+      for (std::size_t k = 0; k < image_seg->instances.size(); ++k) {
+        const ImageInstance& i = image_seg->instances[k];
+        found.push_back({{"id", k + 1},
+                         {"class", i.class_name},
+                         {"score", i.score},
+                         {"box",
+                          {i.box.u_min, i.box.v_min, i.box.u_max - i.box.u_min + 1,
+                           i.box.v_max - i.box.v_min + 1}},
+                         {"pixels", i.area()}});
+      }
+      metrics_.add("semmap_segment_2d_instances_total",
+                   "segmenter=\"" + labelValue(session.spec.segmenter_2d) + "\"",
+                   static_cast<double>(found.size()));
+      segmented_2d = {{"segmenter", session.spec.segmenter_2d}, {"instances", found}};
+    }
     turn->wait();
     if (session.deleted) return reject(notFound("no session with id \"" + id + "\""));
     if (session.broken) {
@@ -731,6 +810,10 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
                           {"segmentation", result->times.segmentation_ms},
                           {"fusion", result->times.fusion_ms},
                           {"objects", result->times.objects_ms}};
+    if (segment_2d_ms >= 0.0) {
+      answer["times_ms"]["segment_2d"] = segment_2d_ms;
+      answer["segmented_2d"] = segmented_2d;
+    }
     FrameRecord record;
     record.sequence = result->sequence;
     record.stamp = input->stamp;
@@ -803,6 +886,10 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
           std::pair{"total", total_ms}}) {
       metrics_.observe("semmap_frame_stage_seconds", std::string("stage=\"") + stage + "\"",
                        ms / 1000.0);
+    }
+    if (segment_2d_ms >= 0.0) {
+      metrics_.observe("semmap_frame_stage_seconds", "stage=\"segment_2d\"",
+                       segment_2d_ms / 1000.0);
     }
     return answer;
   };

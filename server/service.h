@@ -28,6 +28,7 @@
 #include "metrics.h"
 #include "semmap/mapping/map_io.h"
 #include "semmap/proto/wire.h"
+#include "semmap/segmentation/image_segmenter.h"
 #include "store.h"
 
 namespace semmap::server {
@@ -43,6 +44,12 @@ struct ServiceOptions {
   /// for a core while frames are being fused.
   int frame_nice = 10;
   FrameLimits limits;
+  /// The 2D segmenters sessions may name (SessionSpec::segmenter_2d), by name; every model is
+  /// loaded and checked when the service opens.
+  std::map<std::string, OnnxSegmenterOptions> segmenters_2d;
+  /// Threads one 2D segmentation may use (OpenCV's pool, process wide); with frame_workers,
+  /// this bounds the cores the models take from queries. 0 lets OpenCV take every core.
+  int dnn_threads = 1;
 };
 
 /// A session's server-sent events: the last ones kept, each with an increasing id.
@@ -154,12 +161,15 @@ class Service {
   explicit Service(ServiceOptions options);
   Result<std::shared_ptr<Session>> find(const std::string& id) const;
   Result<std::shared_ptr<Session>> load(const SessionRow& row);
+  /// The configured 2D segmenter `name` (null for ""); an unknown name is a bad request.
+  Result<std::shared_ptr<const ImageSegmenter>> segmenter2d(const std::string& name) const;
 
   ServiceOptions options_;
   std::unique_ptr<Store> store_;
   std::unique_ptr<FramePool> pool_;  // after store_: stops first
   mutable std::shared_mutex sessions_mutex_;
   std::map<std::string, std::shared_ptr<Session>> sessions_;
+  std::map<std::string, std::shared_ptr<const ImageSegmenter>> segmenters_2d_;
   std::atomic<int> in_flight_{0};
   std::atomic<bool> stopping_{false};
   Metrics metrics_;

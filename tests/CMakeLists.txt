@@ -75,10 +75,14 @@ semmap_add_test(semmap_server_tests LABEL integration
     integration/server_process_test.cpp
     integration/bad_input_test.cpp
     integration/contract_test.cpp
+    integration/segment_2d_test.cpp
   LIBS semmap_service semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
-# yaml-cpp reads proto/openapi.yaml for the contract test.
-target_link_libraries(semmap_server_tests PRIVATE PkgConfig::SQLITE3 semmap_octomap yaml-cpp)
+# yaml-cpp reads proto/openapi.yaml for the contract test; OpenCV paints the 2D tests' images.
+target_link_libraries(semmap_server_tests PRIVATE PkgConfig::SQLITE3 semmap_octomap yaml-cpp
+  opencv_core opencv_imgcodecs)
 target_compile_definitions(semmap_server_tests PRIVATE
-  SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>")
+  SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>"
+  SEMMAP_PYTHON3="${SEMMAP_PYTHON3}"
+  SEMMAP_MODEL_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/models/make_test_models.py")
 add_dependencies(semmap_server_tests semmapd)
 target_compile_definitions(semmap_integration_tests PRIVATE SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,5 +1,6 @@
 #include "semmap/dataset/tum_sequence.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -71,6 +72,55 @@ std::string frameName(int index) {
 }
 
 }  // namespace
+
+Result<std::vector<BoxDetection>> readFrameBoxes(const std::string& dir, int index) {
+  char prefix[16];
+  std::snprintf(prefix, sizeof prefix, "%04d_", index);
+  std::error_code ec;
+  std::string path;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(prefix, 0) == 0 && e.path().extension() == ".txt") path = e.path().string();
+  }
+  if (ec) return makeError(ErrorCode::kIo, "cannot list the box folder " + dir);
+  std::vector<BoxDetection> boxes;
+  if (path.empty()) return boxes;
+  auto text = readFile(path);
+  if (!text) return text.error();
+  std::istringstream lines(*text);
+  std::string line;
+  for (int n = 1; std::getline(lines, line); ++n) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    std::istringstream in(line);
+    BoxDetection b;
+    if (!(in >> b.x >> b.y >> b.width >> b.height >> b.score) || !(b.width > 0.0) ||
+        !(b.height > 0.0)) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       path + ":" + std::to_string(n) + ": expected \"x y w h score\"");
+    }
+    boxes.push_back(b);
+  }
+  return boxes;
+}
+
+InstanceMask boxInstances(const std::vector<BoxDetection>& boxes, const std::string& class_name,
+                          std::uint32_t first_id, int width, int height) {
+  InstanceMask m;
+  m.width = width;
+  m.height = height;
+  m.ids.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0);
+  for (std::size_t k = 0; k < boxes.size(); ++k) {
+    const BoxDetection& b = boxes[k];
+    // The pixels whose centres lie in the box, as the API reads a posted box.
+    InstanceInfo info{first_id + static_cast<std::uint32_t>(k), class_name, b.score};
+    info.box =
+        PixelBox{static_cast<int>(std::ceil(b.x - 0.5)), static_cast<int>(std::ceil(b.y - 0.5)),
+                 static_cast<int>(std::floor(b.x + b.width - 0.5)),
+                 static_cast<int>(std::floor(b.y + b.height - 0.5))};
+    m.instances.push_back(std::move(info));
+  }
+  return m;
+}
 
 Result<Sequence> openSequence(const std::string& dir, const std::string& masks_dir) {
   Sequence seq;

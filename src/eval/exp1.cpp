@@ -122,6 +122,7 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
   Exp1Report report;
   report.data_dir = seq.dir;
   report.masks_dir = seq.masks_dir;
+  report.boxes_dir = options.boxes_dir;
   report.voxel_m = options.voxel_m;
   std::map<std::string, MethodScore> scores;
   std::map<std::string, std::size_t> shared_true;
@@ -142,6 +143,14 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
     }
     auto frame = dataset::loadFrame(seq, i);
     if (!frame) return frame.error();
+    if (!options.boxes_dir.empty()) {
+      auto boxes = dataset::readFrameBoxes(options.boxes_dir, f.index);
+      if (!boxes) return boxes.error();
+      const InstanceInfo first =
+          seq.instances.empty() ? InstanceInfo{1, "object", 1.0f} : seq.instances.front();
+      frame->mask = dataset::boxInstances(*boxes, first.class_name, first.id, frame->cloud.width,
+                                          frame->cloud.height);
+    }
     if (frame->gt_ids.empty() && seq.gt_boxes.empty()) {  // nothing to score this frame against
       ++report.frames_skipped;
       continue;
@@ -250,10 +259,14 @@ std::string toJson(const Exp1Report& r, bool per_frame) {
     }
     methods[m.method] = j;
   }
-  nlohmann::json out = {
-      {"data", r.data_dir},   {"masks", r.masks_dir},         {"truth", r.truth},
-      {"voxel_m", r.voxel_m}, {"frames_used", r.frames_used}, {"frames_skipped", r.frames_skipped},
-      {"methods", methods}};
+  nlohmann::json out = {{"data", r.data_dir},
+                        {"masks", r.masks_dir},
+                        {"boxes", r.boxes_dir},
+                        {"truth", r.truth},
+                        {"voxel_m", r.voxel_m},
+                        {"frames_used", r.frames_used},
+                        {"frames_skipped", r.frames_skipped},
+                        {"methods", methods}};
   return out.dump();
 }
 

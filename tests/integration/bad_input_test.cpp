@@ -106,6 +106,48 @@ TEST(BadInput, EveryCaseGetsA4xxAndChangesNothing) {
       {"depth_scale 0", 400, postMeta([](json& j) { j["depth_scale"] = 0; })},
       {"mask id not listed", 400, postMeta([](json& j) { j["instances"] = json::array(); })},
       {"instances without masks", 400, without("masks")},
+      {"box of three numbers", 400, postMeta([](json& j) {
+         j["instances"][0]["box"] = {1, 2, 3};
+       })},
+      {"box of zero width", 400, postMeta([](json& j) {
+         j["instances"][0]["box"] = {10, 10, 0, 5};
+       })},
+      {"box of strings", 400, postMeta([](json& j) {
+         j["instances"][0]["box"] = {"1", "2", "3", "4"};
+       })},
+      {"box-only instance whose id is in the masks part", 400, postMeta([](json& j) {
+         j["instances"][0]["box"] = {10, 10, 20, 20};
+       })},
+      {"box outside the image", 400,
+       [&](httplib::Client& cl) {
+         const std::string m = withMeta(meta, [](json& j) {
+           j["instances"] =
+               json::array({{{"id", 1}, {"class", "cup"}, {"box", {400, 10, 20, 20}}}});
+         });
+         return cl.Post(frames.c_str(),
+                        test::withPart(test::withPart(form, "masks", nullptr), "meta", &m));
+       }},
+      {"box and RLE on one instance", 400,
+       [&](httplib::Client& cl) {
+         const std::string m = withMeta(meta, [](json& j) {
+           j["instances"] =
+               json::array({{{"id", 1},
+                             {"class", "cup"},
+                             {"box", {10, 10, 20, 20}},
+                             {"rle", {{"size", {240, 320}}, {"counts", {0, 76800}}}}}});
+         });
+         return cl.Post(frames.c_str(),
+                        test::withPart(test::withPart(form, "masks", nullptr), "meta", &m));
+       }},
+      {"an instance with neither mask nor box beside a box-only one", 400,
+       [&](httplib::Client& cl) {
+         const std::string m = withMeta(meta, [](json& j) {
+           j["instances"] = json::array({{{"id", 1}, {"class", "cup"}, {"box", {10, 10, 20, 20}}},
+                                         {{"id", 2}, {"class", "cup"}}});
+         });
+         return cl.Post(frames.c_str(),
+                        test::withPart(test::withPart(form, "masks", nullptr), "meta", &m));
+       }},
       {"score above 1", 400, postMeta([](json& j) { j["instances"][0]["score"] = 1.5; })},
       {"duplicate instance ids", 400,
        postMeta([](json& j) { j["instances"].push_back(j["instances"][0]); })},
@@ -162,6 +204,15 @@ TEST(BadInput, EveryCaseGetsA4xxAndChangesNothing) {
       {"session spec with unknown field", 400,
        [](httplib::Client& cl) {
          return cl.Post("/v1/sessions", R"({"name": "x", "voxel": 0.05})", "application/json");
+       }},
+      {"session naming a 2D segmenter the server does not have", 400,
+       [](httplib::Client& cl) {
+         return cl.Post("/v1/sessions", R"({"name": "x", "segmenter_2d": "yolo"})",
+                        "application/json");
+       }},
+      {"session with a segmenter_2d that is no name", 400,
+       [](httplib::Client& cl) {
+         return cl.Post("/v1/sessions", R"({"name": "x", "segmenter_2d": 3})", "application/json");
        }},
       {"session name taken", 409,
        [](httplib::Client& cl) {

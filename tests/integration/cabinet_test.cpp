@@ -119,3 +119,34 @@ TEST(CabinetMap, PerturbedPosesWithTheirCovarianceDeclaredStillGiveOneCabinet) {
     expectOneCabinet(*r, 0.10, 0.20);
   }
 }
+
+// A box detector's output: the recorded YOLO boxes of bbox_2d_yolov2/, posted as box-only
+// instances, beside the shipped masks on the same frames. The box holds the floor and the wall
+// around the cabinet; `expansion` grows from the box's centre and leaves them out.
+TEST(Cabinet, BoxOnlyYoloDetectionsGiveTheCabinetWithAPrecisionNextToTheMasks) {
+  SKIP_WITHOUT_CABINET();
+  auto seq = dataset::openSequence(cabinetDir());
+  ASSERT_TRUE(seq.ok()) << seq.error().message;
+  eval::Exp1Options o;
+  o.methods = {"direct", "expansion"};
+  auto masks = eval::runExp1(*seq, o);
+  ASSERT_TRUE(masks.ok()) << masks.error().message;
+  o.boxes_dir = cabinetDir() + "/bbox_2d_yolov2";
+  auto boxes = eval::runExp1(*seq, o);
+  ASSERT_TRUE(boxes.ok()) << boxes.error().message;
+  ASSERT_EQ(boxes->frames_used, masks->frames_used);
+  std::cout << "masks (" << masks->frames_used << " frames):\n"
+            << eval::toTable(*masks) << "YOLO boxes, box-only:\n"
+            << eval::toTable(*boxes);
+  const auto& box_direct = method(*boxes, "direct");
+  const auto& box_expansion = method(*boxes, "expansion");
+  // Every frame's box yields a cabinet detection.
+  for (const eval::FrameScore& f : box_expansion.frames) {
+    EXPECT_EQ(f.dropped, 0u) << "frame " << f.frame;
+    EXPECT_GT(f.true_voxels, 0u) << "frame " << f.frame;
+  }
+  // The box alone keeps the background; grown from its centre, the cabinet is nearly all.
+  EXPECT_LT(box_direct.precision, 0.6);
+  EXPECT_GE(box_expansion.precision, 0.5);  // placeholder-bound
+  EXPECT_GE(box_expansion.precision, method(*masks, "direct").precision);
+}

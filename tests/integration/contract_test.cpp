@@ -15,6 +15,7 @@
 #include <tuple>
 #include <vector>
 
+#include "segment_2d_util.h"
 #include "semmap/nav/occupancy_grid.h"
 #include "server_fixture.h"
 
@@ -1112,4 +1113,52 @@ TEST(Contract, AuthenticationLimitsAndBusyAnswersMatchTheDocument) {
       replyOf(c.Post("/v1/sessions", std::string(2u << 20, ' '), "application/json"));
   EXPECT_EQ(large.status, 413);
   EXPECT_TRUE(conforms("POST", "/v1/sessions", large));
+}
+
+// The server's own 2D segmentation and box-only instances: the session naming a segmenter, a
+// frame without instances and one with boxes, their answers and log records, and the 400 for a
+// segmenter the server does not have.
+TEST(Contract, ServerSegmentationAndBoxOnlyInstancesMatchTheDocument) {
+  const Contract& k = Contract::get();
+  ASSERT_TRUE(k.loadError().empty()) << k.loadError();
+  test::InProcessServer server({}, test::withPaintModel());
+  auto c = server.client();
+  const json spec = {{"name", "camera"}, {"segmenter_2d", "paint"}};
+  EXPECT_TRUE(k.validator()
+                  .problems(k.requestSchema("POST", "/v1/sessions", "application/json"), spec)
+                  .empty());
+  const Reply created = replyOf(c.Post("/v1/sessions", spec.dump(), "application/json"));
+  ASSERT_EQ(created.status, 201) << created.body;
+  EXPECT_TRUE(conforms("POST", "/v1/sessions", created));
+  const std::string id = json::parse(created.body)["id"];
+  const std::string frames = "/v1/sessions/" + id + "/frames";
+
+  const auto messages = test::syntheticFrames();
+  const dataset::FrameMessage bare = test::paintedFrame(messages[0]);
+  // Boxes, one per instance of the second frame, without its masks.
+  dataset::FrameMessage boxed = messages[1];
+  json meta = json::parse(boxed.meta);
+  for (json& i : meta["instances"]) i["box"] = {100.5, 60, 40.25, 80};
+  boxed.meta = meta.dump();
+  boxed.masks.clear();
+  std::uint32_t sequence = 0;
+  for (const dataset::FrameMessage* m : std::vector<const dataset::FrameMessage*>{&bare, &boxed}) {
+    const auto problems = k.validator().problems(
+        k.requestSchema("POST", "/v1/sessions/{id}/frames", "multipart/form-data", "meta"),
+        json::parse(m->meta));
+    EXPECT_TRUE(problems.empty()) << joined(problems);
+    const Reply answer = replyOf(c.Post(frames.c_str(), test::frameForm(*m)));
+    ASSERT_EQ(answer.status, 201) << answer.body;
+    EXPECT_TRUE(conforms("POST", "/v1/sessions/{id}/frames", answer));
+    const json a = json::parse(answer.body);
+    EXPECT_EQ(a.contains("segmented_2d"), m == &bare);
+    sequence = a["sequence"];
+    const Reply record = replyOf(c.Get(frames + "/" + std::to_string(sequence)));
+    ASSERT_EQ(record.status, 200);
+    EXPECT_TRUE(conforms("GET", "/v1/sessions/{id}/frames/{sequence}", record));
+  }
+  const Reply unknown = replyOf(c.Post(
+      "/v1/sessions", json{{"name", "x"}, {"segmenter_2d", "sam"}}.dump(), "application/json"));
+  EXPECT_EQ(unknown.status, 400);
+  EXPECT_TRUE(conforms("POST", "/v1/sessions", unknown));
 }

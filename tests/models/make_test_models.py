@@ -121,6 +121,8 @@ def main():
     yolo_model(os.path.join(out, "yolo_seg.onnx"), yolo_rows(True), yolo_protos())
     yolo_model(os.path.join(out, "yolo_det.onnx"), yolo_rows(False), None)
     semantic_model(os.path.join(out, "semantic.onnx"))
+    # The same logits at the size of the server tests' synthetic frames.
+    semantic_model(os.path.join(out, "semantic_320x240.onnx"), h=240, w=320)
     # Misfits: a semantic model where YOLO is expected, and a file that is no model at all.
     with open(os.path.join(out, "garbage.onnx"), "wb") as f:
         f.write(b"this is not an ONNX model\n" * 8)

@@ -27,6 +27,8 @@ constexpr const char* kExp1Usage =
     "  --data DIR          recorded sequence in the TUM layout (rgb.txt, depth.txt, TUM3.yaml, "
     "...)\n"
     "  --masks DIR         mask folder (NNNN_mask.png + masks.json), default DIR/masks\n"
+    "  --boxes DIR         box-only instances instead of the masks: NNNN_*.txt files of\n"
+    "                      `x y w h score` lines (e.g. DIR/bbox_2d_yolov2)\n"
     "  --voxel-m M         voxel edge kr in metres (default 0.02)\n"
     "  --methods LIST      comma-separated: direct,erosion,expansion-reference,expansion (default "
     "all)\n"
@@ -111,6 +113,8 @@ int runExp1(const std::vector<std::string>& args) {
       if (!value(data)) return fail("--data needs a folder");
     } else if (a == "--masks") {
       if (!value(masks)) return fail("--masks needs a folder");
+    } else if (a == "--boxes") {
+      if (!value(options.boxes_dir)) return fail("--boxes needs a folder");
     } else if (a == "--voxel-m") {
       if (!number(options.voxel_m)) return fail("--voxel-m needs a number");
     } else if (a == "--methods") {

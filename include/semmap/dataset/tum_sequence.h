@@ -66,4 +66,20 @@ Result<LoadedFrame> loadFrame(const Sequence& sequence, std::size_t i);
 /// Reads the whole of a file.
 Result<std::string> readFile(const std::string& path);
 
+/// One box of a 2D detector, in pixels: x, y of the top-left corner, width, height, score.
+struct BoxDetection {
+  double x = 0.0, y = 0.0, width = 0.0, height = 0.0;
+  float score = 1.0f;
+};
+
+/// The boxes of frame `index` in `dir`: the file named NNNN_*.txt (the cabinet's
+/// bbox_2d_yolov2/), one line `x y w h score` per box. No file gives no box; a malformed line
+/// is an error.
+Result<std::vector<BoxDetection>> readFrameBoxes(const std::string& dir, int index);
+
+/// Box-only instances (ids first_id, first_id + 1, ...; class `class_name`) of `boxes` as the
+/// frame's mask: the ids stay 0, each instance holds its box (clipped to the image).
+InstanceMask boxInstances(const std::vector<BoxDetection>& boxes, const std::string& class_name,
+                          std::uint32_t first_id, int width, int height);
+
 }  // namespace semmap::dataset

@@ -36,6 +36,10 @@ struct Exp1Options {
   FloorSource floor = FloorSource::kPose;
   SegmenterOptions segmenter;  ///< voxel_m is overridden by `voxel_m`
   std::size_t max_frames = 0;  ///< 0 = all frames
+  /// When set, each frame's instances are the box-only detections of this folder
+  /// (readFrameBoxes), with the class and id of the sequence's first instance, instead of the
+  /// masks: a box detector's input. The same frames are scored.
+  std::string boxes_dir;
 };
 
 /// One method on one frame.
@@ -62,7 +66,8 @@ struct MethodScore {
 struct Exp1Report {
   std::string data_dir;
   std::string masks_dir;
-  std::string truth;  ///< "labels" (per-pixel ids) or "boxes"
+  std::string boxes_dir;  ///< empty when the masks were used
+  std::string truth;      ///< "labels" (per-pixel ids) or "boxes"
   double voxel_m = 0.0;
   std::size_t frames_used = 0;
   std::size_t frames_skipped = 0;

@@ -26,6 +26,9 @@ struct SessionSpec {
   std::vector<std::pair<std::string, Rgb>> colours;  ///< configured class colours
   NavOptions nav;
   bool keep_raw_frames = false;  ///< store the posted parts of every frame with the frame log
+  /// The server's 2D segmenter (a name from its configuration) that segments frames posted
+  /// without instances; empty for none.
+  std::string segmenter_2d;
 };
 
 /// Parses a session specification; missing fields take their defaults, unknown ones are errors.
