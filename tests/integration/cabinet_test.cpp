@@ -2,6 +2,7 @@
 // the shipped masks and on masks degraded further. Skips when the recorded data is absent.
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
 
 #include <gtest/gtest.h>
 
@@ -145,8 +146,12 @@ TEST(Cabinet, BoxOnlyYoloDetectionsGiveTheCabinetWithAPrecisionNextToTheMasks) {
     EXPECT_EQ(f.dropped, 0u) << "frame " << f.frame;
     EXPECT_GT(f.true_voxels, 0u) << "frame " << f.frame;
   }
-  // The box alone keeps the background; grown from its centre, the cabinet is nearly all.
-  EXPECT_LT(box_direct.precision, 0.6);
-  EXPECT_GE(box_expansion.precision, 0.5);  // placeholder-bound
-  EXPECT_GE(box_expansion.precision, method(*masks, "direct").precision);
+  // Measured (README): boxes, direct 0.427 and expansion 0.832 with recall 0.990; masks,
+  // direct 0.807 and expansion 0.974. The box alone keeps the background around the cabinet;
+  // grown from the box's centre it is more precise than the mask taken as it is.
+  EXPECT_LT(box_direct.precision, 0.5);
+  EXPECT_GE(box_expansion.precision, 0.8);
+  EXPECT_GE(box_expansion.recall, 0.98);
+  EXPECT_GT(box_expansion.precision, method(*masks, "direct").precision);
+  EXPECT_LT(box_expansion.precision, method(*masks, "expansion").precision);
 }

@@ -3,6 +3,7 @@
 // of the run by tests/models/make_test_models.py); models that cannot serve stop the server at
 // start; sessions name segmenters the server has, or get a 400.
 #include <cstdlib>
+#include <iostream>
 
 #include "config.h"
 #include "segment_2d_util.h"
@@ -340,4 +341,59 @@ TEST(BoxOnly, SyntheticBoxesGiveDetectionsAsTheirMasksDo) {
     EXPECT_TRUE(cls == "chair" || cls == "picture frame" || cls == "suitcase")
         << cls << " was not grown from its box";
   }
+}
+
+// The recorded cabinet through the server with the YOLO boxes alone: one cabinet in the map,
+// where the masks put it.
+TEST(BoxOnly, TheRecordedCabinetFromYoloBoxesAloneIsOneCabinet) {
+  SKIP_WITHOUT_CABINET();
+  auto seq = dataset::openSequence(test::cabinetDir());
+  ASSERT_TRUE(seq.ok()) << seq.error().message;
+  ASSERT_FALSE(seq->gt_boxes.empty());
+  test::InProcessServer server;
+  auto c = server.client();
+  int status = 0;
+  const json created = postJson(c, "/v1/sessions", {{"name", "yolo-boxes"}}, status);
+  ASSERT_EQ(status, 201);
+  const std::string frames = "/v1/sessions/" + created["id"].get<std::string>() + "/frames";
+  std::size_t posted = 0, kept = 0;
+  for (std::size_t i = 0; i < seq->frames.size(); ++i) {
+    auto m = dataset::frameMessage(*seq, i, {}, 1.0 / 30.0);
+    if (!m.ok()) continue;
+    auto boxes =
+        dataset::readFrameBoxes(test::cabinetDir() + "/bbox_2d_yolov2", seq->frames[i].index);
+    ASSERT_TRUE(boxes.ok()) << boxes.error().message;
+    json meta = json::parse(m->meta);
+    meta["instances"] = json::array();
+    for (std::size_t k = 0; k < boxes->size(); ++k) {
+      const dataset::BoxDetection& b = (*boxes)[k];
+      meta["instances"].push_back({{"id", k + 1},
+                                   {"class", "cabinet"},
+                                   {"score", b.score},
+                                   {"box", {b.x, b.y, b.width, b.height}}});
+    }
+    m->meta = meta.dump();
+    m->masks.clear();
+    const json answer = postForm(c, frames, test::frameForm(*m), status);
+    ASSERT_EQ(status, 201) << answer.dump();
+    ++posted;
+    for (const json& d : answer["detections"]) kept += d.contains("dropped") ? 0 : 1;
+  }
+  EXPECT_EQ(posted, 58u);
+  EXPECT_EQ(kept, 58u);  // one box per frame, each grown into a detection
+  auto r = c.Get(("/v1/sessions/" + created["id"].get<std::string>() + "/objects").c_str());
+  ASSERT_TRUE(r);
+  const json objects = json::parse(r->body);
+  ASSERT_EQ(objects["objects"].size(), 1u) << objects.dump();
+  const json& cabinet = objects["objects"][0];
+  EXPECT_EQ(cabinet["class"], "cabinet");
+  const Eigen::Vector3d gt = seq->gt_boxes.front().centre_W;
+  Eigen::Vector3d centre;
+  for (int k = 0; k < 3; ++k) {
+    centre[k] =
+        0.5 * (cabinet["box"]["min"][k].get<double>() + cabinet["box"]["max"][k].get<double>());
+  }
+  std::cout << "cabinet from YOLO boxes: box centre " << (centre - gt).norm() * 100.0
+            << " cm from the true one\n";
+  EXPECT_LT((centre - gt).norm(), 0.10) << cabinet.dump();
 }
