@@ -854,7 +854,8 @@ json customSpec() {
             {"sensor", "head_camera"}}},
           {"classes", {{"chair", "#ff0000"}, {"potted plant", "#00ff80"}}},
           {"navigation", {{"robot_radius_m", 0.3}, {"standoff_m", 0.8}, {"unknown_is_free", true}}},
-          {"keep_raw_frames", true}};
+          {"keep_raw_frames", true},
+          {"segmenter_2d", "yolo"}};
 }
 
 TEST(Wire, SessionSpecRoundTrips) {
@@ -893,6 +894,7 @@ TEST(Wire, SessionSpecRoundTrips) {
   EXPECT_EQ(again->config.frames.sensor, "head_camera");
   EXPECT_TRUE(again->nav.unknown_is_free);
   EXPECT_TRUE(again->keep_raw_frames);
+  EXPECT_EQ(again->segmenter_2d, "yolo");
   ASSERT_EQ(again->colours.size(), 2u);
   // The defaults also round-trip.
   auto def_again = parseSessionSpec(d);
@@ -1191,7 +1193,7 @@ TEST_F(ConfigTest, HelpAndUsage) {
       EXPECT_FALSE(contains(r.error().message, "unknown option")) << name;
     }
   }
-  EXPECT_EQ(named, 14);
+  EXPECT_EQ(named, 15);
 }
 
 // ---------------------------------------------------------------------------------------------
