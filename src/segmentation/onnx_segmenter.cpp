@@ -26,6 +26,9 @@ namespace semmap {
 
 namespace {
 
+// ColourImage's pixels are wrapped as an OpenCV image without a copy.
+static_assert(sizeof(Rgb) == 3, "Rgb must be three packed bytes");
+
 Error bad(const std::string& m) { return makeError(ErrorCode::kInvalidArgument, m); }
 
 std::string shapeOf(const cv::Mat& m) {

@@ -48,7 +48,9 @@ Result<OrganizedCloud> readOrganizedPcd(const std::string& path);
 
 /// Parses a JSON list of instances: [{"id": 1, "class": "cup", "score": 0.9}, ...]; also
 /// accepts an object with an "instances" member. Ids must be unique and in [1, 65535], scores
-/// in [0, 1] (default 1), classes non-empty.
+/// in [0, 1] (default 1), classes non-empty. An optional "box": [x, y, width, height] (pixels,
+/// finite, width and height above 0) makes a box-only instance: InstanceInfo::box holds the
+/// pixels whose centres lie in it.
 Result<std::vector<InstanceInfo>> parseInstanceList(std::string_view json);
 
 /// Decodes an instance-id PNG (8 or 16 bit, one channel) of the given size. Every non-zero id in
@@ -68,7 +70,8 @@ Result<std::string> encodeCocoRle(const std::vector<std::uint8_t>& mask, int wid
 
 /// Builds an instance mask from per-instance COCO RLE masks: a JSON list
 /// [{"id":1, "class":"cup", "score":0.9, "rle": {...}}, ...]. Where instances overlap, the one
-/// listed later wins, as when a segmenter paints its masks in order.
+/// listed later wins, as when a segmenter paints its masks in order. An instance may have a
+/// "box" instead of "rle" (box-only), not both.
 Result<InstanceMask> decodeRleInstances(std::string_view json, int expected_width,
                                         int expected_height);
 

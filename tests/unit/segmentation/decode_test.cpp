@@ -1132,3 +1132,54 @@ TEST(DecodeRleInstances, RefusesMasksPaintedOverAndOverAgain) {
   ASSERT_FALSE(mask.ok());
   EXPECT_EQ(mask.error().code, ErrorCode::kOutOfRange);
 }
+
+// Box-only instances: COCO's [x, y, width, height], the pixels whose centres lie inside.
+TEST(BoxInstances, ABoxHoldsThePixelsWhoseCentresAreInIt) {
+  const auto list = parseInstanceList(
+      R"([{"id": 1, "class": "cup", "box": [203, 11, 330, 378]},
+          {"id": 2, "class": "cup", "box": [10.4, 0.6, 2.2, 0.9]},
+          {"id": 3, "class": "cup"}])");
+  ASSERT_TRUE(list.ok()) << list.error().message;
+  ASSERT_TRUE((*list)[0].box.has_value());
+  const PixelBox& a = *(*list)[0].box;
+  EXPECT_EQ(a.u_min, 203);
+  EXPECT_EQ(a.u_max, 532);  // 330 pixels wide
+  EXPECT_EQ(a.v_min, 11);
+  EXPECT_EQ(a.v_max, 388);
+  const PixelBox& b = *(*list)[1].box;
+  EXPECT_EQ(b.u_min, 10);  // centre 10.5 is inside [10.4, 12.6]
+  EXPECT_EQ(b.u_max, 12);  // centre 12.5 too, 13.5 not
+  EXPECT_EQ(b.v_min, 1);   // centre 1.5 in [0.6, 1.5]
+  EXPECT_EQ(b.v_max, 1);
+  EXPECT_FALSE((*list)[2].box.has_value());
+  for (const char* bad : {R"([{"id": 1, "class": "cup", "box": [1, 2, 3]}])",
+                          R"([{"id": 1, "class": "cup", "box": [1, 2, -3, 4]}])",
+                          R"([{"id": 1, "class": "cup", "box": [1, 2, 3, 1e9]}])",
+                          R"([{"id": 1, "class": "cup", "box": "1 2 3 4"}])",
+                          R"([{"id": 1, "class": "cup", "box": [0.6, 0.6, 0.8, 0.8]}])"}) {
+    EXPECT_FALSE(parseInstanceList(bad).ok()) << bad;
+  }
+}
+
+TEST(BoxInstances, MixWithRleMasksAndSplitIntoTheirBoxes) {
+  const std::string left = encodeRle(columns(0, 2), 4, 3);
+  const auto mask = decodeRleInstances(
+      "[" + instanceJson(3, "cup", left) + R"(, {"id": 5, "class": "tv", "box": [2, 1, 5, 5]}])", 4,
+      3);
+  ASSERT_TRUE(mask.ok()) << mask.error().message;
+  EXPECT_EQ(mask->ids, (std::vector<std::uint32_t>{3, 3, 3, 0, 3, 3, 3, 0, 3, 3, 3, 0}));
+  const std::vector<Detection2D> dets = splitDetections(*mask);
+  ASSERT_EQ(dets.size(), 2u);
+  EXPECT_FALSE(dets[0].box_only);
+  EXPECT_EQ(dets[0].pixels.size(), 9u);
+  EXPECT_TRUE(dets[1].box_only);
+  // Clipped to the 4 x 3 image: columns 2-3, rows 1-2.
+  EXPECT_EQ(dets[1].box.u_min, 2);
+  EXPECT_EQ(dets[1].box.u_max, 3);
+  EXPECT_EQ(dets[1].box.v_min, 1);
+  EXPECT_EQ(dets[1].box.v_max, 2);
+  EXPECT_EQ(dets[1].pixels, (std::vector<std::int32_t>{6, 7, 10, 11}));
+  EXPECT_FALSE(decodeRleInstances(
+                   R"([{"id": 5, "class": "tv", "box": [2, 1, 5, 5], "rle": )" + left + "}]", 4, 3)
+                   .ok());
+}
