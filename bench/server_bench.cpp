@@ -174,7 +174,7 @@ int main(int argc, char** argv) {
       json meta = json::parse(m.meta);
       meta["stamp"] = 0.1 * n;
       auto in = server::decodeFrame({meta.dump(), m.colour, m.depth, "", m.masks}, limits);
-      if (!in.ok() || !(*session)->ingest(*in).ok()) {
+      if (!in.ok() || !(*session)->ingest(in->input).ok()) {
         std::cerr << "in-process ingest failed\n";
         return 1;
       }
