@@ -260,7 +260,8 @@ Result<std::unique_ptr<Service>> Service::open(const ServiceOptions& options) {
     service->options_.limits.temp_dir = options.data_dir;
   // The models before the store: a model that cannot serve is an error at start, not at the
   // first frame.
-  setImageSegmenterThreads(options.dnn_threads);
+  // OpenCV's pool is process wide: it is only resized when there are models to run in it.
+  if (!options.segmenters_2d.empty()) setImageSegmenterThreads(options.dnn_threads);
   for (const auto& [name, o] : options.segmenters_2d) {
     auto segmenter = createOnnxSegmenter(o);
     if (!segmenter.ok()) {

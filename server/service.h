@@ -47,8 +47,9 @@ struct ServiceOptions {
   /// The 2D segmenters sessions may name (SessionSpec::segmenter_2d), by name; every model is
   /// loaded and checked when the service opens.
   std::map<std::string, OnnxSegmenterOptions> segmenters_2d;
-  /// Threads one 2D segmentation may use (OpenCV's pool, process wide); with frame_workers,
-  /// this bounds the cores the models take from queries. 0 lets OpenCV take every core.
+  /// Threads one 2D segmentation may use (OpenCV's pool, process wide, set only when there are
+  /// segmenters); with frame_workers, this bounds the cores the models take from queries. 0
+  /// lets OpenCV take every core.
   int dnn_threads = 1;
 };
 
