@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian package that semmap's build, tests, benchmarks, tools and web viewer
-# need (chromium: the headless browser of the viewer's tests).
-# Safe to run again: apt-get skips what is already installed.
+# need (chromium: the headless browser of the viewer's tests; python3-onnx and python3-numpy:
+# the small ONNX models of the 2D segmentation tests; curl and python3-requests: the client
+# examples). Safe to run again: apt-get skips what is already installed.
 set -euo pipefail
 
 packages=(
@@ -11,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   curl python3 python3-requests
   chromium
+  python3-onnx python3-numpy
 )
 # The web viewer's build and browser tests need node and npm; Debian's (node 18) unless this
 # machine already has them from elsewhere.
