@@ -1194,9 +1194,10 @@ TEST_F(ConfigTest, HelpAndUsage) {
   EXPECT_TRUE(help);
 
   const std::string u = usage();
-  for (const char* option : {"config", "host", "port", "token", "data-dir", "sync", "max-body-mb",
-                             "web-root", "max-image-pixels", "max-instances", "queue-frames",
-                             "frame-workers", "frame-nice", "threads", "log-requests"}) {
+  for (const char* option :
+       {"config", "host", "port", "token", "data-dir", "sync", "max-body-mb", "web-root",
+        "max-image-pixels", "max-instances", "queue-frames", "frame-workers", "frame-nice",
+        "threads", "dnn-threads", "log-requests"}) {
     EXPECT_TRUE(contains(u, std::string("--") + option + " ")) << option;
   }
   // Every option the usage names is one parseConfig knows.
@@ -1214,7 +1215,7 @@ TEST_F(ConfigTest, HelpAndUsage) {
       EXPECT_FALSE(contains(r.error().message, "unknown option")) << name;
     }
   }
-  EXPECT_EQ(named, 15);
+  EXPECT_EQ(named, 16);
 }
 
 // ---------------------------------------------------------------------------------------------
