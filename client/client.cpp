@@ -472,6 +472,8 @@ Reply<std::string> Client::exportMap(const std::string& id, const MapQuery& q) {
   auto r =
       calls.get(sessionPath(id, "/map") +
                 query({{"format", q.format},
+                       {"after", q.after},
+                       {"limit", q.limit ? std::to_string(*q.limit) : ""},
                        {"class", q.class_name},
                        {"box", q.box ? boxParam(*q.box) : ""},
                        {"min_probability", q.min_probability ? number(*q.min_probability) : ""}}));

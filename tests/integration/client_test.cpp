@@ -177,6 +177,15 @@ TEST(Client, EveryCallGivesItsTypedAnswer) {
   ASSERT_TRUE(map_json.ok()) << map_json.error().message;
   EXPECT_FALSE(json::parse(*map_json, nullptr, false).is_discarded());
 
+  // The viewer's binary pages: a JSON head, then 16 bytes a cell.
+  client::MapQuery page;
+  page.format = "voxels";
+  page.limit = 1000;
+  auto first_page = c.exportMap(id, page);
+  ASSERT_TRUE(first_page.ok()) << first_page.error().message;
+  EXPECT_GT(first_page->size(), 16u * 1000u);
+  EXPECT_LT(first_page->size(), 16u * 1000u + 64u * 1024u);
+
   auto copy = c.createSession(spec("copy"));
   ASSERT_TRUE(copy.ok());
   auto imported = c.importMap(copy->id, *ot);

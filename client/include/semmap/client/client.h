@@ -117,8 +117,10 @@ struct TrajectoryPose {
 };
 
 struct MapQuery {
-  std::string format = "ot";  ///< ot, bt, ply or json
-  std::string class_name;     ///< empty: every class
+  std::string format = "ot";           ///< ot, bt, ply, json or voxels (the viewer's binary pages)
+  std::string after;                   ///< voxels: the previous page's "next" cursor
+  std::optional<std::uint32_t> limit;  ///< voxels: the most cells in the page
+  std::string class_name;              ///< empty: every class
   std::optional<Aabb> box;
   std::optional<double> min_probability;
 };
