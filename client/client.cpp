@@ -65,8 +65,9 @@ ApiError answerError(const httplib::Response& r) {
   e.status = r.status;
   const json j = json::parse(r.body, nullptr, false);
   if (j.is_object() && j.contains("error") && j["error"].is_object()) {
-    e.code = j["error"].value("code", "");
-    e.message = j["error"].value("message", "");
+    const json& error = j["error"];
+    if (error.contains("code") && error["code"].is_string()) e.code = error["code"];
+    if (error.contains("message") && error["message"].is_string()) e.message = error["message"];
   }
   if (e.code.empty()) e.code = "http_error";
   if (e.message.empty()) {
@@ -137,9 +138,44 @@ Reply<SessionDetails> details(const json& j) {
 
 }  // namespace
 
+// The connection. One kept alive longer than the server keeps idle connections (5 s) is
+// dropped before the next request rather than risk a request the server closes under it, whose
+// answer would be lost.
 struct Client::Impl {
-  httplib::Client http;
-  explicit Impl(const std::string& scheme_host_port) : http(scheme_host_port) {}
+  static constexpr std::chrono::seconds kMaxIdle{4};
+
+  Impl(std::string url, const Options& options) : url_(std::move(url)), options_(options) {}
+
+  httplib::Client& connection() {
+    const auto now = Clock::now();
+    if (!http_ || now - last_use_ > kMaxIdle) open();
+    last_use_ = now;
+    return *http_;
+  }
+  /// After a call: the idle time counts from its end.
+  void used() { last_use_ = Clock::now(); }
+
+ private:
+  void open() {
+    http_ = std::make_unique<httplib::Client>(url_);
+    auto seconds = [](double s, auto set) {
+      const auto whole = static_cast<time_t>(s);
+      set(whole, static_cast<time_t>((s - static_cast<double>(whole)) * 1e6));
+    };
+    httplib::Client& h = *http_;
+    seconds(options_.connect_timeout_s,
+            [&](time_t s, time_t us) { h.set_connection_timeout(s, us); });
+    seconds(options_.timeout_s, [&](time_t s, time_t us) { h.set_read_timeout(s, us); });
+    seconds(options_.timeout_s, [&](time_t s, time_t us) { h.set_write_timeout(s, us); });
+    h.set_tcp_nodelay(true);
+    h.set_keep_alive(true);
+    if (!options_.token.empty()) h.set_bearer_token_auth(options_.token.c_str());
+  }
+
+  std::string url_;
+  Options options_;
+  std::unique_ptr<httplib::Client> http_;
+  Clock::time_point last_use_{};
 };
 
 Result<Client> Client::connect(const Options& options) {
@@ -170,18 +206,10 @@ Result<Client> Client::connect(const Options& options) {
     return makeError(ErrorCode::kInvalidArgument,
                      "client options: attempts must be >= 1 and timeouts > 0");
   }
-  auto impl = std::make_unique<Impl>(url);
-  auto seconds = [](double s, auto set) {
-    const auto whole = static_cast<time_t>(s);
-    set(whole, static_cast<time_t>((s - static_cast<double>(whole)) * 1e6));
-  };
-  httplib::Client& h = impl->http;
-  seconds(options.connect_timeout_s, [&](time_t s, time_t us) { h.set_connection_timeout(s, us); });
-  seconds(options.timeout_s, [&](time_t s, time_t us) { h.set_read_timeout(s, us); });
-  seconds(options.timeout_s, [&](time_t s, time_t us) { h.set_write_timeout(s, us); });
-  h.set_tcp_nodelay(true);
-  h.set_keep_alive(true);
-  if (!options.token.empty()) h.set_bearer_token_auth(options.token.c_str());
+  if (!(options.timeout_s < 1e6) || !(options.connect_timeout_s < 1e6)) {
+    return makeError(ErrorCode::kInvalidArgument, "client options: timeouts beyond 10^6 s");
+  }
+  auto impl = std::make_unique<Impl>(url, options);
   return Client(options, std::move(impl));
 }
 
@@ -196,11 +224,12 @@ namespace {
 enum class Retry { kIdempotent, kUnsentOnly };
 
 /// Sends a request, retrying as the header describes. The answer is returned only when 2xx.
-Reply<httplib::Response> send(httplib::Client& http, const Options& o, Retry retry,
+Reply<httplib::Response> send(Client::Impl& impl, const Options& o, Retry retry,
                               const std::function<httplib::Result(httplib::Client&)>& call) {
   double backoff = o.backoff_initial_s;
   for (int attempt = 1;; ++attempt) {
-    httplib::Result r = call(http);
+    httplib::Result r = call(impl.connection());
+    impl.used();
     double wait = backoff;
     ApiError error;
     bool retriable = false;
@@ -212,7 +241,7 @@ Reply<httplib::Response> send(httplib::Client& http, const Options& o, Retry ret
       // (no connection, or a write that failed, e.g. on a kept-alive connection the server had
       // closed) cannot have been, and is repeated.
       retriable = retry == Retry::kIdempotent || e == httplib::Error::Connection ||
-                  e == httplib::Error::Write;
+                  e == httplib::Error::ConnectionTimeout || e == httplib::Error::Write;
     } else if (r->status >= 200 && r->status < 300) {
       return std::move(*r);
     } else {
@@ -244,22 +273,22 @@ httplib::MultipartFormDataItems frameItems(const FrameParts& p) {
 namespace {
 
 struct Calls {
-  httplib::Client& http;
+  Client::Impl& impl;
   const Options& o;
 
   Reply<httplib::Response> get(const std::string& path) {
-    return send(http, o, Retry::kIdempotent, [&](httplib::Client& c) { return c.Get(path); });
+    return send(impl, o, Retry::kIdempotent, [&](httplib::Client& c) { return c.Get(path); });
   }
   Reply<json> getJson(const std::string& path) { return toJson(get(path), "GET " + path); }
   Reply<json> putJson(const std::string& path, const json& body) {
-    const std::string text = body.dump();
-    return toJson(send(http, o, Retry::kIdempotent,
+    const std::string text = body.dump(-1, ' ', false, json::error_handler_t::replace);
+    return toJson(send(impl, o, Retry::kIdempotent,
                        [&](httplib::Client& c) { return c.Put(path, text, "application/json"); }),
                   "PUT " + path);
   }
   Reply<json> postJson(const std::string& path, const json& body) {
-    const std::string text = body.dump();
-    return toJson(send(http, o, Retry::kUnsentOnly,
+    const std::string text = body.dump(-1, ' ', false, json::error_handler_t::replace);
+    return toJson(send(impl, o, Retry::kUnsentOnly,
                        [&](httplib::Client& c) { return c.Post(path, text, "application/json"); }),
                   "POST " + path);
   }
@@ -274,21 +303,21 @@ struct Calls {
 }  // namespace
 
 Done Client::health() {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson("/healthz");
   if (!r.ok()) return r.error();
   return {};
 }
 
 Reply<std::string> Client::metrics() {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.get("/metrics");
   if (!r.ok()) return r.error();
   return r->body;
 }
 
 Reply<std::vector<ClassInfo>> Client::classes() {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson("/v1/classes");
   if (!r.ok()) return r.error();
   return parseAnswer<std::vector<ClassInfo>>(*r, "the class list", [](const json& j) {
@@ -301,7 +330,7 @@ Reply<std::vector<ClassInfo>> Client::classes() {
 }
 
 Reply<std::vector<std::string>> Client::methods() {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson("/v1/methods");
   if (!r.ok()) return r.error();
   return parseAnswer<std::vector<std::string>>(*r, "the method list", [](const json& j) {
@@ -310,14 +339,14 @@ Reply<std::vector<std::string>> Client::methods() {
 }
 
 Reply<SessionDetails> Client::createSession(const proto::SessionSpec& spec) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.postJson("/v1/sessions", proto::toJson(spec));
   if (!r.ok()) return r.error();
   return details(*r);
 }
 
 Reply<std::vector<SessionSummary>> Client::listSessions() {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson("/v1/sessions");
   if (!r.ok()) return r.error();
   return parseAnswer<std::vector<SessionSummary>>(*r, "the session list", [](const json& j) {
@@ -328,7 +357,7 @@ Reply<std::vector<SessionSummary>> Client::listSessions() {
 }
 
 Reply<SessionDetails> Client::session(const std::string& id) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson(sessionPath(id));
   if (!r.ok()) return r.error();
   return details(*r);
@@ -336,21 +365,21 @@ Reply<SessionDetails> Client::session(const std::string& id) {
 
 Done Client::deleteSession(const std::string& id) {
   const std::string path = sessionPath(id);
-  auto r = send(impl_->http, options_, Retry::kIdempotent,
+  auto r = send(*impl_, options_, Retry::kIdempotent,
                 [&](httplib::Client& c) { return c.Delete(path); });
   if (!r.ok()) return r.error();
   return {};
 }
 
 Reply<SessionDetails> Client::replaySession(const std::string& id, const proto::SessionSpec& spec) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.postJson(sessionPath(id, "/replay"), proto::toJson(spec));
   if (!r.ok()) return r.error();
   return details(*r);
 }
 
 Done Client::putTransforms(const std::string& id, const std::vector<FrameEdge>& edges) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   json list = json::array();
   for (const FrameEdge& e : edges) list.push_back(proto::toJson(e));
   auto r = calls.putJson(sessionPath(id, "/transforms"), {{"transforms", list}});
@@ -359,7 +388,7 @@ Done Client::putTransforms(const std::string& id, const std::vector<FrameEdge>& 
 }
 
 Reply<std::vector<FrameEdge>> Client::transforms(const std::string& id) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson(sessionPath(id, "/transforms"));
   if (!r.ok()) return r.error();
   const std::string what = "the transforms";
@@ -381,7 +410,7 @@ Reply<GridInfo> Client::putGrid(const std::string& id, const std::string& yaml,
   const std::string path = sessionPath(id, "/grid");
   const httplib::MultipartFormDataItems items = {{"yaml", yaml, "grid.yaml", "application/yaml"},
                                                  {"image", image, "grid", ""}};
-  auto r = Calls::toJson(send(impl_->http, options_, Retry::kIdempotent,
+  auto r = Calls::toJson(send(*impl_, options_, Retry::kIdempotent,
                               [&](httplib::Client& c) { return c.Put(path, {}, items); }),
                          "PUT " + path);
   if (!r.ok()) return r.error();
@@ -397,14 +426,14 @@ Reply<GridInfo> Client::putGrid(const std::string& id, const std::string& yaml,
 }
 
 Reply<std::string> Client::gridYaml(const std::string& id) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.get(sessionPath(id, "/grid?part=yaml"));
   if (!r.ok()) return r.error();
   return r->body;
 }
 
 Reply<std::string> Client::gridImage(const std::string& id) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.get(sessionPath(id, "/grid?part=image"));
   if (!r.ok()) return r.error();
   return r->body;
@@ -413,7 +442,7 @@ Reply<std::string> Client::gridImage(const std::string& id) {
 Reply<FrameAck> Client::postFrame(const std::string& id, const FrameParts& parts) {
   const std::string path = sessionPath(id, "/frames");
   const auto items = frameItems(parts);
-  auto r = Calls::toJson(send(impl_->http, options_, Retry::kUnsentOnly,
+  auto r = Calls::toJson(send(*impl_, options_, Retry::kUnsentOnly,
                               [&](httplib::Client& c) { return c.Post(path, {}, items); }),
                          "POST " + path);
   if (!r.ok()) return r.error();
@@ -431,7 +460,7 @@ Reply<FrameAck> Client::postFrame(const std::string& id, const FrameParts& parts
 
 Reply<std::vector<FrameLogEntry>> Client::frames(const std::string& id, std::uint32_t after,
                                                  std::uint32_t limit) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson(sessionPath(id, "/frames") + query({{"after", std::to_string(after)},
                                                              {"limit", std::to_string(limit)}}));
   if (!r.ok()) return r.error();
@@ -446,12 +475,12 @@ Reply<std::vector<FrameLogEntry>> Client::frames(const std::string& id, std::uin
 }
 
 Reply<json> Client::frame(const std::string& id, std::uint32_t sequence) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   return calls.getJson(sessionPath(id, "/frames/" + std::to_string(sequence)));
 }
 
 Reply<std::vector<TrajectoryPose>> Client::trajectory(const std::string& id) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson(sessionPath(id, "/trajectory"));
   if (!r.ok()) return r.error();
   const std::string what = "the trajectory";
@@ -468,7 +497,7 @@ Reply<std::vector<TrajectoryPose>> Client::trajectory(const std::string& id) {
 }
 
 Reply<std::string> Client::exportMap(const std::string& id, const MapQuery& q) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r =
       calls.get(sessionPath(id, "/map") +
                 query({{"format", q.format},
@@ -485,7 +514,7 @@ Reply<ImportAnswer> Client::importMap(const std::string& id, const std::string& 
                                       const std::string& default_class) {
   const std::string path = sessionPath(id, "/map") + query({{"default_class", default_class}});
   auto r = Calls::toJson(
-      send(impl_->http, options_, Retry::kIdempotent,
+      send(*impl_, options_, Retry::kIdempotent,
            [&](httplib::Client& c) { return c.Put(path, bytes, "application/octet-stream"); }),
       "PUT " + path);
   if (!r.ok()) return r.error();
@@ -496,7 +525,7 @@ Reply<ImportAnswer> Client::importMap(const std::string& id, const std::string& 
 }
 
 Reply<ObjectList> Client::objects(const std::string& id, const ObjectQuery& q) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r =
       calls.getJson(sessionPath(id, "/objects") +
                     query({{"class", q.class_name},
@@ -518,7 +547,7 @@ Reply<ObjectList> Client::objects(const std::string& id, const ObjectQuery& q) {
 }
 
 Reply<SemanticObject> Client::object(const std::string& id, std::uint32_t object_id) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson(sessionPath(id, "/objects/" + std::to_string(object_id)));
   if (!r.ok()) return r.error();
   return objectAnswer(*r, "an object");
@@ -527,7 +556,7 @@ Reply<SemanticObject> Client::object(const std::string& id, std::uint32_t object
 Reply<Nearest> Client::nearest(const std::string& id, const std::string& class_name,
                                const std::optional<Eigen::Vector3f>& from,
                                std::optional<double> min_confidence) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r =
       calls.getJson(sessionPath(id, "/nearest") +
                     query({{"class", class_name},
@@ -550,7 +579,7 @@ Reply<Nearest> Client::nearest(const std::string& id, const std::string& class_n
 }
 
 Reply<Goal> Client::goal(const std::string& id, const GoalQuery& q) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson(sessionPath(id, "/goal") +
                          query({{"class", q.class_name},
                                 {"object", q.object ? std::to_string(*q.object) : ""},
@@ -577,7 +606,7 @@ Reply<Goal> Client::goal(const std::string& id, const GoalQuery& q) {
 }
 
 Reply<PointAnswer> Client::at(const std::string& id, const Eigen::Vector3f& point) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   auto r = calls.getJson(sessionPath(id, "/at") + query({{"point", pointParam(point)}}));
   if (!r.ok()) return r.error();
   const std::string what = "a point query";
@@ -609,7 +638,7 @@ Done Client::events(const std::string& id, const std::function<bool(const Event&
   bool stopped = false;
   int status = 0;
   std::string error_body;
-  auto r = impl_->http.Get(
+  auto r = impl_->connection().Get(
       sessionPath(id, "/events"), headers,
       [&](const httplib::Response& response) {
         status = response.status;
@@ -677,13 +706,13 @@ Reply<json> Client::segment(const SegmentRequest& request) {
     items.push_back({"rle_instances", request.instances.dump(), "", "application/json"});
   }
   // Stateless: repeating it changes nothing.
-  return Calls::toJson(send(impl_->http, options_, Retry::kIdempotent,
+  return Calls::toJson(send(*impl_, options_, Retry::kIdempotent,
                             [&](httplib::Client& c) { return c.Post("/v1/segment", {}, items); }),
                        "POST /v1/segment");
 }
 
 Reply<json> Client::demoSegmentation(int frame, const std::string& method) {
-  Calls calls{impl_->http, options_};
+  Calls calls{*impl_, options_};
   return calls.getJson("/v1/demo/frames/" + std::to_string(frame) + "/segmentation" +
                        query({{"method", method}}));
 }

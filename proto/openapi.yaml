@@ -415,9 +415,10 @@ paths:
         meta.depth_scale, or 32-bit float TIFF in metres) and cloud (organized PCD in the
         sensor frame), and masks (instance-id PNG; omitted when the instances carry COCO RLE
         masks or there are none). Images must have the intrinsics' size. Every part is checked
-        before anything changes: a refused frame leaves the session as it was. When the
-        server's frame queue is full, or the server is stopping, the answer is 503 with
-        Retry-After.
+        before anything changes: a refused frame leaves the session as it was. A frame whose
+        stamp the session already holds is a repeat (a client sending again a frame whose answer
+        it lost) and gets 409, so that no frame is fused twice. When the server's frame queue is
+        full, or the server is stopping, the answer is 503 with Retry-After.
       operationId: postFrame
       requestBody:
         required: true
@@ -453,6 +454,7 @@ paths:
         '400': {$ref: '#/components/responses/BadRequest'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
+        '409': {$ref: '#/components/responses/Conflict'}
         '413': {$ref: '#/components/responses/TooLarge'}
         '415': {$ref: '#/components/responses/Unsupported'}
         '500': {$ref: '#/components/responses/ServerError'}

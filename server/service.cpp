@@ -11,6 +11,7 @@
 #include <random>
 #include <sstream>
 #include <thread>
+#include <unordered_map>
 
 #include "semmap/mapping/navigation.h"
 #include "semmap/nav/occupancy_grid.h"
@@ -174,6 +175,9 @@ struct Service::Session {
   std::atomic<bool> deleted{false};
   std::atomic<bool> broken{false};  // a failed commit could not be undone in memory
   double last_stamp = 0.0;
+  // The stamps of the frame log: a frame whose stamp is there is a repeat (409). Read and
+  // changed only by the frame holding the session's turn.
+  std::unordered_map<double, std::uint32_t> stamps;  // stamp -> sequence
 
   std::shared_ptr<const Snapshot> snapshot() const { return std::atomic_load(&snapshot_); }
   // Call with map_mutex held (shared is enough).
@@ -351,6 +355,9 @@ Result<std::shared_ptr<Service::Session>> Service::load(const SessionRow& row) {
   }
   auto log = store_->frames(row.id, row.frames > 0 ? row.frames - 1 : 0, 1);
   if (log.ok() && !log->empty()) s->last_stamp = log->back().stamp;
+  auto poses = store_->trajectory(row.id);
+  if (!poses.ok()) return poses.error();
+  for (const Store::Pose& p : *poses) s->stamps.emplace(p.stamp, p.sequence);
   s->publish();
   return s;
 }
@@ -784,6 +791,13 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
           ErrorCode::kUnavailable,
           "session " + id + " could not be stored; it takes frames again after a restart"));
     }
+    // A repeat, e.g. a frame sent again by a client that lost the first answer: taken once.
+    if (const auto held = session.stamps.find(input->stamp); held != session.stamps.end()) {
+      return reject(
+          makeError(ErrorCode::kConflict, "session " + id + " already holds a frame with stamp " +
+                                              dumpSafe(json(input->stamp)) + " (sequence " +
+                                              std::to_string(held->second) + ")"));
+    }
 
     // Segmentation reads the session only: readers go on meanwhile. This frame holds the
     // session's turn, so nothing changes the session between prepare and apply.
@@ -849,6 +863,7 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
           std::unique_lock lock(session.map_mutex);
           session.mapping = std::move((*again)->mapping);
           session.last_stamp = (*again)->last_stamp;
+          session.stamps = std::move((*again)->stamps);
           session.publish();
           restored = true;
         }
@@ -859,6 +874,7 @@ Result<json> Service::postFrame(const std::string& id, const FrameParts& parts) 
       return makeError(ErrorCode::kIo, "the frame could not be stored: " + stored.error().message);
     }
     session.last_stamp = input->stamp;
+    session.stamps.emplace(input->stamp, result->sequence);
     session.publish();
     const auto snap = session.snapshot();
     // Every frame has its events, so that a client resuming with Last-Event-ID learns of

@@ -42,7 +42,8 @@ using FlagSpec = std::map<std::string, bool>;
 struct Context {
   client::Options options;
   bool json = false;
-  std::string session;  ///< --session or SEMMAP_SESSION: an id or a name
+  std::string session;            ///< --session or SEMMAP_SESSION: an id or a name
+  bool session_from_env = false;  ///< replay takes a session only from the command line
   Args args;
 };
 

@@ -339,7 +339,9 @@ int goalCommand(Context& ctx) {
   if (ctx.args.positional.size() == 1) q.class_name = ctx.args.positional[0];
   if (ctx.args.has("object")) {
     const auto v = parseNumber(ctx.args.get("object"));
-    if (!v || *v != std::floor(*v)) return fail(kUsage, "--object needs an object id");
+    if (!v || *v != std::floor(*v) || *v > 4294967295.0) {
+      return fail(kUsage, "--object needs an object id");
+    }
     q.object = static_cast<std::uint32_t>(*v);
   }
   if (ctx.args.positional.size() > 1 || (q.class_name.empty() == !q.object.has_value())) {

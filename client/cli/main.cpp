@@ -2,6 +2,7 @@
 //   semmap [--server URL] [--token T] [--json] COMMAND [ARGS]
 // Run `semmap --help` or `semmap COMMAND --help`.
 #include <cstdlib>
+#include <exception>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -37,8 +38,9 @@ const char* kGlobalHelp =
     "global options (anywhere on the line):\n"
     "  --server URL        default $SEMMAP_SERVER, else http://127.0.0.1:8080\n"
     "  --token TOKEN       bearer token; default $SEMMAP_TOKEN\n"
-    "  --session ID|NAME   the session of objects, nearest, goal, export, import, grid;\n"
-    "                      default $SEMMAP_SESSION\n"
+    "  --session ID|NAME   the session of objects, nearest, goal, export, import, grid and\n"
+    "                      session show/delete, default $SEMMAP_SESSION; of replay only when\n"
+    "                      given on the line\n"
     "  --json              print the API's JSON answer instead of a table\n"
     "  --timeout SECONDS   per request (default 60)\n"
     "\n"
@@ -143,7 +145,10 @@ int run(int argc, char** argv) {
     ctx.options.server = s;
   }
   if (const char* t = std::getenv("SEMMAP_TOKEN"); t != nullptr) ctx.options.token = t;
-  if (const char* s = std::getenv("SEMMAP_SESSION"); s != nullptr) ctx.session = s;
+  if (const char* s = std::getenv("SEMMAP_SESSION"); s != nullptr) {
+    ctx.session = s;
+    ctx.session_from_env = true;
+  }
 
   const std::vector<std::string> argsv(argv + 1, argv + argc);
   const Command* command = nullptr;
@@ -179,7 +184,10 @@ int run(int argc, char** argv) {
       if (!take(v)) return usage(a + " needs a value", kGlobalHelp);
       if (a == "--server") ctx.options.server = v;
       if (a == "--token") ctx.options.token = v;
-      if (a == "--session" || a == "-s") ctx.session = v;
+      if (a == "--session" || a == "-s") {
+        ctx.session = v;
+        ctx.session_from_env = false;
+      }
       if (a == "--timeout") {
         const auto t = parseNumber(v);
         if (!t || *t <= 0)
@@ -219,4 +227,12 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace semmap::cli
 
-int main(int argc, char** argv) { return semmap::cli::run(argc, argv); }
+int main(int argc, char** argv) {
+  try {
+    return semmap::cli::run(argc, argv);
+  } catch (const std::exception& e) {
+    // A bug, or input no check foresaw (e.g. a name that is not UTF-8): said, never an abort.
+    std::cerr << "semmap: " << e.what() << "\n";
+    return semmap::cli::kFailed;
+  }
+}

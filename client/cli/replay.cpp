@@ -2,8 +2,9 @@
 //
 // Resuming relies on the server's frame log, not on a local state file: frame i is posted with
 // stamp i / rate, and a frame whose stamp the log holds is not posted again. Ctrl-C lets the
-// frame in flight finish (its answer is read), so an interrupted replay knows exactly what the
-// server took.
+// frame in flight finish (its answer is read). A frame whose answer was lost anyway (a second
+// Ctrl-C, a timeout) may still be fused after the log was read; the server refuses its repeat
+// with 409, which counts as already there.
 #include <signal.h>
 #include <unistd.h>
 
@@ -120,7 +121,9 @@ int replayCommand(Context& ctx) {
   std::size_t limit = SIZE_MAX;
   if (a.has("limit")) {
     const auto l = parseNumber(a.get("limit"));
-    if (!l || *l != std::floor(*l)) return fail(kUsage, "--limit needs a whole number");
+    if (!l || *l != std::floor(*l) || *l < 1 || *l > 1e9) {
+      return fail(kUsage, "--limit needs a whole number of frames, at least 1");
+    }
     limit = static_cast<std::size_t>(*l);
   }
   dataset::DeclaredNoise noise;
@@ -131,7 +134,8 @@ int replayCommand(Context& ctx) {
     if (!v) return fail(kUsage, std::string("--") + flag + " needs a non-negative number");
     *out = *v;
   }
-  if (ctx.session.empty() == false && a.has("name")) {
+  if (ctx.session_from_env) ctx.session.clear();
+  if (!ctx.session.empty() && a.has("name")) {
     return fail(kUsage, "--session and --name exclude each other");
   }
 
@@ -233,6 +237,7 @@ int replayCommand(Context& ctx) {
   const auto start = std::chrono::steady_clock::now();
   std::size_t posted = 0;
   std::size_t failed = 0;
+  std::size_t repeats = 0;  // refused as repeats (409): already in the session
   std::uint32_t objects = 0;
   std::future<Result<dataset::FrameMessage>> next;
   if (!plan.post.empty()) next = std::async(std::launch::async, load, plan.post[0]);
@@ -247,7 +252,12 @@ int replayCommand(Context& ctx) {
     }
     client::FrameParts parts{m->meta, m->colour, m->depth, "", m->masks};
     auto ack = c->postFrame(id, parts);
-    if (!ack.ok()) {
+    if (!ack.ok() && ack.error().status == 409) {
+      // The session holds this stamp: an earlier run's frame whose answer was lost (the server
+      // finished it after that run stopped). It is in the map once.
+      ++plan.already;
+      ++repeats;
+    } else if (!ack.ok()) {
       if (ack.error().transport || !a.has("keep-going")) {
         progress.finish();
         if (next.valid()) next.wait();
@@ -260,10 +270,10 @@ int replayCommand(Context& ctx) {
     } else {
       ++posted;
     }
-    progress.update(posted + failed);
+    progress.update(posted + failed + repeats);
   }
   if (next.valid()) next.wait();
-  progress.update(posted + failed, true);
+  progress.update(posted + failed + repeats, true);
   progress.finish();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -292,7 +302,7 @@ int replayCommand(Context& ctx) {
   }
   if (interrupted) {
     std::cerr << "semmap: interrupted; run the same command with --resume to post the "
-              << plan.post.size() - posted - failed << " frames left\n";
+              << plan.post.size() - posted - failed - repeats << " frames left\n";
     return kInterrupted;
   }
   return failed > 0 ? kFailed : kOk;

@@ -22,10 +22,13 @@ auth=()
 # curl that fails on HTTP errors and prints the server's error message.
 api() {
   local out status
-  out=$(curl -sS "${auth[@]}" -w '\n%{http_code}' "$@")
+  if ! out=$(curl -sS "${auth[@]}" -w '\n%{http_code}' "$@"); then
+    echo "curl_session: curl $* failed" >&2
+    exit 1
+  fi
   status=${out##*$'\n'}
   out=${out%$'\n'*}
-  if [ "$status" -ge 300 ]; then
+  if [ "$status" -lt 200 ] || [ "$status" -ge 300 ]; then
     echo "curl_session: HTTP $status: $out" >&2
     exit 1
   fi
@@ -33,8 +36,9 @@ api() {
 }
 field() { python3 -c 'import json,sys; d=json.load(sys.stdin); print(eval("d" + sys.argv[1]))' "$1"; }
 
-sid=$(api -X POST -H 'Content-Type: application/json' -d "{\"name\": \"$name\"}" \
-  "$server/v1/sessions" | field '["id"]')
+spec=$(python3 -c 'import json,sys; print(json.dumps({"name": sys.argv[1]}))' "$name")
+created=$(api -X POST -H 'Content-Type: application/json' -d "$spec" "$server/v1/sessions")
+sid=$(echo "$created" | field '["id"]')
 echo "session $sid"
 base="$server/v1/sessions/$sid"
 

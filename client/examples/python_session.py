@@ -23,6 +23,14 @@ SERVER = os.environ.get("SEMMAP_SERVER", "http://127.0.0.1:8080").rstrip("/")
 HEADERS = {"Authorization": "Bearer " + os.environ["SEMMAP_TOKEN"]} if os.environ.get("SEMMAP_TOKEN") else {}
 
 
+class TimedSession(requests.Session):
+    """A session whose requests give up after 60 s instead of waiting forever."""
+
+    def request(self, *args, **kwargs):
+        kwargs.setdefault("timeout", 60)
+        return super().request(*args, **kwargs)
+
+
 def check(response):
     """The JSON answer, or exit with the server's error."""
     if response.status_code >= 300:
@@ -87,7 +95,7 @@ def main():
         sys.exit(__doc__)
     root = sys.argv[1]
     name = sys.argv[2] if len(sys.argv) == 3 else "python-example"
-    http = requests.Session()
+    http = TimedSession()
     http.headers.update(HEADERS)
 
     session = check(http.post(SERVER + "/v1/sessions", json={"name": name}))
@@ -108,7 +116,8 @@ def main():
         instances = [{"id": i["id"], "class": i["class"], "score": i.get("score", 1.0)}
                      for i in json.load(f)["instances"]]
     with open(os.path.join(root, "truth_cam_poses.txt")) as f:
-        poses = [[float(v) for v in line.split()[1:8]] for line in f if line.strip()]
+        poses = [[float(v) for v in line.split()[1:8]] for line in f
+                 if line.strip() and not line.startswith("#")]
     sigma_m, sigma_rad = 0.01, 0.005
     covariance = [(sigma_m if r < 3 else sigma_rad) ** 2 if r == c else 0.0
                   for r in range(6) for c in range(6)]

@@ -61,8 +61,12 @@ TEST(BadInput, EveryCaseGetsA4xxAndChangesNothing) {
     ASSERT_EQ(r->status, 201) << r->body;
   }
 
-  const auto form = test::frameForm(*second);
-  const std::string meta = second->meta;
+  // The bad frames carry a stamp the session does not hold, so that each fails for its own
+  // reason, not as a repeat.
+  dataset::FrameMessage fresh = *second;
+  fresh.meta = withMeta(fresh.meta, [](json& j) { j["stamp"] = 0.25; });
+  const auto form = test::frameForm(fresh);
+  const std::string meta = fresh.meta;
   auto post = [&](const httplib::MultipartFormDataItems& items) {
     return [items, frames](httplib::Client& cl) { return cl.Post(frames.c_str(), items); };
   };
@@ -94,6 +98,7 @@ TEST(BadInput, EveryCaseGetsA4xxAndChangesNothing) {
       {"meta not an object", 400, part("meta", "[1, 2]")},
       {"unknown meta field", 400, postMeta([](json& j) { j["stmp"] = 1; })},
       {"stamp missing", 400, postMeta([](json& j) { j.erase("stamp"); })},
+      {"a stamp the session holds", 409, postMeta([](json& j) { j["stamp"] = 0.1; })},
       {"depth missing", 400, without("depth")},
       {"depth and cloud", 400, part("cloud", "VERSION .7\n")},
       {"depth not an image", 400, part("depth", "not a png")},

@@ -269,6 +269,22 @@ TEST(Client, ErrorsCarryTheServersCodeAndMessage) {
   EXPECT_TRUE(allowed.listSessions().ok());
 }
 
+TEST(Client, AFrameSentAgainIsRefusedAsARepeat) {
+  test::InProcessServer server;
+  Client c = connectTo(server.port());
+  auto s = c.createSession(spec("repeat"));
+  ASSERT_TRUE(s.ok());
+  const auto frames = test::syntheticFrames();
+  ASSERT_TRUE(c.postFrame(s->id, parts(frames[0])).ok());
+  auto again = c.postFrame(s->id, parts(frames[0]));
+  ASSERT_FALSE(again.ok());
+  EXPECT_EQ(again.error().status, 409);
+  EXPECT_EQ(again.error().code, "conflict");
+  EXPECT_NE(again.error().message.find("sequence 1"), std::string::npos) << again.error().message;
+  EXPECT_EQ(c.session(s->id)->frames, 1u);
+  ASSERT_TRUE(c.postFrame(s->id, parts(frames[1])).ok());
+}
+
 TEST(Client, ReadsTheEventStream) {
   test::InProcessServer server;
   Client c = connectTo(server.port());
@@ -286,13 +302,20 @@ TEST(Client, ReadsTheEventStream) {
     EXPECT_TRUE(read.ok()) << read.error().message;
     done = true;
   });
-  // Frames, one at a time, until the reader has seen a second one (it may subscribe late).
-  for (std::size_t k = 0; k < frames.size() && !done; ++k) {
-    ASSERT_TRUE(c.postFrame(s->id, parts(frames[k])).ok());
+  // Frames, one at a time and each under a new stamp, until the reader has seen a second one
+  // (it may subscribe late), for at most a minute.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  for (std::size_t k = 0; !done && std::chrono::steady_clock::now() < until; ++k) {
+    client::FrameParts p = parts(frames[k % frames.size()]);
+    json meta = json::parse(p.meta);
+    meta["stamp"] = 0.1 * static_cast<double>(k);
+    p.meta = meta.dump();
+    ASSERT_TRUE(c.postFrame(s->id, p).ok());
     for (int wait = 0; wait < 20 && !done; ++wait) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
   }
+  ASSERT_TRUE(done) << "no second frame event within a minute";
   reader.join();
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.back().type, "frame");

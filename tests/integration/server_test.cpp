@@ -264,16 +264,25 @@ TEST(Service, AnswersA503WithRetryAfterWhenTheQueueIsFull) {
   test::InProcessServer s({}, o);
   auto c = s.client();
   const std::string id = newSession(c, "busy");
-  const auto form = syntheticForm(0);
+  // One frame, under another stamp for every post (the session refuses a stamp it holds).
+  auto m0 = dataset::frameMessage(test::syntheticSequence(), 0, {}, 0.1);
+  ASSERT_TRUE(m0.ok());
+  auto form = [&](int n) {
+    dataset::FrameMessage f = *m0;
+    json meta = json::parse(f.meta);
+    meta["stamp"] = 0.1 * n;
+    f.meta = meta.dump();
+    return test::frameForm(f);
+  };
   std::mutex m;
   std::vector<std::uint32_t> accepted;
   int refused = 0;
   std::vector<std::thread> clients;
   for (int t = 0; t < 8; ++t) {
-    clients.emplace_back([&] {
+    clients.emplace_back([&, t] {
       auto tc = s.client();
       for (int k = 0; k < 3; ++k) {
-        auto r = tc.Post(("/v1/sessions/" + id + "/frames").c_str(), form);
+        auto r = tc.Post(("/v1/sessions/" + id + "/frames").c_str(), form(3 * t + k));
         ASSERT_TRUE(r);
         std::lock_guard lock(m);
         if (r->status == 201) {

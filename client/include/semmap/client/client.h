@@ -262,8 +262,9 @@ class Client {
   Reply<json> segment(const SegmentRequest& request);
   Reply<json> demoSegmentation(int frame, const std::string& method = "");
 
+  struct Impl;  ///< the connection; defined in client.cpp
+
  private:
-  struct Impl;
   explicit Client(Options options, std::unique_ptr<Impl> impl);
 
   Options options_;
