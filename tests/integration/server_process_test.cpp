@@ -188,8 +188,12 @@ TEST(Semmapd, KeepsEveryAcknowledgedFrameThroughKill9) {
   for (std::uint32_t s : acknowledged) EXPECT_TRUE(logged.count(s)) << "frame " << s << " lost";
   EXPECT_EQ(logged.size(), session["frames"].get<std::size_t>());
   EXPECT_GT(session["cells"].get<std::size_t>(), 0u);
-  // The map goes on from where the disk left it.
-  const json next = postFrame(*c, id, frames[0]);
+  // The map goes on from where the disk left it (with a stamp after every posted one).
+  dataset::FrameMessage later = frames[0];
+  json later_meta = json::parse(later.meta);
+  later_meta["stamp"] = 1e6;
+  later.meta = later_meta.dump();
+  const json next = postFrame(*c, id, later);
   EXPECT_EQ(next["sequence"], session["frames"].get<std::uint32_t>() + 1);
   std::filesystem::remove_all(dir);
 }
