@@ -167,10 +167,10 @@ int replayCommand(Context& ctx) {
 
   // The session: given, found by name (to resume), or created.
   std::string id;
-  const std::string name =
-      a.get("name", fs::path(dir).lexically_normal().filename().string().empty()
-                        ? fs::absolute(dir).parent_path().filename().string()
-                        : fs::path(dir).lexically_normal().filename().string());
+  // The folder's own name, also for "." or "seq/".
+  fs::path folder = fs::absolute(dir, ec).lexically_normal();
+  if (folder.filename().empty()) folder = folder.parent_path();
+  const std::string name = a.get("name", folder.filename().string());
   if (!ctx.session.empty()) {
     auto r = resolveSession(*c, ctx, code);
     if (!r) return code;
@@ -183,6 +183,10 @@ int replayCommand(Context& ctx) {
       if (!a.has("resume")) {
         return fail(kFailed, "a session named \"" + name + "\" exists (" + s.id +
                                  "); --resume continues it, --name NAME picks another name");
+      }
+      if (!id.empty()) {
+        return fail(kFailed,
+                    "several sessions are named \"" + name + "\"; give one with --session ID");
       }
       id = s.id;
     }
