@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <string>
 #include <thread>
@@ -326,6 +327,14 @@ TEST(Client, ReadsTheEventStream) {
   EXPECT_EQ(unknown.error().status, 404);
 }
 
+/// The Content-Length of a request head, 0 without one.
+std::size_t contentLength(std::string head) {
+  for (auto& ch : head) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  const auto at = head.find("\r\ncontent-length:");
+  if (at == std::string::npos) return 0;
+  return static_cast<std::size_t>(std::stoull(head.substr(at + 17)));
+}
+
 /// A stand-in server on loopback: answers each connection with `answer(n)` (n counts from 1),
 /// or closes it unanswered when that is empty.
 class StandIn {
@@ -347,13 +356,21 @@ class StandIn {
           if (conn >= 0) ::close(conn);
           return;
         }
-        // Read the request head (and whatever body came with it).
+        // Read the whole request, its body too: closing a socket with unread data resets the
+        // connection, and the client, maybe still writing, would see a failed write instead of
+        // a request sent whole and an answer lost.
         std::string request;
         char buf[4096];
-        while (request.find("\r\n\r\n") == std::string::npos) {
+        std::size_t head_end = std::string::npos;
+        std::size_t expected = std::string::npos;
+        while (expected == std::string::npos || request.size() < expected) {
           const auto n = ::recv(conn, buf, sizeof buf, 0);
           if (n <= 0) break;
           request.append(buf, static_cast<std::size_t>(n));
+          if (head_end == std::string::npos &&
+              (head_end = request.find("\r\n\r\n")) != std::string::npos) {
+            expected = head_end + 4 + contentLength(request.substr(0, head_end));
+          }
         }
         const std::string reply = answer_(++connections_);
         if (!reply.empty()) ::send(conn, reply.data(), reply.size(), MSG_NOSIGNAL);
