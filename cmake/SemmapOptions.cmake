@@ -6,6 +6,11 @@ if(SEMMAP_WERROR)
 endif()
 if(SEMMAP_SANITIZE)
   target_compile_options(semmap_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
-                                                  -fno-sanitize-recover=undefined)
+                                                  -fno-sanitize-recover=undefined
+                                                  # After the build type's flags, so these win:
+                                                  # -O1 as AddressSanitizer suggests, and line
+                                                  # tables only, enough for its stack traces.
+                                                  # Half the build time of -O2 -g.
+                                                  -O1 -g1)
   target_link_options(semmap_options INTERFACE -fsanitize=address,undefined)
 endif()

@@ -26,7 +26,8 @@ export SEMMAP_SERVER="http://$host:$port"
 
 build/bin/semmapd "$@" &
 server=$!
-trap 'kill -TERM "$server" 2>/dev/null || true' INT TERM
+# Ctrl-C stops the server; so does a failed demo step, which ends this script (set -e).
+trap 'kill -TERM "$server" 2>/dev/null || true' INT TERM EXIT
 if ! build/bin/semmap health --wait 30 >/dev/null; then
   wait "$server" || true
   exit 1

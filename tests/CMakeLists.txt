@@ -10,6 +10,12 @@ function(semmap_add_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE SEMMAP_TEST_DATA_DIR="${SEMMAP_TEST_DATA_DIR}")
   gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
+  if(SEMMAP_SANITIZE)
+    # The sanitized build's tests are unoptimized: their own code is mostly calls into the
+    # libraries (which stay at -O1), and it builds in half the time. A source file's options
+    # come after the target's, so this -O0 wins.
+    set_source_files_properties(${ARG_SOURCES} PROPERTIES COMPILE_OPTIONS -O0)
+  endif()
 endfunction()
 
 semmap_add_test(semmap_unit_tests LABEL unit
