@@ -329,7 +329,7 @@ int nearestCommand(Context& ctx) {
   }
   std::cout << n->object.class_name << " " << n->object.id << " at " << vec3(n->object.centroid)
             << ", " << fixed(n->distance_m, 2) << " m from " << vec3(n->from);
-  if (n->path_length_m) std::cout << " (path " << fixed(*n->path_length_m, 2) << " m)";
+  if (n->path_length_m) std::cout << " (path to beside it " << fixed(*n->path_length_m, 2) << " m)";
   std::cout << "\n";
   return kOk;
 }
