@@ -27,6 +27,12 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SemmapOptions)
 include(SemmapDependencies)
+# The module order, one way (cmake/SemmapLayers.cmake, checked below once every target exists):
+#   core -> geometry -> nav, segmentation -> mapping -> sim, dataset -> eval -> proto -> store
+#   -> app, client -> http -> service
+# proto links geometry only, so that the client, which links proto only, needs no PCL, OpenCV or
+# OctoMap. A test checks the includes against the same order (tests/check_layers.py).
+include(SemmapLayers)
 
 add_subdirectory(src)
 add_subdirectory(tools)
@@ -44,3 +50,5 @@ endif()
 if(SEMMAP_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+semmap_check_layers()

@@ -21,6 +21,7 @@
 #include "bench_data.h"
 #include "semmap/dataset/tum_sequence.h"
 #include "semmap/geometry/pose_noise.h"
+#include "semmap/geometry/transform.h"
 #include "semmap/mapping/objects.h"
 #include "semmap/mapping/semantic_map.h"
 #include "semmap/mapping/session.h"

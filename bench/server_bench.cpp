@@ -24,11 +24,11 @@
 #include "bench_data.h"
 
 // Eigen first: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen's headers.
-#include "frame_request.h"
-#include "http_server.h"
+#include "app/frame_decoder.h"
+#include "app/service.h"
+#include "http/server.h"
 #include "semmap/dataset/frame_message.h"
 #include "semmap/sim/scene.h"
-#include "service.h"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>

@@ -11,6 +11,8 @@
 // Eigen's headers.
 #include <httplib.h>
 
+#include "semmap/proto/error.h"
+
 namespace semmap::client {
 
 namespace {
@@ -57,17 +59,14 @@ ApiError malformed(const std::string& what, const std::string& detail) {
   return ApiError{200, "bad_answer", "unexpected answer to " + what + ": " + detail, false};
 }
 
-ApiError fromError(const Error& e, const std::string& what) { return malformed(what, e.message); }
-
 /// What an answer that is not 2xx says: the server's {"error": {code, message}} when it sent one.
 ApiError answerError(const httplib::Response& r) {
   ApiError e;
   e.status = r.status;
-  const json j = json::parse(r.body, nullptr, false);
-  if (j.is_object() && j.contains("error") && j["error"].is_object()) {
-    const json& error = j["error"];
-    if (error.contains("code") && error["code"].is_string()) e.code = error["code"];
-    if (error.contains("message") && error["message"].is_string()) e.message = error["message"];
+  proto::ErrorBody body;
+  if (proto::fromJson(json::parse(r.body, nullptr, false), body).ok()) {
+    e.code = body.code;
+    e.message = body.message;
   }
   if (e.code.empty()) e.code = "http_error";
   if (e.message.empty()) {
@@ -77,63 +76,13 @@ ApiError answerError(const httplib::Response& r) {
   return e;
 }
 
-Eigen::Vector3f vector3f(const json& j) {
-  return {j.at(0).get<float>(), j.at(1).get<float>(), j.at(2).get<float>()};
-}
-
-/// Runs parse(j), turning JSON access errors into a malformed-answer error.
-template <typename T, typename F>
-Reply<T> parseAnswer(const json& j, const std::string& what, F&& parse) {
-  try {
-    return parse(j);
-  } catch (const json::exception& e) {
-    return malformed(what, e.what());
-  }
-}
-
-json intrinsicsJson(const PinholeIntrinsics& K) {
-  return {{"width", K.width}, {"height", K.height}, {"fx", K.fx},
-          {"fy", K.fy},       {"cx", K.cx},         {"cy", K.cy}};
-}
-
-Reply<SemanticObject> objectAnswer(const json& j, const std::string& what) {
-  auto o = proto::parseObject(j);
-  if (!o.ok()) return fromError(o.error(), what);
-  return *o;
-}
-
-void summary(const json& j, SessionSummary& s) {
-  s.id = j.at("id").get<std::string>();
-  s.name = j.at("name").get<std::string>();
-  s.created = j.at("created").get<double>();
-  s.frames = j.at("frames").get<std::uint32_t>();
-  s.cells = j.at("cells").get<std::uint64_t>();
-  s.objects = j.at("objects").get<std::uint32_t>();
-  s.last_stamp = j.at("last_stamp").get<double>();
-}
-
-Reply<SessionDetails> details(const json& j) {
-  const std::string what = "a session's details";
-  return parseAnswer<SessionDetails>(j, what, [&](const json& v) -> Reply<SessionDetails> {
-    SessionDetails d;
-    summary(v, d);
-    auto spec = proto::parseSessionSpec(v.at("spec"));
-    if (!spec.ok()) return fromError(spec.error(), what);
-    d.spec = std::move(*spec);
-    d.grid = v.at("grid").get<bool>();
-    if (!v.at("robot_pose").is_null()) {
-      auto T = proto::parseTransform(v.at("robot_pose"), "robot_pose");
-      if (!T.ok()) return fromError(T.error(), what);
-      d.robot_pose = *T;
-    }
-    for (const json& c : v.at("classes")) {
-      d.classes.push_back({c.at("name").get<std::string>(), c.at("colour").get<std::string>(),
-                           c.at("voxels").get<std::uint64_t>(),
-                           c.at("objects").get<std::uint32_t>()});
-    }
-    d.body = v;
-    return d;
-  });
+/// The wire form T of an answer, or why it is not one.
+template <typename T>
+Reply<T> as(Reply<json> r, const std::string& what) {
+  if (!r.ok()) return r.error();
+  T out;
+  if (Status st = proto::fromJson(*r, out); !st.ok()) return malformed(what, st.error().message);
+  return out;
 }
 
 }  // namespace
@@ -318,49 +267,34 @@ Reply<std::string> Client::metrics() {
 
 Reply<std::vector<ClassInfo>> Client::classes() {
   Calls calls{*impl_, options_};
-  auto r = calls.getJson("/v1/classes");
-  if (!r.ok()) return r.error();
-  return parseAnswer<std::vector<ClassInfo>>(*r, "the class list", [](const json& j) {
-    std::vector<ClassInfo> out;
-    for (const json& c : j.at("classes")) {
-      out.push_back({c.at("name").get<std::string>(), c.at("colour").get<std::string>()});
-    }
-    return out;
-  });
+  auto list = as<proto::ClassList>(calls.getJson("/v1/classes"), "the class list");
+  if (!list.ok()) return list.error();
+  return std::move(list->classes);
 }
 
 Reply<std::vector<std::string>> Client::methods() {
   Calls calls{*impl_, options_};
-  auto r = calls.getJson("/v1/methods");
-  if (!r.ok()) return r.error();
-  return parseAnswer<std::vector<std::string>>(*r, "the method list", [](const json& j) {
-    return j.at("methods").get<std::vector<std::string>>();
-  });
+  auto list = as<proto::MethodList>(calls.getJson("/v1/methods"), "the method list");
+  if (!list.ok()) return list.error();
+  return std::move(list->methods);
 }
 
 Reply<SessionDetails> Client::createSession(const proto::SessionSpec& spec) {
   Calls calls{*impl_, options_};
-  auto r = calls.postJson("/v1/sessions", proto::toJson(spec));
-  if (!r.ok()) return r.error();
-  return details(*r);
+  return as<SessionDetails>(calls.postJson("/v1/sessions", proto::toJson(spec)),
+                            "a session's details");
 }
 
 Reply<std::vector<SessionSummary>> Client::listSessions() {
   Calls calls{*impl_, options_};
-  auto r = calls.getJson("/v1/sessions");
-  if (!r.ok()) return r.error();
-  return parseAnswer<std::vector<SessionSummary>>(*r, "the session list", [](const json& j) {
-    std::vector<SessionSummary> out;
-    for (const json& s : j.at("sessions")) summary(s, out.emplace_back());
-    return out;
-  });
+  auto list = as<proto::SessionList>(calls.getJson("/v1/sessions"), "the session list");
+  if (!list.ok()) return list.error();
+  return std::move(list->sessions);
 }
 
 Reply<SessionDetails> Client::session(const std::string& id) {
   Calls calls{*impl_, options_};
-  auto r = calls.getJson(sessionPath(id));
-  if (!r.ok()) return r.error();
-  return details(*r);
+  return as<SessionDetails>(calls.getJson(sessionPath(id)), "a session's details");
 }
 
 Done Client::deleteSession(const std::string& id) {
@@ -373,36 +307,22 @@ Done Client::deleteSession(const std::string& id) {
 
 Reply<SessionDetails> Client::replaySession(const std::string& id, const proto::SessionSpec& spec) {
   Calls calls{*impl_, options_};
-  auto r = calls.postJson(sessionPath(id, "/replay"), proto::toJson(spec));
-  if (!r.ok()) return r.error();
-  return details(*r);
+  return as<SessionDetails>(calls.postJson(sessionPath(id, "/replay"), proto::toJson(spec)),
+                            "a session's details");
 }
 
 Done Client::putTransforms(const std::string& id, const std::vector<FrameEdge>& edges) {
   Calls calls{*impl_, options_};
-  json list = json::array();
-  for (const FrameEdge& e : edges) list.push_back(proto::toJson(e));
-  auto r = calls.putJson(sessionPath(id, "/transforms"), {{"transforms", list}});
+  auto r = calls.putJson(sessionPath(id, "/transforms"), proto::toJson(proto::Transforms{edges}));
   if (!r.ok()) return r.error();
   return {};
 }
 
 Reply<std::vector<FrameEdge>> Client::transforms(const std::string& id) {
   Calls calls{*impl_, options_};
-  auto r = calls.getJson(sessionPath(id, "/transforms"));
-  if (!r.ok()) return r.error();
-  const std::string what = "the transforms";
-  return parseAnswer<std::vector<FrameEdge>>(*r, what,
-                                             [&](const json& j) -> Reply<std::vector<FrameEdge>> {
-                                               std::vector<FrameEdge> out;
-                                               for (const json& e : j.at("transforms")) {
-                                                 auto edge = proto::parseEdge(e, "transform");
-                                                 if (!edge.ok())
-                                                   return fromError(edge.error(), what);
-                                                 out.push_back(*edge);
-                                               }
-                                               return out;
-                                             });
+  auto t = as<proto::Transforms>(calls.getJson(sessionPath(id, "/transforms")), "the transforms");
+  if (!t.ok()) return t.error();
+  return std::move(t->transforms);
 }
 
 Reply<GridInfo> Client::putGrid(const std::string& id, const std::string& yaml,
@@ -413,16 +333,7 @@ Reply<GridInfo> Client::putGrid(const std::string& id, const std::string& yaml,
   auto r = Calls::toJson(send(*impl_, options_, Retry::kIdempotent,
                               [&](httplib::Client& c) { return c.Put(path, {}, items); }),
                          "PUT " + path);
-  if (!r.ok()) return r.error();
-  return parseAnswer<GridInfo>(*r, "the grid", [](const json& j) {
-    GridInfo g;
-    g.width = j.at("width").get<int>();
-    g.height = j.at("height").get<int>();
-    g.resolution_m = j.at("resolution").get<double>();
-    for (int k = 0; k < 3; ++k) g.origin[k] = j.at("origin").at(k).get<double>();
-    g.body = j;
-    return g;
-  });
+  return as<GridInfo>(std::move(r), "the grid");
 }
 
 Reply<std::string> Client::gridYaml(const std::string& id) {
@@ -445,55 +356,31 @@ Reply<FrameAck> Client::postFrame(const std::string& id, const FrameParts& parts
   auto r = Calls::toJson(send(*impl_, options_, Retry::kUnsentOnly,
                               [&](httplib::Client& c) { return c.Post(path, {}, items); }),
                          "POST " + path);
-  if (!r.ok()) return r.error();
-  return parseAnswer<FrameAck>(*r, "a posted frame", [](const json& j) {
-    FrameAck a;
-    a.sequence = j.at("sequence").get<std::uint32_t>();
-    a.stamp = j.at("stamp").get<double>();
-    for (const json& d : j.at("detections")) a.detections += d.contains("dropped") ? 0 : 1;
-    a.objects = j.at("objects").get<std::uint32_t>();
-    a.total_ms = j.at("times_ms").at("total").get<double>();
-    a.body = j;
-    return a;
-  });
+  return as<FrameAck>(std::move(r), "a posted frame");
 }
 
 Reply<std::vector<FrameLogEntry>> Client::frames(const std::string& id, std::uint32_t after,
                                                  std::uint32_t limit) {
   Calls calls{*impl_, options_};
-  auto r = calls.getJson(sessionPath(id, "/frames") + query({{"after", std::to_string(after)},
-                                                             {"limit", std::to_string(limit)}}));
-  if (!r.ok()) return r.error();
-  return parseAnswer<std::vector<FrameLogEntry>>(*r, "the frame log", [](const json& j) {
-    std::vector<FrameLogEntry> out;
-    for (const json& f : j.at("frames")) {
-      out.push_back({f.at("sequence").get<std::uint32_t>(), f.at("stamp").get<double>(),
-                     f.at("received").get<double>(), f.at("raw").get<bool>()});
-    }
-    return out;
-  });
+  auto log = as<proto::FrameLog>(
+      calls.getJson(sessionPath(id, "/frames") +
+                    query({{"after", std::to_string(after)}, {"limit", std::to_string(limit)}})),
+      "the frame log");
+  if (!log.ok()) return log.error();
+  return std::move(log->frames);
 }
 
-Reply<json> Client::frame(const std::string& id, std::uint32_t sequence) {
+Reply<FrameRecord> Client::frame(const std::string& id, std::uint32_t sequence) {
   Calls calls{*impl_, options_};
-  return calls.getJson(sessionPath(id, "/frames/" + std::to_string(sequence)));
+  return as<FrameRecord>(calls.getJson(sessionPath(id, "/frames/" + std::to_string(sequence))),
+                         "a frame record");
 }
 
 Reply<std::vector<TrajectoryPose>> Client::trajectory(const std::string& id) {
   Calls calls{*impl_, options_};
-  auto r = calls.getJson(sessionPath(id, "/trajectory"));
-  if (!r.ok()) return r.error();
-  const std::string what = "the trajectory";
-  return parseAnswer<std::vector<TrajectoryPose>>(
-      *r, what, [&](const json& j) -> Reply<std::vector<TrajectoryPose>> {
-        std::vector<TrajectoryPose> out;
-        for (const json& p : j.at("poses")) {
-          auto T = proto::parseTransform(p, "pose");
-          if (!T.ok()) return fromError(T.error(), what);
-          out.push_back({p.at("sequence").get<std::uint32_t>(), p.at("stamp").get<double>(), *T});
-        }
-        return out;
-      });
+  auto t = as<proto::Trajectory>(calls.getJson(sessionPath(id, "/trajectory")), "the trajectory");
+  if (!t.ok()) return t.error();
+  return std::move(t->poses);
 }
 
 Reply<std::string> Client::exportMap(const std::string& id, const MapQuery& q) {
@@ -517,40 +404,23 @@ Reply<ImportAnswer> Client::importMap(const std::string& id, const std::string& 
       send(*impl_, options_, Retry::kIdempotent,
            [&](httplib::Client& c) { return c.Put(path, bytes, "application/octet-stream"); }),
       "PUT " + path);
-  if (!r.ok()) return r.error();
-  return parseAnswer<ImportAnswer>(*r, "an import", [](const json& j) {
-    return ImportAnswer{j.at("cells").get<std::uint64_t>(), j.at("objects").get<std::uint32_t>(),
-                        j};
-  });
+  return as<ImportAnswer>(std::move(r), "an import");
 }
 
 Reply<ObjectList> Client::objects(const std::string& id, const ObjectQuery& q) {
   Calls calls{*impl_, options_};
-  auto r =
+  return as<ObjectList>(
       calls.getJson(sessionPath(id, "/objects") +
                     query({{"class", q.class_name},
                            {"box", q.box ? boxParam(*q.box) : ""},
-                           {"min_confidence", q.min_confidence ? number(*q.min_confidence) : ""}}));
-  if (!r.ok()) return r.error();
-  const std::string what = "the object list";
-  return parseAnswer<ObjectList>(*r, what, [&](const json& j) -> Reply<ObjectList> {
-    ObjectList list;
-    list.sequence = j.at("sequence").get<std::uint32_t>();
-    for (const json& o : j.at("objects")) {
-      auto obj = objectAnswer(o, what);
-      if (!obj.ok()) return obj.error();
-      list.objects.push_back(std::move(*obj));
-    }
-    list.body = j;
-    return list;
-  });
+                           {"min_confidence", q.min_confidence ? number(*q.min_confidence) : ""}})),
+      "the object list");
 }
 
-Reply<SemanticObject> Client::object(const std::string& id, std::uint32_t object_id) {
+Reply<Object> Client::object(const std::string& id, std::uint32_t object_id) {
   Calls calls{*impl_, options_};
-  auto r = calls.getJson(sessionPath(id, "/objects/" + std::to_string(object_id)));
-  if (!r.ok()) return r.error();
-  return objectAnswer(*r, "an object");
+  return as<Object>(calls.getJson(sessionPath(id, "/objects/" + std::to_string(object_id))),
+                    "an object");
 }
 
 Reply<Nearest> Client::nearest(const std::string& id, const std::string& class_name,
@@ -562,20 +432,7 @@ Reply<Nearest> Client::nearest(const std::string& id, const std::string& class_n
                     query({{"class", class_name},
                            {"from", from ? pointParam(*from) : ""},
                            {"min_confidence", min_confidence ? number(*min_confidence) : ""}}));
-  if (!r.ok()) return r.error();
-  const std::string what = "a nearest query";
-  return parseAnswer<Nearest>(*r, what, [&](const json& j) -> Reply<Nearest> {
-    Nearest n;
-    n.from = vector3f(j.at("from"));
-    auto o = objectAnswer(j.at("object"), what);
-    if (!o.ok()) return o.error();
-    n.object = std::move(*o);
-    n.distance_m = j.at("distance_m").get<double>();
-    n.metric = j.at("metric").get<std::string>();
-    if (j.contains("path_length_m")) n.path_length_m = j["path_length_m"].get<double>();
-    n.body = j;
-    return n;
-  });
+  return as<Nearest>(std::move(r), "a nearest query");
 }
 
 Reply<Goal> Client::goal(const std::string& id, const GoalQuery& q) {
@@ -584,48 +441,13 @@ Reply<Goal> Client::goal(const std::string& id, const GoalQuery& q) {
                          query({{"class", q.class_name},
                                 {"object", q.object ? std::to_string(*q.object) : ""},
                                 {"from", q.from ? pointParam(*q.from) : ""}}));
-  if (!r.ok()) return r.error();
-  const std::string what = "a goal query";
-  return parseAnswer<Goal>(*r, what, [&](const json& j) -> Reply<Goal> {
-    Goal g;
-    auto o = objectAnswer(j.at("object"), what);
-    if (!o.ok()) return o.error();
-    g.object = std::move(*o);
-    const json& goal = j.at("goal");
-    for (int k = 0; k < 3; ++k) g.position[k] = goal.at("position").at(k).get<double>();
-    g.yaw = goal.at("yaw").get<double>();
-    const json& q4 = goal.at("orientation");
-    g.orientation = Eigen::Quaterniond(q4.at(3).get<double>(), q4.at(0).get<double>(),
-                                       q4.at(1).get<double>(), q4.at(2).get<double>());
-    g.path_length_m = goal.at("path_length_m").get<double>();
-    g.clearance_m = goal.at("clearance_m").get<double>();
-    g.checked_against_grid = j.at("checked_against_grid").get<bool>();
-    g.body = j;
-    return g;
-  });
+  return as<Goal>(std::move(r), "a goal query");
 }
 
 Reply<PointAnswer> Client::at(const std::string& id, const Eigen::Vector3f& point) {
   Calls calls{*impl_, options_};
   auto r = calls.getJson(sessionPath(id, "/at") + query({{"point", pointParam(point)}}));
-  if (!r.ok()) return r.error();
-  const std::string what = "a point query";
-  return parseAnswer<PointAnswer>(*r, what, [&](const json& j) -> Reply<PointAnswer> {
-    PointAnswer a;
-    a.point = vector3f(j.at("point"));
-    for (int k = 0; k < 3; ++k) a.key[k] = j.at("key").at(k).get<int>();
-    a.occupied = j.at("occupied").get<bool>();
-    for (const json& c : j.at("classes")) {
-      a.classes.emplace_back(c.at("class").get<std::string>(), c.at("p").get<double>());
-    }
-    if (!j.at("object").is_null()) {
-      auto o = objectAnswer(j.at("object"), what);
-      if (!o.ok()) return o.error();
-      a.object = std::move(*o);
-    }
-    a.body = j;
-    return a;
-  });
+  return as<PointAnswer>(std::move(r), "a point query");
 }
 
 Done Client::events(const std::string& id, const std::function<bool(const Event&)>& on_event,
@@ -696,7 +518,7 @@ Done Client::events(const std::string& id, const std::function<bool(const Event&
 Reply<json> Client::segment(const SegmentRequest& request) {
   httplib::MultipartFormDataItems items = {
       {"depth", request.depth, "depth", ""},
-      {"intrinsics", intrinsicsJson(request.intrinsics).dump(), "", "application/json"},
+      {"intrinsics", proto::toJson(request.intrinsics).dump(), "", "application/json"},
       {"options", request.options.dump(), "", "application/json"}};
   if (!request.colour.empty()) items.push_back({"colour", request.colour, "colour", ""});
   if (!request.mask.empty() || request.instances.empty()) {
@@ -716,11 +538,5 @@ Reply<json> Client::demoSegmentation(int frame, const std::string& method) {
   return calls.getJson("/v1/demo/frames/" + std::to_string(frame) + "/segmentation" +
                        query({{"method", method}}));
 }
-
-std::string pointParam(const Eigen::Vector3f& p) {
-  return number(p.x()) + "," + number(p.y()) + "," + number(p.z());
-}
-
-std::string boxParam(const Aabb& box) { return pointParam(box.min) + "," + pointParam(box.max); }
 
 }  // namespace semmap::client

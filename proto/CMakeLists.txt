@@ -1,7 +1,10 @@
-# The API's JSON forms, shared by the server and the client so that both read and write the
-# same documents (proto/openapi.yaml describes them).
-add_library(semmap_proto wire.cpp)
+# The API's wire forms (proto/openapi.yaml describes them): one struct per resource and answer,
+# each with one toJson and one fromJson, shared by the server and the client. A leaf above
+# geometry: it links core, geometry and nlohmann only, so that the client needs no PCL, OpenCV
+# or OctoMap.
+add_library(semmap_proto
+  src/json.cpp src/error.cpp src/session.cpp src/frame.cpp src/query.cpp src/event.cpp)
 target_include_directories(semmap_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(semmap_proto
-  PUBLIC semmap_mapping nlohmann_json::nlohmann_json
+  PUBLIC semmap_geometry nlohmann_json::nlohmann_json
   PRIVATE semmap_options)

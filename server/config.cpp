@@ -123,16 +123,24 @@ const std::vector<Option>& options() {
          c.service.frame_nice = static_cast<int>(n);
          return {};
        }},
-      {"threads", "HTTP request threads; each open event stream holds one (default 16)",
+      {"threads", "HTTP request threads, besides those of the event streams (default 16)",
        [](ServerConfig& c, const std::string& v) -> Status {
          long n = 0;
          if (Status s = toLong(v, 4, 1024, "threads", n); !s.ok()) return s;
          c.http.threads = static_cast<int>(n);
          return {};
        }},
+      {"max-event-streams",
+       "event streams open at once, each with a thread of its own; more get 503 (default 32)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long n = 0;
+         if (Status s = toLong(v, 0, 4096, "max-event-streams", n); !s.ok()) return s;
+         c.http.max_event_streams = static_cast<int>(n);
+         return {};
+       }},
       {"web-root",
-       "directory of the built web viewer, served at / (default: ../web beside the "
-       "executable's directory, when built; none: no viewer)",
+       "directory of the built web viewer, served at / (default: ../share/semmap/web beside "
+       "the executable's directory, when built; none: no viewer)",
        [](ServerConfig& c, const std::string& v) -> Status {
          if (v.empty()) return bad("web-root must not be empty (none: no viewer)");
          if (v != "none" &&
@@ -297,7 +305,7 @@ std::string defaultWebRoot() {
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (ec) return "";
-  const std::filesystem::path root = exe.parent_path().parent_path() / "web";
+  const std::filesystem::path root = exe.parent_path().parent_path() / "share" / "semmap" / "web";
   return std::filesystem::is_regular_file(root / "index.html", ec) ? root.string() : "";
 }
 

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "http_server.h"
+#include "app/service.h"
+#include "http/server.h"
 #include "semmap/core/result.h"
-#include "service.h"
 
 namespace semmap::server {
 
@@ -21,8 +21,9 @@ struct ServerConfig {
   std::optional<std::string> web_root;
 };
 
-/// The viewer's files of a build or an installation: ../web beside the directory of the
-/// executable (build/bin/semmapd -> build/web), when it holds index.html; empty otherwise.
+/// The viewer's files of a build or an installation: ../share/semmap/web beside the directory of
+/// the executable (build/bin/semmapd -> build/share/semmap/web, PREFIX/bin/semmapd ->
+/// PREFIX/share/semmap/web), when it holds index.html; empty otherwise.
 std::string defaultWebRoot();
 
 /// The usage text, with every option and its default.

@@ -9,9 +9,9 @@
 #include <thread>
 
 // Eigen first: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen's headers.
+#include "app/service.h"
 #include "config.h"
-#include "http_server.h"
-#include "service.h"
+#include "http/server.h"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
     log({{"msg", "cannot start"}, {"error", service.error().message}});
     return 1;
   }
-  const auto sessions = (*service)->listSessions()["sessions"].size();
+  const auto sessions = (*service)->listSessions().sessions.size();
   log({{"msg", "store opened"},
        {"data_dir", config->service.data_dir},
        {"sessions", sessions},

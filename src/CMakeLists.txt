@@ -23,7 +23,6 @@ add_library(semmap_segmentation
   segmentation/expansion.cpp
   segmentation/expansion_reference.cpp
   segmentation/support_plane.cpp
-  segmentation/octree_export.cpp
   segmentation/onnx_segmenter.cpp)
 target_include_directories(semmap_segmentation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_segmentation
@@ -36,7 +35,8 @@ add_library(semmap_mapping
   mapping/objects.cpp
   mapping/map_io.cpp
   mapping/session.cpp
-  mapping/navigation.cpp)
+  mapping/navigation.cpp
+  mapping/block_codec.cpp)
 target_link_libraries(semmap_mapping
   PUBLIC semmap_segmentation semmap_nav
   PRIVATE semmap_options semmap_octomap nlohmann_json::nlohmann_json)

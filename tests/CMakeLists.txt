@@ -69,6 +69,10 @@ semmap_add_test(semmap_service_unit_tests LABEL unit
   SOURCES unit/server/server_units_test.cpp
   LIBS semmap_service nlohmann_json::nlohmann_json)
 target_link_libraries(semmap_service_unit_tests PRIVATE PkgConfig::SQLITE3)
+# A database written by the service before its store kept rows of its own (schema 1), with the
+# answers that service gave for it.
+target_compile_definitions(semmap_service_unit_tests PRIVATE
+  SEMMAP_V1_STORE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/v1-store")
 
 semmap_add_test(semmap_integration_tests LABEL integration
   SOURCES integration/cabinet_test.cpp
@@ -82,6 +86,7 @@ semmap_add_test(semmap_server_tests LABEL integration
     integration/bad_input_test.cpp
     integration/contract_test.cpp
     integration/segment_2d_test.cpp
+    integration/hostile_test.cpp
   LIBS semmap_service semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
 # yaml-cpp reads proto/openapi.yaml for the contract test; OpenCV paints the 2D tests' images.
 target_link_libraries(semmap_server_tests PRIVATE PkgConfig::SQLITE3 semmap_octomap yaml-cpp
@@ -116,3 +121,21 @@ else()
     "echo 'SKIP: node and npm are missing, so the web viewer was not built (scripts/install-deps.sh)'; exit 77")
   set_tests_properties(web.viewer PROPERTIES LABELS "integration;browser" SKIP_RETURN_CODE 77)
 endif()
+
+# The module order holds for includes as CMake holds it for links (cmake/SemmapLayers.cmake).
+add_test(NAME layers.includes
+  COMMAND ${SEMMAP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py ${PROJECT_SOURCE_DIR}
+          "${SEMMAP_LAYERS}")
+set_tests_properties(layers.includes PROPERTIES LABELS unit)
+
+# The client stands alone: a project of one's own builds against semmap_client without PCL,
+# OpenCV or OctoMap and talks to a real semmapd; neither it nor the semmap CLI links them.
+set(semmap_client_flags "")
+if(SEMMAP_SANITIZE)
+  set(semmap_client_flags "-fsanitize=address,undefined")
+endif()
+add_test(NAME client.standalone
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/client_project.sh ${PROJECT_SOURCE_DIR}
+          ${PROJECT_BINARY_DIR} "${semmap_client_flags}")
+set_tests_properties(client.standalone PROPERTIES LABELS integration TIMEOUT 300
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")

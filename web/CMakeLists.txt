@@ -1,5 +1,6 @@
 # The web viewer: three.js and esbuild from the npm registry (web/package-lock.json), bundled
-# into ${CMAKE_BINARY_DIR}/web, which semmapd serves at / (bin/../web; --web-root).
+# into ${CMAKE_BINARY_DIR}/share/semmap/web, a folder that holds the viewer's files and nothing
+# else, which semmapd serves at / (bin/../share/semmap/web, as installed; --web-root).
 find_program(SEMMAP_NODE node)
 find_program(SEMMAP_NPM npm)
 if(NOT SEMMAP_NODE OR NOT SEMMAP_NPM)
@@ -8,8 +9,8 @@ if(NOT SEMMAP_NODE OR NOT SEMMAP_NPM)
   return()
 endif()
 
-set(SEMMAP_WEB_DIR ${CMAKE_BINARY_DIR}/web PARENT_SCOPE)
-set(web_out ${CMAKE_BINARY_DIR}/web)
+set(SEMMAP_WEB_DIR ${CMAKE_BINARY_DIR}/share/semmap/web PARENT_SCOPE)
+set(web_out ${CMAKE_BINARY_DIR}/share/semmap/web)
 # npm ci writes node_modules/.package-lock.json last: it stands for a complete install.
 set(installed ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/.package-lock.json)
 add_custom_command(

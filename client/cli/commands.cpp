@@ -161,8 +161,8 @@ void printJson(const json& j) { std::cout << j.dump(2) << "\n"; }
 void printDetails(const client::SessionDetails& d) {
   std::cout << "session  " << d.id << "\n"
             << "name     " << d.name << "\n"
-            << "created  " << stamp(d.created) << "\n"
-            << "frames   " << d.frames << " (last stamp " << fixed(d.last_stamp, 3) << " s)\n"
+            << "created  " << stamp(d.created_s) << "\n"
+            << "frames   " << d.frames << " (last stamp " << fixed(d.last_stamp_s, 3) << " s)\n"
             << "cells    " << d.cells << "\n"
             << "objects  " << d.objects << "\n"
             << "grid     " << (d.grid ? "yes" : "no") << "\n";
@@ -200,12 +200,14 @@ int sessionCreate(Context& ctx, Client& c) {
   }
   if (ctx.args.has("method")) spec["segmentation"]["method"] = ctx.args.get("method");
   if (ctx.args.has("keep-raw")) spec["keep_raw_frames"] = true;
-  auto parsed = proto::parseSessionSpec(spec);
-  if (!parsed.ok()) return fail(kUsage, "session specification: " + parsed.error().message);
-  auto d = c.createSession(*parsed);
+  proto::SessionSpec parsed;
+  if (Status st = proto::fromJson(spec, parsed); !st.ok()) {
+    return fail(kUsage, "session specification: " + st.error().message);
+  }
+  auto d = c.createSession(parsed);
   if (!d.ok()) return fail(d.error(), "creating session " + ctx.args.positional[1]);
   if (ctx.json) {
-    printJson(d->body);
+    printJson(proto::toJson(*d));
   } else {
     std::cout << d->id << "\n";
   }
@@ -216,23 +218,13 @@ int sessionList(Context& ctx, Client& c) {
   auto list = c.listSessions();
   if (!list.ok()) return fail(list.error(), "listing sessions");
   if (ctx.json) {
-    json sessions = json::array();
-    for (const auto& s : *list) {
-      sessions.push_back({{"id", s.id},
-                          {"name", s.name},
-                          {"created", s.created},
-                          {"frames", s.frames},
-                          {"cells", s.cells},
-                          {"objects", s.objects},
-                          {"last_stamp", s.last_stamp}});
-    }
-    printJson({{"sessions", sessions}});
+    printJson(proto::toJson(proto::SessionList{*list}));
     return kOk;
   }
   std::vector<std::vector<std::string>> rows;
   for (const auto& s : *list) {
     rows.push_back({s.id, s.name, std::to_string(s.frames), std::to_string(s.cells),
-                    std::to_string(s.objects), stamp(s.created)});
+                    std::to_string(s.objects), stamp(s.created_s)});
   }
   printTable(std::cout, {"ID", "NAME", "FRAMES", "CELLS", "OBJECTS", "CREATED"}, rows);
   return kOk;
@@ -270,7 +262,7 @@ int sessionCommand(Context& ctx) {
   auto d = c->session(*id);
   if (!d.ok()) return fail(d.error(), "session " + *id);
   if (ctx.json) {
-    printJson(d->body);
+    printJson(proto::toJson(*d));
   } else {
     printDetails(*d);
   }
@@ -290,15 +282,15 @@ int objectsCommand(Context& ctx) {
   auto list = t.client->objects(t.id, q);
   if (!list.ok()) return fail(list.error(), "objects of " + t.id);
   if (ctx.json) {
-    printJson(list->body);
+    printJson(proto::toJson(*list));
     return kOk;
   }
   std::vector<std::vector<std::string>> rows;
-  for (const SemanticObject& o : list->objects) {
+  for (const client::Object& o : list->objects) {
     const Eigen::Vector3f size = o.box.max - o.box.min;
     rows.push_back({std::to_string(o.id), o.class_name, fixed(o.confidence, 2),
                     std::to_string(o.voxels), std::to_string(o.observations), vec3(o.centroid),
-                    vec3(size, 2), fixed(o.last_seen, 2)});
+                    vec3(size, 2), fixed(o.last_seen_s, 2)});
   }
   printTable(std::cout,
              {"ID", "CLASS", "CONF", "VOXELS", "SEEN", "CENTROID (m)", "SIZE (m)", "LAST SEEN"},
@@ -324,7 +316,7 @@ int nearestCommand(Context& ctx) {
   auto n = t.client->nearest(t.id, cls, from, min_confidence);
   if (!n.ok()) return fail(n.error(), "nearest " + cls);
   if (ctx.json) {
-    printJson(n->body);
+    printJson(proto::toJson(*n));
     return kOk;
   }
   std::cout << n->object.class_name << " " << n->object.id << " at " << vec3(n->object.centroid)
@@ -356,10 +348,10 @@ int goalCommand(Context& ctx) {
   auto g = t.client->goal(t.id, q);
   if (!g.ok()) return fail(g.error(), "goal");
   if (ctx.json) {
-    printJson(g->body);
+    printJson(proto::toJson(*g));
     return kOk;
   }
-  std::cout << "goal " << vec3(g->position.cast<float>()) << " yaw " << fixed(g->yaw, 3)
+  std::cout << "goal " << vec3(g->position.cast<float>()) << " yaw " << fixed(g->yaw_rad, 3)
             << " rad, next to " << g->object.class_name << " " << g->object.id << " ("
             << fixed(g->clearance_m, 2) << " m clear), path " << fixed(g->path_length_m, 2) << " m"
             << (g->checked_against_grid ? "" : " (no grid: straight line)") << "\n";
@@ -424,7 +416,7 @@ int importCommand(Context& ctx) {
   auto a = t.client->importMap(t.id, *bytes, ctx.args.get("default-class"));
   if (!a.ok()) return fail(a.error(), "import");
   if (ctx.json) {
-    printJson(a->body);
+    printJson(proto::toJson(*a));
   } else {
     std::cout << "imported " << a->cells << " cells, " << a->objects << " objects\n";
   }
@@ -459,7 +451,7 @@ int gridCommand(Context& ctx) {
   auto g = t.client->putGrid(t.id, *yaml, *image);
   if (!g.ok()) return fail(g.error(), "grid set");
   if (ctx.json) {
-    printJson(g->body);
+    printJson(proto::toJson(*g));
   } else {
     std::cout << "grid " << g->width << " x " << g->height << " cells of "
               << fixed(g->resolution_m, 3) << " m\n";

@@ -95,7 +95,7 @@ client::Reply<std::vector<double>> loggedStamps(client::Client& c, const std::st
     auto page = c.frames(id, after, 1000);
     if (!page.ok()) return page.error();
     if (page->empty()) return stamps;
-    for (const auto& f : *page) stamps.push_back(f.stamp);
+    for (const auto& f : *page) stamps.push_back(f.stamp_s);
     after = page->back().sequence;
   }
 }
@@ -199,9 +199,11 @@ int replayCommand(Context& ctx) {
         if (!spec.is_object()) return fail(kBadInput, a.get("spec") + " is not a JSON object");
       }
       spec["name"] = name;
-      auto parsed = proto::parseSessionSpec(spec);
-      if (!parsed.ok()) return fail(kUsage, "session specification: " + parsed.error().message);
-      auto d = c->createSession(*parsed);
+      proto::SessionSpec parsed;
+      if (Status st = proto::fromJson(spec, parsed); !st.ok()) {
+        return fail(kUsage, "session specification: " + st.error().message);
+      }
+      auto d = c->createSession(parsed);
       if (!d.ok()) return fail(d.error(), "creating session " + name);
       id = d->id;
     }

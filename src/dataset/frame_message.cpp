@@ -4,7 +4,7 @@
 
 #include "semmap/core/image_size.h"
 #include "semmap/geometry/frame_tree.h"
-#include "semmap/mapping/session.h"
+#include "semmap/geometry/transform.h"
 
 namespace semmap::dataset {
 

@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "semmap/geometry/transform.h"
+
 namespace semmap::eval {
 namespace {
 

@@ -36,4 +36,18 @@ Plane floorPlaneInCamera(const Eigen::Isometry3d& T_world_camera) {
   return Plane{Eigen::Vector3d::UnitZ(), 0.0}.transformed(T_world_camera.inverse());
 }
 
+std::pair<Eigen::Isometry3d, Eigen::Isometry3d> splitCameraPose(
+    const Eigen::Isometry3d& T_world_camera) {
+  // Heading: the optical axis on the floor; looking straight down, the image's up direction.
+  const Eigen::Matrix3d R = T_world_camera.linear();
+  Eigen::Vector2d forward(R(0, 2), R(1, 2));
+  if (forward.norm() < 1e-6) forward = Eigen::Vector2d(-R(0, 1), -R(1, 1));
+  const double yaw = std::atan2(forward.y(), forward.x());
+  Eigen::Isometry3d T_world_base = Eigen::Isometry3d::Identity();
+  T_world_base.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T_world_base.translation() =
+      Eigen::Vector3d(T_world_camera.translation().x(), T_world_camera.translation().y(), 0.0);
+  return {T_world_base, T_world_base.inverse() * T_world_camera};
+}
+
 }  // namespace semmap

@@ -195,18 +195,31 @@ void MappingSession::setGrid(OccupancyGrid grid, const NavOptions& options) {
   planner_ = std::make_unique<GridPlanner>(std::move(grid), options);
 }
 
-std::pair<Eigen::Isometry3d, Eigen::Isometry3d> splitCameraPose(
-    const Eigen::Isometry3d& T_world_camera) {
-  // Heading: the optical axis on the floor; looking straight down, the image's up direction.
-  const Eigen::Matrix3d R = T_world_camera.linear();
-  Eigen::Vector2d forward(R(0, 2), R(1, 2));
-  if (forward.norm() < 1e-6) forward = Eigen::Vector2d(-R(0, 1), -R(1, 1));
-  const double yaw = std::atan2(forward.y(), forward.x());
-  Eigen::Isometry3d T_world_base = Eigen::Isometry3d::Identity();
-  T_world_base.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  T_world_base.translation() =
-      Eigen::Vector3d(T_world_camera.translation().x(), T_world_camera.translation().y(), 0.0);
-  return {T_world_base, T_world_base.inverse() * T_world_camera};
+MappingSession::Saved MappingSession::save() const {
+  return Saved{map_, objects_.objects(), objects_.nextId(), last_robot_pose_};
+}
+
+void MappingSession::restore(Saved saved) {
+  restore(std::move(saved.map), std::move(saved.objects), saved.next_object_id, saved.T_map_base);
+}
+
+void MappingSession::restore(SemanticMap map, std::vector<SemanticObject> objects,
+                             std::uint32_t next_object_id,
+                             std::optional<Eigen::Isometry3d> T_map_base) {
+  map_ = std::move(map);
+  map_.takeTouched();
+  objects_.restore(std::move(objects), next_object_id);
+  last_robot_pose_ = T_map_base;
+}
+
+void MappingSession::replaceMap(SemanticMap map, double stamp_s) {
+  const std::uint32_t sequence = map_.lastSequence();
+  const std::uint32_t next_id = objects_.nextId();
+  map_ = std::move(map);
+  map_.restoreSequence(sequence);
+  objects_.restore({}, next_id);
+  objects_.update(map_, sequence, stamp_s);
+  map_.takeTouched();
 }
 
 }  // namespace semmap

@@ -271,6 +271,42 @@ TEST(BadInput, EveryCaseGetsA4xxAndChangesNothing) {
        [&](httplib::Client& cl) {
          return cl.Get(("/v1/sessions/" + id + "/map?format=obj").c_str());
        }},
+      // Hostile but fair clients (reliability findings).
+      {"a method name that is not UTF-8, in the demo", 400,
+       [](httplib::Client& cl) { return cl.Get("/v1/demo/frames/0/segmentation?method=%FF%FE"); }},
+      {"two meta parts", 400,
+       [&](httplib::Client& cl) {
+         auto items = form;
+         items.push_back({"meta", "{garbage", "", "application/json"});
+         return cl.Post(frames.c_str(), items);
+       }},
+      {"two depth parts", 400,
+       [&](httplib::Client& cl) {
+         auto items = form;
+         items.push_back({"depth", second->depth, "depth.png", "image/png"});
+         return cl.Post(frames.c_str(), items);
+       }},
+      {"color and colour", 400,
+       [&](httplib::Client& cl) {
+         auto items = form;
+         items.push_back({"colour", second->colour, "colour.png", ""});
+         return cl.Post(frames.c_str(), items);
+       }},
+      {"two different Content-Length headers", 400,
+       [&](httplib::Client& cl) {
+         return cl.Post(("/v1/sessions/" + id + "/transforms").c_str(), {{"Content-Length", "3"}},
+                        "{\"transforms\": []}", "application/json");
+       }},
+      {"more header lines than the limit", 400,
+       [&](httplib::Client& cl) {
+         httplib::Headers many;
+         for (int i = 0; i < 150; ++i) many.emplace("X-Line-" + std::to_string(i), "1");
+         return cl.Get(("/v1/sessions/" + id).c_str(), many);
+       }},
+      {"a dot-dot segment under the viewer's assets", 400,
+       [](httplib::Client& cl) { return cl.Get("/assets/../cmake_install.cmake"); }},
+      {"a dot-dot segment written %2e%2e", 400,
+       [](httplib::Client& cl) { return cl.Get("/assets/%2e%2e/CMakeCache.txt"); }},
   };
   ASSERT_GE(cases.size(), 25u);
 

@@ -36,10 +36,10 @@ client::FrameParts parts(const dataset::FrameMessage& m) {
 }
 
 proto::SessionSpec spec(const std::string& name, bool keep_raw = false) {
-  auto s = proto::parseSessionSpec({{"name", name}});
-  EXPECT_TRUE(s.ok());
-  s->keep_raw_frames = keep_raw;
-  return *s;
+  proto::SessionSpec s;
+  EXPECT_TRUE(proto::fromJson({{"name", name}}, s).ok());
+  s.keep_raw_frames = keep_raw;
+  return s;
 }
 
 std::pair<std::string, std::string> freeGrid() {
@@ -113,8 +113,8 @@ TEST(Client, EveryCallGivesItsTypedAnswer) {
   for (const auto& m : frames) {
     auto ack = c.postFrame(id, parts(m));
     ASSERT_TRUE(ack.ok()) << ack.error().message;
-    EXPECT_GT(ack->detections, 0u);
-    EXPECT_GT(ack->total_ms, 0.0);
+    EXPECT_GT(ack->kept(), 0u);
+    EXPECT_GT(ack->times_ms.at("total"), 0.0);
   }
   auto log = c.frames(id, 0, 5);
   ASSERT_TRUE(log.ok());
@@ -126,7 +126,7 @@ TEST(Client, EveryCallGivesItsTypedAnswer) {
   EXPECT_EQ(log->size() + rest->size(), frames.size());
   auto record = c.frame(id, 2);
   ASSERT_TRUE(record.ok());
-  EXPECT_EQ((*record)["sequence"], 2);
+  EXPECT_EQ(record->sequence, 2u);
   auto trajectory = c.trajectory(id);
   ASSERT_TRUE(trajectory.ok());
   EXPECT_EQ(trajectory->size(), frames.size());
@@ -143,7 +143,7 @@ TEST(Client, EveryCallGivesItsTypedAnswer) {
   ASSERT_TRUE(objects.ok());
   ASSERT_FALSE(objects->objects.empty());
   EXPECT_EQ(objects->sequence, frames.size());
-  const SemanticObject& first = objects->objects.front();
+  const client::Object& first = objects->objects.front();
   auto one = c.object(id, first.id);
   ASSERT_TRUE(one.ok());
   EXPECT_EQ(one->class_name, first.class_name);
@@ -201,7 +201,7 @@ TEST(Client, EveryCallGivesItsTypedAnswer) {
   auto replayed = c.replaySession(id, spec("replayed"));
   ASSERT_TRUE(replayed.ok()) << replayed.error().message;
   EXPECT_EQ(replayed->frames, frames.size());
-  EXPECT_EQ(replayed->body["replayed_from"], id);
+  EXPECT_EQ(replayed->replayed_from, id);
 
   auto metrics = c.metrics();
   ASSERT_TRUE(metrics.ok());

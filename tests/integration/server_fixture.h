@@ -21,10 +21,10 @@
 #include "test_util.h"
 
 // Eigen first: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen's headers.
-#include "http_server.h"
+#include "app/service.h"
+#include "http/server.h"
 #include "semmap/dataset/frame_message.h"
 #include "semmap/sim/scene.h"
-#include "service.h"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -60,6 +60,8 @@ class InProcessServer {
   }
   int port() const { return port_; }
   server::Service& service() { return *service_; }
+  /// The SQLite file of the service's store.
+  std::string databasePath() const { return (dir_ / "data" / "semmap.db").string(); }
 
  private:
   std::filesystem::path dir_;

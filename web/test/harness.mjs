@@ -15,7 +15,7 @@ export function tools() {
     semmapd: process.env.SEMMAPD ?? join(build, 'bin/semmapd'),
     semmapData: process.env.SEMMAP_DATA ?? join(build, 'bin/semmap-data'),
     semmap: process.env.SEMMAP_CLI ?? join(build, 'bin/semmap'),
-    webRoot: process.env.SEMMAP_WEB_ROOT ?? join(build, 'web'),
+    webRoot: process.env.SEMMAP_WEB_ROOT ?? join(build, 'share', 'semmap', 'web'),
     chromium: process.env.CHROMIUM ?? '/usr/bin/chromium',
   };
 }

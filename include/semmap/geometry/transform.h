@@ -5,6 +5,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <utility>
+
 #include "semmap/core/result.h"
 
 namespace semmap {
@@ -30,5 +32,11 @@ struct Plane {
 /// The floor z = 0 of a world frame (normal +z), seen from the camera: T_world_camera is the
 /// camera pose in the world. Points above the floor have positive distance.
 Plane floorPlaneInCamera(const Eigen::Isometry3d& T_world_camera);
+
+/// Splits a camera pose in the world (a handheld or recorded sensor) into the robot chain:
+/// base_footprint at the camera's position on the floor z = 0 with the camera's heading, and
+/// the rest from base_footprint to the sensor. Returns {T_map_base, T_base_sensor}.
+std::pair<Eigen::Isometry3d, Eigen::Isometry3d> splitCameraPose(
+    const Eigen::Isometry3d& T_world_camera);
 
 }  // namespace semmap

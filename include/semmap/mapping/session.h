@@ -119,9 +119,29 @@ class MappingSession {
   Result<FrameResult> apply(PreparedFrame prepared);
 
   const SemanticMap& map() const { return map_; }
-  SemanticMap& map() { return map_; }
   const ObjectTracker& objects() const { return objects_; }
-  ObjectTracker& objects() { return objects_; }
+  /// The cells changed since the last call (see SemanticMap::takeTouched), for a store that
+  /// writes only those.
+  SemanticMap::Touched takeTouched() { return map_.takeTouched(); }
+
+  /// The map, objects and robot pose: what a store keeps and restore() puts back.
+  struct Saved {
+    SemanticMap map;
+    std::vector<SemanticObject> objects;
+    std::uint32_t next_object_id = 1;
+    std::optional<Eigen::Isometry3d> T_map_base;
+  };
+  /// A copy of the session's state, for undoing a change its store could not keep.
+  Saved save() const;
+  /// Puts back a saved or stored state (the map's sequence and classes included); nothing is
+  /// left touched.
+  void restore(Saved saved);
+  /// Puts back a stored state, as restore() does.
+  void restore(SemanticMap map, std::vector<SemanticObject> objects, std::uint32_t next_object_id,
+               std::optional<Eigen::Isometry3d> T_map_base);
+  /// Replaces the map (an import): it keeps the session's frame count, its objects are grouped
+  /// anew at `stamp_s` (ids continue after the old ones), and nothing is left touched.
+  void replaceMap(SemanticMap map, double stamp_s);
   std::uint32_t frames() const { return map_.lastSequence(); }
   /// Sets the session's 2D occupancy grid (in the map frame), replacing any earlier one; path
   /// lengths and goals use it from then on.
@@ -133,8 +153,6 @@ class MappingSession {
 
   /// The robot's (base_footprint's) pose in the map at the last frame.
   const std::optional<Eigen::Isometry3d>& lastRobotPose() const { return last_robot_pose_; }
-  /// Puts back the robot's pose of a saved session.
-  void restoreRobotPose(const Eigen::Isometry3d& T_map_base) { last_robot_pose_ = T_map_base; }
 
  private:
   MappingSession(SessionConfig config, ClassRegistry classes, std::unique_ptr<Segmenter> segmenter);
@@ -147,11 +165,5 @@ class MappingSession {
   std::optional<Eigen::Isometry3d> last_robot_pose_;
   std::shared_ptr<const GridPlanner> planner_;
 };
-
-/// Splits a camera pose in the world (a handheld or recorded sensor) into the robot chain:
-/// base_footprint at the camera's position on the floor z = 0 with the camera's heading, and
-/// the rest from base_footprint to the sensor. Returns {T_map_base, T_base_sensor}.
-std::pair<Eigen::Isometry3d, Eigen::Isometry3d> splitCameraPose(
-    const Eigen::Isometry3d& T_world_camera);
 
 }  // namespace semmap

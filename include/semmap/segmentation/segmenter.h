@@ -181,8 +181,4 @@ Result<Plane> fitSupportPlane(const OrganizedCloud& cloud, const SupportPlaneOpt
 /// Fills box, centroid and voxels of `detection` from its points.
 void finishDetection(Detection3D& detection, double voxel_m);
 
-/// Writes a frame's detections as an OctoMap ColorOcTree (.ot bytes): one node per voxel, class
-/// colour, log-odds of the detection score as the occupancy.
-std::string writeColorOcTree(const FrameSegmentation& frame);
-
 }  // namespace semmap

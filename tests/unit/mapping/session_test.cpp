@@ -1,5 +1,6 @@
 // The whole per-frame pipeline on rendered scenes with exact ground truth.
 #include "semmap/mapping/session.h"
+#include "semmap/geometry/transform.h"
 
 #include <cmath>
 #include <limits>

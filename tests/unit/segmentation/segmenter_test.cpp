@@ -6,7 +6,6 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
-#include <octomap/ColorOcTree.h>
 
 #include "test_util.h"
 
@@ -166,27 +165,4 @@ TEST(SegmentFrame, RejectsInstanceIdsOutOfRange) {
   BoxOnWall s;
   s.mask.instances[0].id = 70000;
   EXPECT_FALSE(segmentFrame(*make("direct"), s.cloud, s.mask, ClassRegistry{}).ok());
-}
-
-TEST(WriteColorOcTree, WritesOneColouredNodePerVoxel) {
-  BoxOnWall s;
-  auto frame = segmentFrame(*make("expansion"), s.cloud, s.mask, ClassRegistry{});
-  ASSERT_TRUE(frame.ok());
-  const std::string bytes = writeColorOcTree(*frame);
-  std::istringstream in(bytes);
-  std::unique_ptr<octomap::AbstractOcTree> tree(octomap::AbstractOcTree::read(in));
-  ASSERT_NE(tree, nullptr);
-  auto* colour_tree = dynamic_cast<octomap::ColorOcTree*>(tree.get());
-  ASSERT_NE(colour_tree, nullptr);
-  EXPECT_DOUBLE_EQ(colour_tree->getResolution(), 0.02);
-  colour_tree->expand();  // equal siblings may have been pruned into their parent
-  EXPECT_EQ(colour_tree->getNumLeafNodes(), frame->detections[0].voxels.size());
-  const Rgb want = ClassRegistry{}.colourOf("box");
-  const Eigen::Vector3f c = voxelCentre(frame->detections[0].voxels[0], 0.02f);
-  const octomap::ColorOcTreeNode* node = colour_tree->search(c.x(), c.y(), c.z());
-  ASSERT_NE(node, nullptr);
-  EXPECT_EQ(node->getColor().r, want.r);
-  EXPECT_EQ(node->getColor().g, want.g);
-  EXPECT_EQ(node->getColor().b, want.b);
-  EXPECT_NEAR(node->getOccupancy(), 0.8, 1e-3);  // the detection score
 }

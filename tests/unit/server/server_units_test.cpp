@@ -24,11 +24,15 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "app/metrics.h"
+#include "app/service.h"
+#include "app/session_settings.h"
+#include "app/wire.h"
 #include "config.h"
-#include "metrics.h"
-#include "semmap/proto/wire.h"
-#include "service.h"
-#include "store.h"
+#include "semmap/mapping/block_codec.h"
+#include "semmap/proto/query.h"
+#include "semmap/proto/session.h"
+#include "store/sqlite_store.h"
 #include "test_util.h"
 
 using namespace semmap;
@@ -398,6 +402,16 @@ TEST(Blocks, DecodeRejectsCorruptBytesAndChangesNothing) {
   EXPECT_TRUE(sameCells(before, cellsOf(target)));
 }
 
+// A session specification as the server reads it: the wire form, then the settings.
+Result<SessionSettings> parseSessionSpec(const json& j) {
+  proto::SessionSpec spec;
+  if (Status st = proto::fromJson(j, spec); !st.ok()) return st.error();
+  return settingsOf(spec);
+}
+
+// The specification the server answers and stores for these settings.
+json toJson(const SessionSettings& s) { return proto::toJson(specOf(s)); }
+
 // ---------------------------------------------------------------------------------------------
 // Store
 
@@ -412,8 +426,8 @@ class StoreTest : public ::testing::Test {
     std::filesystem::remove_all(dir_, ec);
   }
 
-  std::unique_ptr<Store> open() {
-    auto s = Store::open(path_, SyncMode::kNormal);
+  std::unique_ptr<SessionStore> open() {
+    auto s = openSqliteStore(path_, SyncMode::kNormal);
     EXPECT_TRUE(s.ok()) << s.error().message;
     return s.ok() ? std::move(*s) : nullptr;
   }
@@ -422,22 +436,22 @@ class StoreTest : public ::testing::Test {
     SessionRow r;
     r.id = id;
     r.name = name;
-    r.created = created;
+    r.created_s = created;
     auto spec = parseSessionSpec(json{{"name", name}});
     r.spec = spec.ok() ? toJson(*spec).dump() : "";
     return r;
   }
 
-  static FrameRecord frame(std::uint32_t sequence) {
-    FrameRecord f;
+  static FrameRow frame(std::uint32_t sequence) {
+    FrameRow f;
     f.sequence = sequence;
-    f.stamp = 0.5 * sequence + 1.0 / 3.0;
-    f.received = 1700000000.0 + sequence;
-    f.meta = json{{"stamp", f.stamp}}.dump();
+    f.stamp_s = 0.5 * sequence + 1.0 / 3.0;
+    f.received_s = 1700000000.0 + sequence;
+    f.meta = json{{"stamp", f.stamp_s}}.dump();
     f.result = json{{"sequence", sequence}}.dump();
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
     T.translation() = Eigen::Vector3d(0.1 * sequence, -0.2, 0.0);
-    f.robot_pose = matrixJson(T).dump();
+    f.T_map_base = T;
     return f;
   }
 
@@ -474,9 +488,9 @@ TEST_F(StoreTest, OpenCreatesTheSchema) {
     ASSERT_TRUE(rows.ok());
     EXPECT_TRUE(rows->empty());
   }
-  EXPECT_EQ(queryInt(path_, "PRAGMA user_version"), Store::kSchemaVersion);
-  for (const char* table : {"sessions", "static_transforms", "grids", "classes", "blocks",
-                            "objects", "frames", "raw_parts"}) {
+  EXPECT_EQ(queryInt(path_, "PRAGMA user_version"), kSqliteSchemaVersion);
+  for (const char* table : {"sessions", "static_edges", "grids", "classes", "blocks", "object_rows",
+                            "frames", "raw_parts"}) {
     EXPECT_EQ(queryInt(path_, std::string("SELECT count(*) FROM sqlite_master WHERE type = "
                                           "'table' AND name = '") +
                                   table + "'"),
@@ -485,14 +499,104 @@ TEST_F(StoreTest, OpenCreatesTheSchema) {
   }
   // Opening again migrates nothing and keeps the version.
   { ASSERT_NE(open(), nullptr); }
-  EXPECT_EQ(queryInt(path_, "PRAGMA user_version"), Store::kSchemaVersion);
+  EXPECT_EQ(queryInt(path_, "PRAGMA user_version"), kSqliteSchemaVersion);
+}
+
+// A database of schema 1 (objects, edges and poses as the API's JSON), written by the service of
+// that schema from six frames of the recorded cabinet, opens under today's schema with the same
+// sessions, objects, transforms, trajectory and map as that service answered for it.
+TEST(StoreMigration, ASchema1DatabaseOpensWithTheSameSessions) {
+  const std::filesystem::path fixture = SEMMAP_V1_STORE_DIR;
+  const auto dir = test::uniqueTempDir("semmap-v1-store");
+  std::filesystem::copy_file(fixture / "semmap.db", dir / "semmap.db");
+  auto read = [&](const char* name) {
+    std::ifstream in(fixture / name);
+    return json::parse(in);
+  };
+  ASSERT_EQ(queryInt((dir / "semmap.db").string(), "PRAGMA user_version"), 1);
+  ServiceOptions options;
+  options.data_dir = dir.string();
+  auto service = Service::open(options);
+  ASSERT_TRUE(service.ok()) << service.error().message;
+  EXPECT_EQ(queryInt((dir / "semmap.db").string(), "PRAGMA user_version"), kSqliteSchemaVersion);
+
+  proto::SessionList want;
+  ASSERT_TRUE(proto::fromJson(read("sessions.json"), want).ok());
+  const proto::SessionList got = (*service)->listSessions();
+  ASSERT_EQ(got.sessions.size(), want.sessions.size());
+  ASSERT_EQ(got.sessions.size(), 2u);
+  for (std::size_t i = 0; i < got.sessions.size(); ++i) {
+    const auto& g = got.sessions[i];
+    const auto& w = want.sessions[i];
+    EXPECT_EQ(g.id, w.id);
+    EXPECT_EQ(g.name, w.name);
+    EXPECT_EQ(g.created_s, w.created_s);
+    EXPECT_EQ(g.frames, w.frames);
+    EXPECT_EQ(g.cells, w.cells);
+    EXPECT_EQ(g.objects, w.objects);
+    EXPECT_EQ(g.last_stamp_s, w.last_stamp_s);
+  }
+  const std::string id = want.sessions[0].id;
+  EXPECT_EQ(want.sessions[0].frames, 6u);
+
+  proto::ObjectList want_objects;
+  ASSERT_TRUE(proto::fromJson(read("objects.json"), want_objects).ok());
+  auto objects = (*service)->objects(id, {});
+  ASSERT_TRUE(objects.ok());
+  ASSERT_EQ(objects->objects.size(), want_objects.objects.size());
+  ASSERT_FALSE(objects->objects.empty());
+  for (std::size_t i = 0; i < objects->objects.size(); ++i) {
+    const proto::Object& g = objects->objects[i];
+    const proto::Object& w = want_objects.objects[i];
+    EXPECT_EQ(g.id, w.id);
+    EXPECT_EQ(g.class_name, w.class_name);
+    EXPECT_EQ(g.centroid, w.centroid);
+    EXPECT_EQ(g.box.min, w.box.min);
+    EXPECT_EQ(g.box.max, w.box.max);
+    EXPECT_EQ(g.confidence, w.confidence);
+    EXPECT_EQ(g.voxels, w.voxels);
+    EXPECT_EQ(g.observations, w.observations);
+    EXPECT_EQ(g.first_seen_s, w.first_seen_s);
+    EXPECT_EQ(g.last_seen_s, w.last_seen_s);
+  }
+
+  proto::Transforms want_edges;
+  ASSERT_TRUE(proto::fromJson(read("transforms.json"), want_edges).ok());
+  auto edges = (*service)->statics(id);
+  ASSERT_TRUE(edges.ok());
+  ASSERT_EQ(edges->transforms.size(), 1u);
+  EXPECT_EQ(edges->transforms[0].parent, want_edges.transforms[0].parent);
+  EXPECT_EQ(edges->transforms[0].child, want_edges.transforms[0].child);
+  EXPECT_TRUE(
+      edges->transforms[0].T_parent_child.isApprox(want_edges.transforms[0].T_parent_child, 1e-12));
+
+  proto::Trajectory want_poses;
+  ASSERT_TRUE(proto::fromJson(read("trajectory.json"), want_poses).ok());
+  auto poses = (*service)->trajectory(id);
+  ASSERT_TRUE(poses.ok());
+  ASSERT_EQ(poses->poses.size(), want_poses.poses.size());
+  for (std::size_t i = 0; i < poses->poses.size(); ++i) {
+    EXPECT_EQ(poses->poses[i].sequence, want_poses.poses[i].sequence);
+    EXPECT_EQ(poses->poses[i].stamp_s, want_poses.poses[i].stamp_s);
+    EXPECT_TRUE(poses->poses[i].T_map_base.isApprox(want_poses.poses[i].T_map_base, 1e-12));
+  }
+
+  auto map = (*service)->exportMap(id, "json", {});
+  ASSERT_TRUE(map.ok());
+  EXPECT_EQ(json::parse(map->bytes), read("map.json"));
+  auto check = (*service)->integrityCheck();
+  ASSERT_TRUE(check.ok());
+  EXPECT_EQ(*check, "ok");
+  service->reset();
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
 }
 
 TEST_F(StoreTest, NewerSchemaIsRefused) {
   { ASSERT_NE(open(), nullptr); }
-  const int newer = Store::kSchemaVersion + 1;
+  const int newer = kSqliteSchemaVersion + 1;
   ASSERT_TRUE(execSql(path_, "PRAGMA user_version = " + std::to_string(newer)));
-  auto s = Store::open(path_, SyncMode::kFull);
+  auto s = openSqliteStore(path_, SyncMode::kFull);
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.error().code, ErrorCode::kUnsupported);
   EXPECT_TRUE(contains(s.error().message, "schema version " + std::to_string(newer)))
@@ -551,7 +655,7 @@ TEST_F(StoreTest, FramesMapsObjectsAndSessionsPersist) {
 
   std::vector<SemanticObject> objects = {makeObject(1, "chair", -0.05f),
                                          makeObject(2, "table", 0.4f)};
-  FrameRecord r1 = frame(1);
+  FrameRow r1 = frame(1);
   r1.raw_parts = {{"cloud", std::string("\0\1\2binary", 9)}, {"mask", "m"}};
   ASSERT_TRUE(store->commitFrame("a", r1, map, map.takeTouched(), objects, 3).ok());
   EXPECT_EQ(blockRows("a"), blocksOf(map));
@@ -588,7 +692,7 @@ TEST_F(StoreTest, FramesMapsObjectsAndSessionsPersist) {
   EXPECT_TRUE(touched.count(packVoxelKey(shared)));
   EXPECT_LT(touched.size(), map.size());
   objects = {makeObject(1, "chair", -0.1f), makeObject(3, "chair", 0.2f)};
-  FrameRecord r2 = frame(2);
+  FrameRow r2 = frame(2);
   ASSERT_TRUE(store->commitFrame("a", r2, map, t2, objects, 4).ok());
   EXPECT_EQ(blockRows("a"), blocksOf(map));  // the lone cell's block is gone
   {
@@ -613,11 +717,12 @@ TEST_F(StoreTest, FramesMapsObjectsAndSessionsPersist) {
     const SessionRow& got = (*rows)[0];
     EXPECT_EQ(got.id, "a");
     EXPECT_EQ(got.name, "alpha");
-    EXPECT_EQ(got.created, 10.5);
+    EXPECT_EQ(got.created_s, 10.5);
     EXPECT_EQ(got.spec, a.spec);
     EXPECT_EQ(got.frames, 2u);
     EXPECT_EQ(got.next_object_id, 4u);
-    EXPECT_EQ(got.robot_pose, r2.robot_pose);
+    ASSERT_TRUE(got.T_map_base.has_value());
+    EXPECT_TRUE(got.T_map_base->matrix() == r2.T_map_base.matrix());
     SemanticMap loaded(opts);
     ASSERT_TRUE(store->loadMap("a", loaded).ok());
     EXPECT_TRUE(sameMaps(map, loaded));
@@ -637,12 +742,12 @@ TEST_F(StoreTest, FramesMapsObjectsAndSessionsPersist) {
     auto all = store->frames("a", 0, 100);
     ASSERT_TRUE(all.ok());
     ASSERT_EQ(all->size(), 7u);
-    const FrameRecord want = frame(1);
-    EXPECT_EQ((*all)[0].stamp, want.stamp);
-    EXPECT_EQ((*all)[0].received, want.received);
+    const FrameRow want = frame(1);
+    EXPECT_EQ((*all)[0].stamp_s, want.stamp_s);
+    EXPECT_EQ((*all)[0].received_s, want.received_s);
     EXPECT_EQ((*all)[0].meta, want.meta);
     EXPECT_EQ((*all)[0].result, want.result);
-    EXPECT_EQ((*all)[0].robot_pose, want.robot_pose);
+    EXPECT_TRUE((*all)[0].T_map_base.matrix() == want.T_map_base.matrix());
     EXPECT_TRUE((*all)[0].has_raw);
     for (std::size_t i = 1; i < all->size(); ++i) EXPECT_FALSE((*all)[i].has_raw) << i;
 
@@ -668,7 +773,7 @@ TEST_F(StoreTest, FramesMapsObjectsAndSessionsPersist) {
     auto traj = store->trajectory("a");
     ASSERT_TRUE(traj.ok());
     ASSERT_EQ(traj->size(), 7u);
-    EXPECT_EQ((*traj)[6].robot_pose, frame(7).robot_pose);
+    EXPECT_TRUE((*traj)[6].T_map_base.matrix() == frame(7).T_map_base.matrix());
   }
 
   // replaceMap: other classes in another order, other cells and objects.
@@ -719,7 +824,7 @@ TEST_F(StoreTest, DeleteSessionRemovesItsRowsOnly) {
     SemanticMap map;
     map.setProbability(VoxelKey{-1, 2, -3}, map.classId("chair"), 0.5f);
     map.setProbability(VoxelKey{9, 2, -3}, map.classId("table"), 0.5f);
-    FrameRecord r = frame(1);
+    FrameRow r = frame(1);
     r.raw_parts = {{"depth", "bytes"}};
     ASSERT_TRUE(
         store->commitFrame(id, r, map, map.takeTouched(), {makeObject(1, "chair", 0.0f)}, 2).ok());
@@ -981,21 +1086,41 @@ TEST(Wire, ParseTransform) {
   }
 }
 
-TEST(Wire, MatrixRoundTripsBitExactly) {
+TEST_F(StoreTest, PosesRoundTripBitExactly) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = Eigen::AngleAxisd(1.2345678901234567, Eigen::Vector3d(1, 2, 3).normalized())
                    .toRotationMatrix();
   T.translation() = Eigen::Vector3d(0.1, -1.0 / 3.0, 1e-300);
-  const std::string text = matrixJson(T).dump();
-  auto back = parseMatrix(json::parse(text));
-  ASSERT_TRUE(back.ok()) << back.error().message;
-  EXPECT_EQ(std::memcmp(T.matrix().data(), back->matrix().data(), sizeof(double) * 16), 0) << text;
-
-  EXPECT_FALSE(parseMatrix(json::array({1, 2, 3})).ok());
-  json bad = matrixJson(T);
-  bad[5] = "x";
-  EXPECT_FALSE(parseMatrix(bad).ok());
-  EXPECT_FALSE(parseMatrix(json::object()).ok());
+  auto store = open();
+  ASSERT_NE(store, nullptr);
+  ASSERT_TRUE(store->createSession(row("a", "alpha", 1.0)).ok());
+  SemanticMap map;
+  FrameRow f = frame(1);
+  f.T_map_base = T;
+  ASSERT_TRUE(store->commitFrame("a", f, map, map.takeTouched(), {}, 1).ok());
+  FrameEdge e{"base_link", "camera_optical_frame", T, true};
+  ASSERT_TRUE(store->putStatics("a", {e}).ok());
+  store.reset();
+  store = open();
+  ASSERT_NE(store, nullptr);
+  auto same = [&](const Eigen::Isometry3d& back) {
+    return std::memcmp(T.matrix().data(), back.matrix().data(), sizeof(double) * 16) == 0;
+  };
+  auto rows = store->sessions();
+  ASSERT_TRUE(rows.ok());
+  ASSERT_TRUE(rows->at(0).T_map_base.has_value());
+  EXPECT_TRUE(same(*rows->at(0).T_map_base));
+  auto log = store->frames("a", 0, 10);
+  ASSERT_TRUE(log.ok());
+  EXPECT_TRUE(same(log->at(0).T_map_base));
+  auto traj = store->trajectory("a");
+  ASSERT_TRUE(traj.ok());
+  EXPECT_TRUE(same(traj->at(0).T_map_base));
+  auto edges = store->statics("a");
+  ASSERT_TRUE(edges.ok());
+  ASSERT_EQ(edges->size(), 1u);
+  EXPECT_TRUE(same(edges->at(0).T_parent_child));
+  EXPECT_EQ(edges->at(0).parent, "base_link");
 }
 
 TEST(Wire, ObjectRoundTripsExactly) {
@@ -1010,14 +1135,30 @@ TEST(Wire, ObjectRoundTripsExactly) {
   o.observations = 65537;
   o.first_seen = 1700000000.123456789;
   o.last_seen = 1700000123.987654321;
-  auto back = parseObject(json::parse(toJson(o).dump()));
+  auto parseObject = [](const json& j) -> Result<SemanticObject> {
+    proto::Object w;
+    if (Status st = proto::fromJson(j, w); !st.ok()) return st.error();
+    SemanticObject b;
+    b.id = w.id;
+    b.class_name = w.class_name;
+    b.centroid = w.centroid;
+    b.box = w.box;
+    b.confidence = w.confidence;
+    b.voxels = w.voxels;
+    b.observations = w.observations;
+    b.first_seen = w.first_seen_s;
+    b.last_seen = w.last_seen_s;
+    return b;
+  };
+  const json written = proto::toJson(objectOf(o));
+  auto back = parseObject(json::parse(written.dump()));
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_TRUE(sameObject(o, *back));
 
-  json missing = toJson(o);
+  json missing = written;
   missing.erase("voxels");
   EXPECT_FALSE(parseObject(missing).ok());
-  json wrong = toJson(o);
+  json wrong = written;
   wrong["class"] = 3;
   EXPECT_FALSE(parseObject(wrong).ok());
   EXPECT_FALSE(parseObject(json()).ok());

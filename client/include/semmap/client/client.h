@@ -25,8 +25,10 @@
 #include "semmap/core/result.h"
 #include "semmap/geometry/camera.h"
 #include "semmap/geometry/frame_tree.h"
-#include "semmap/mapping/objects.h"
-#include "semmap/proto/wire.h"
+#include "semmap/proto/event.h"
+#include "semmap/proto/frame.h"
+#include "semmap/proto/query.h"
+#include "semmap/proto/session.h"
 
 namespace semmap::client {
 
@@ -54,67 +56,25 @@ struct Options {
   double backoff_max_s = 2.0;
 };
 
-struct SessionSummary {
-  std::string id;
-  std::string name;
-  double created = 0.0;  ///< Unix seconds
-  std::uint32_t frames = 0;
-  std::uint64_t cells = 0;
-  std::uint32_t objects = 0;
-  double last_stamp = 0.0;
-};
-
-struct ClassCount {
-  std::string name;
-  std::string colour;  ///< "#rrggbb"
-  std::uint64_t voxels = 0;
-  std::uint32_t objects = 0;
-};
-
-struct SessionDetails : SessionSummary {
-  proto::SessionSpec spec;
-  bool grid = false;
-  std::optional<Eigen::Isometry3d> robot_pose;  ///< base_footprint in the map
-  std::vector<ClassCount> classes;
-  json body;  ///< the whole answer, as proto/openapi.yaml documents it
-};
-
-struct ClassInfo {
-  std::string name;
-  std::string colour;
-};
-
-struct GridInfo {
-  int width = 0;
-  int height = 0;
-  double resolution_m = 0.0;
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  ///< x, y, yaw
-  json body;  ///< the whole answer, as proto/openapi.yaml documents it
-};
-
+// The answers are the API's wire forms, shared with the server (proto/).
+using proto::ClassCount;
+using proto::ClassInfo;
+using proto::Event;
+using proto::FrameLogEntry;
 using proto::FrameParts;
-
-struct FrameAck {
-  std::uint32_t sequence = 0;
-  double stamp = 0.0;
-  std::uint32_t detections = 0;  ///< detections kept
-  std::uint32_t objects = 0;     ///< objects in the map afterwards
-  double total_ms = 0.0;         ///< the server's time for the frame
-  json body;                     ///< the whole answer (FrameAnswer)
-};
-
-struct FrameLogEntry {
-  std::uint32_t sequence = 0;
-  double stamp = 0.0;
-  double received = 0.0;  ///< Unix seconds
-  bool raw = false;       ///< whether the posted parts are kept
-};
-
-struct TrajectoryPose {
-  std::uint32_t sequence = 0;
-  double stamp = 0.0;
-  Eigen::Isometry3d T_map_base = Eigen::Isometry3d::Identity();
-};
+using proto::FrameRecord;
+using proto::Goal;
+using proto::GridInfo;
+using proto::ImportAnswer;
+using proto::Nearest;
+using proto::Object;
+using proto::ObjectList;
+using proto::PointAnswer;
+using proto::SessionDetails;
+using proto::SessionSummary;
+using proto::TrajectoryPose;
+/// The answer of a posted frame.
+using FrameAck = proto::FrameAnswer;
 
 struct MapQuery {
   std::string format = "ot";           ///< ot, bt, ply, json or voxels (the viewer's binary pages)
@@ -125,57 +85,16 @@ struct MapQuery {
   std::optional<double> min_probability;
 };
 
-struct ImportAnswer {
-  std::uint64_t cells = 0;
-  std::uint32_t objects = 0;
-  json body;  ///< the whole answer, as proto/openapi.yaml documents it
-};
-
 struct ObjectQuery {
   std::string class_name;
   std::optional<double> min_confidence;
   std::optional<Aabb> box;
 };
 
-struct ObjectList {
-  std::uint32_t sequence = 0;  ///< frames fused when the list was taken
-  std::vector<SemanticObject> objects;
-  json body;  ///< the whole answer, as proto/openapi.yaml documents it
-};
-
-struct Nearest {
-  Eigen::Vector3f from = Eigen::Vector3f::Zero();
-  SemanticObject object;
-  double distance_m = 0.0;  ///< straight line from `from` to the centroid
-  std::string metric;       ///< "path" or "euclidean"
-  std::optional<double> path_length_m;
-  json body;  ///< the whole answer, as proto/openapi.yaml documents it
-};
-
 struct GoalQuery {
   std::string class_name;               ///< the nearest object of this class, or
   std::optional<std::uint32_t> object;  ///< this object
   std::optional<Eigen::Vector3f> from;  ///< default: the robot's last pose
-};
-
-struct Goal {
-  SemanticObject object;
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< map frame, z = 0
-  double yaw = 0.0;
-  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
-  double path_length_m = 0.0;
-  double clearance_m = 0.0;
-  bool checked_against_grid = false;
-  json body;  ///< the whole answer, as proto/openapi.yaml documents it
-};
-
-struct PointAnswer {
-  Eigen::Vector3f point = Eigen::Vector3f::Zero();
-  Eigen::Vector3i key = Eigen::Vector3i::Zero();
-  bool occupied = false;
-  std::vector<std::pair<std::string, double>> classes;  ///< class and probability
-  std::optional<SemanticObject> object;
-  json body;  ///< the whole answer, as proto/openapi.yaml documents it
 };
 
 /// A stateless segmentation (POST /v1/segment).
@@ -186,13 +105,6 @@ struct SegmentRequest {
   std::string mask;  ///< instance-id PNG; empty when the instances carry COCO RLE masks
   json instances = json::array();
   json options = json::object();  ///< SegmentOptions
-};
-
-/// One server-sent event of a session's stream.
-struct Event {
-  std::string id;
-  std::string type;  ///< frame, map, objects, grid, reset, resync, deleted
-  json data;
 };
 
 class Client {
@@ -232,8 +144,8 @@ class Client {
   Reply<FrameAck> postFrame(const std::string& id, const FrameParts& parts);
   Reply<std::vector<FrameLogEntry>> frames(const std::string& id, std::uint32_t after = 0,
                                            std::uint32_t limit = 1000);
-  /// The frame log's record of one frame (FrameRecord).
-  Reply<json> frame(const std::string& id, std::uint32_t sequence);
+  /// The frame log's record of one frame.
+  Reply<FrameRecord> frame(const std::string& id, std::uint32_t sequence);
   Reply<std::vector<TrajectoryPose>> trajectory(const std::string& id);
 
   // Map
@@ -244,7 +156,7 @@ class Client {
 
   // Queries
   Reply<ObjectList> objects(const std::string& id, const ObjectQuery& query = {});
-  Reply<SemanticObject> object(const std::string& id, std::uint32_t object_id);
+  Reply<Object> object(const std::string& id, std::uint32_t object_id);
   /// from: default the robot's last pose.
   Reply<Nearest> nearest(const std::string& id, const std::string& class_name,
                          const std::optional<Eigen::Vector3f>& from = std::nullopt,
@@ -272,8 +184,7 @@ class Client {
 };
 
 /// "a,b,c" formatting used in query parameters, with enough digits to round-trip a float.
-std::string pointParam(const Eigen::Vector3f& p);
-/// "minx,miny,minz,maxx,maxy,maxz".
-std::string boxParam(const Aabb& box);
+using proto::boxParam;
+using proto::pointParam;
 
 }  // namespace semmap::client

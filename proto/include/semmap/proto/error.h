@@ -1,0 +1,21 @@
+#pragma once
+// The error body of every 4xx and 5xx answer: {"error": {"code": ..., "message": ...}}.
+
+#include <string>
+
+#include "semmap/proto/json.h"
+
+namespace semmap::proto {
+
+struct ErrorBody {
+  std::string code;  ///< errorCodeName() of the server's ErrorCode, e.g. "not_found"
+  std::string message;
+};
+
+json toJson(const ErrorBody& e);
+/// Fails when the body is not of this shape.
+Status fromJson(const json& j, ErrorBody& out);
+/// The body of an Error.
+ErrorBody errorBody(const Error& e);
+
+}  // namespace semmap::proto

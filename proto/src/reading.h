@@ -1,0 +1,36 @@
+#pragma once
+// Reading answers: values that parse into the API's types, or throw, so that a fromJson reads
+// a whole answer in one try block (`reading`) and any missing or malformed field becomes one
+// kInvalidArgument error naming the answer.
+
+#include <stdexcept>
+#include <string>
+
+#include "semmap/proto/json.h"
+
+namespace semmap::proto::detail {
+
+template <typename T>
+T orThrow(Result<T> r) {
+  if (!r.ok()) throw std::runtime_error(r.error().message);
+  return std::move(*r);
+}
+
+inline Eigen::Isometry3d transformAt(const json& j, const char* what) {
+  return orThrow(parseTransform(j, what));
+}
+inline Aabb boxAt(const json& j, const char* what) { return orThrow(parseAabb(j, what)); }
+inline Eigen::Vector3f pointAt(const json& j, const char* what) {
+  return orThrow(parseVector3f(j, what));
+}
+
+template <typename F>
+Status reading(const std::string& what, F&& parse) {
+  try {
+    return readingJson(what, parse);
+  } catch (const std::runtime_error& e) {
+    return makeError(ErrorCode::kInvalidArgument, what + ": " + e.what());
+  }
+}
+
+}  // namespace semmap::proto::detail

@@ -1,0 +1,166 @@
+#pragma once
+// The service behind the HTTP routes: the sessions, each with its mapping pipeline, kept in a
+// SessionStore, and the queries on them. Knows nothing of HTTP or of the store's backend; every
+// call returns a wire form of proto/ or an Error whose code the routes turn into a status.
+//
+// Concurrency. Sessions are independent. Within one session every change (frame, static
+// transform, grid, import, deletion) takes a ticket when it arrives and applies when its turn
+// comes, so that changes apply in arrival order while the decoding of posted images runs in
+// parallel. A change holds the session's map exclusively only while it fuses, and shared while it
+// is written to the store; queries of objects and nearest read an immutable snapshot published
+// after each change and never wait for a frame. Frames beyond the queue limit are refused with
+// kUnavailable (503) at once.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <shared_mutex>
+#include <string>
+
+#include "event_log.h"
+#include "frame_decoder.h"
+#include "metrics.h"
+#include "semmap/mapping/map_io.h"
+#include "semmap/proto/event.h"
+#include "semmap/proto/frame.h"
+#include "semmap/proto/query.h"
+#include "semmap/proto/session.h"
+#include "semmap/segmentation/image_segmenter.h"
+#include "store/session_store.h"
+
+namespace semmap::server {
+
+struct Session;
+class FramePool;
+
+struct ServiceOptions {
+  std::string data_dir = "semmap-data";  ///< holds semmap.db
+  SyncMode sync = SyncMode::kFull;
+  int queue_frames = 16;  ///< frames accepted but not answered, over all sessions
+  int frame_workers = 2;  ///< threads that decode and fuse frames (sessions run in parallel)
+  /// Nice value of the frame workers: above the request threads', so that queries never wait
+  /// for a core while frames are being fused.
+  int frame_nice = 10;
+  FrameLimits limits;
+  /// The 2D segmenters sessions may name (SessionSpec::segmenter_2d), by name; every model is
+  /// loaded and checked when the service opens.
+  std::map<std::string, OnnxSegmenterOptions> segmenters_2d;
+  /// Threads one 2D segmentation may use (OpenCV's pool, process wide, set only when there are
+  /// segmenters); with frame_workers, this bounds the cores the models take from queries. 0
+  /// lets OpenCV take every core.
+  int dnn_threads = 1;
+};
+
+/// Exported map bytes with their media type.
+struct MapExport {
+  std::string bytes;
+  std::string content_type;
+  std::size_t cells = 0;
+};
+
+class Service {
+ public:
+  /// Opens the store in options.data_dir and brings back every session in it.
+  static Result<std::unique_ptr<Service>> open(const ServiceOptions& options);
+  ~Service();
+
+  Result<proto::SessionDetails> createSession(const proto::SessionSpec& spec);
+  /// Creates a session from `spec` and feeds it the raw frames, static transforms and grid of
+  /// session `id` (which must keep raw frames): the same recording fused with other parameters.
+  Result<proto::SessionDetails> replaySession(const std::string& id,
+                                              const proto::SessionSpec& spec);
+  proto::SessionList listSessions() const;
+  Result<proto::SessionDetails> session(const std::string& id) const;
+  Status deleteSession(const std::string& id);
+
+  Result<proto::Transforms> putStatics(const std::string& id, const proto::Transforms& edges);
+  Result<proto::Transforms> statics(const std::string& id) const;
+
+  /// A ROS map_server grid: YAML text and the image it names.
+  Result<proto::GridInfo> putGrid(const std::string& id, const std::string& yaml,
+                                  const std::string& image);
+  /// The grid as map_server YAML (its image named grid.pgm) and PGM bytes.
+  Result<GridRow> grid(const std::string& id) const;
+
+  /// Decodes, segments, fuses and stores one frame; the answer lists its detections and times.
+  Result<proto::FrameAnswer> postFrame(const std::string& id, const proto::FrameParts& parts);
+  Result<proto::FrameLog> frames(const std::string& id, std::uint32_t after,
+                                 std::uint32_t limit) const;
+  Result<proto::FrameRecord> frame(const std::string& id, std::uint32_t sequence) const;
+  /// The robot's poses, one per frame.
+  Result<proto::Trajectory> trajectory(const std::string& id) const;
+
+  /// format: ot, bt, ply or json.
+  Result<MapExport> exportMap(const std::string& id, const std::string& format,
+                              const ExportFilter& filter) const;
+  /// One page of the viewer's binary voxels (exportVoxelPage): at most `limit` cells after the
+  /// cursor `after`.
+  Result<MapExport> exportVoxels(const std::string& id, const ExportFilter& filter,
+                                 std::optional<std::uint64_t> after, std::size_t limit) const;
+  /// Replaces the session's map with a .ot/.bt tree; its objects are regrouped.
+  Result<proto::ImportAnswer> importMap(const std::string& id, const std::string& bytes,
+                                        const std::string& default_class);
+
+  Result<proto::ObjectList> objects(const std::string& id, const ObjectFilter& filter) const;
+  Result<proto::Object> object(const std::string& id, std::uint32_t object) const;
+  /// From `from`, or the robot's latest pose when unset.
+  Result<proto::Nearest> nearest(const std::string& id, const std::string& class_name,
+                                 const std::optional<Eigen::Vector3f>& from,
+                                 float min_confidence) const;
+  /// A goal next to object `object`, or next to the nearest of `class_name` when object is 0.
+  Result<proto::Goal> goal(const std::string& id, const std::string& class_name,
+                           std::uint32_t object, const std::optional<Eigen::Vector3f>& from) const;
+  Result<proto::PointAnswer> at(const std::string& id, const Eigen::Vector3f& p) const;
+
+  /// The session's event log, or nullptr for an unknown session.
+  std::shared_ptr<EventLog> events(const std::string& id) const;
+
+  Metrics& metrics() { return metrics_; }
+  /// The limits every posted frame is decoded within.
+  const FrameLimits& limits() const { return options_.limits; }
+  /// /metrics: the counters plus the current gauges.
+  std::string renderMetrics();
+
+  /// Refuses new frames (kUnavailable) and wakes every event stream; frames already admitted
+  /// finish.
+  void stop();
+  /// Waits until no frame is in flight (at most `timeout`).
+  void drain(std::chrono::milliseconds timeout);
+
+  /// The store's consistency check.
+  Result<std::string> integrityCheck() { return store_->integrityCheck(); }
+
+ private:
+  explicit Service(ServiceOptions options);
+  Result<std::shared_ptr<Session>> find(const std::string& id) const;
+  Result<std::shared_ptr<Session>> load(const SessionRow& row);
+  /// The configured 2D segmenter `name` (null for ""); an unknown name is a bad request.
+  Result<std::shared_ptr<const ImageSegmenter>> segmenter2d(const std::string& name) const;
+  void describeMetrics();
+
+  // The stages of postFrame (frames.cpp), in order.
+  struct FrameJob;
+  Status admitFrame();
+  Status decodeStage(FrameJob& job);
+  Status segment2dStage(FrameJob& job);
+  Status fuseStage(FrameJob& job);
+  Status commitStage(FrameJob& job);
+  void announceStage(FrameJob& job);
+  /// After a failed commit: brings the session's memory back to what the store holds.
+  void reloadAfterFailedCommit(Session& session);
+
+  ServiceOptions options_;
+  std::unique_ptr<SessionStore> store_;
+  std::unique_ptr<FramePool> pool_;  // after store_: stops first
+  mutable std::shared_mutex sessions_mutex_;
+  std::map<std::string, std::shared_ptr<Session>> sessions_;
+  std::map<std::string, std::shared_ptr<const ImageSegmenter>> segmenters_2d_;
+  std::atomic<int> in_flight_{0};
+  std::atomic<bool> stopping_{false};
+  Metrics metrics_;
+};
+
+}  // namespace semmap::server

@@ -1,0 +1,57 @@
+#pragma once
+// One session as the service holds it: its mapping pipeline, its turn-taking, its events, and
+// the immutable snapshot that queries read without waiting for a frame.
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <shared_mutex>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "event_log.h"
+#include "semmap/mapping/session.h"
+#include "semmap/segmentation/image_segmenter.h"
+#include "session_settings.h"
+#include "turnstile.h"
+
+namespace semmap::server {
+
+/// What queries read without waiting for a frame: replaced as a whole after every change.
+struct Snapshot {
+  std::vector<SemanticObject> objects;
+  std::optional<Eigen::Isometry3d> T_map_base;  ///< the robot's last pose
+  std::shared_ptr<const GridPlanner> planner;
+  std::uint32_t frames = 0;
+  std::size_t cells = 0;
+  double last_stamp_s = 0.0;
+};
+
+struct Session {
+  std::string id;
+  double created_s = 0.0;
+  SessionSettings settings;
+  proto::SessionSpec spec;  ///< every field set
+  std::unique_ptr<MappingSession> mapping;
+  std::shared_ptr<const ImageSegmenter> segmenter_2d;  ///< null without one
+  mutable std::shared_mutex map_mutex;
+  Turnstile turns;
+  std::shared_ptr<EventLog> events = std::make_shared<EventLog>();
+  std::atomic<bool> deleted{false};
+  std::atomic<bool> broken{false};  ///< a failed commit could not be undone in memory
+  double last_stamp_s = 0.0;
+  /// The stamps of the frame log: a frame whose stamp is there is a repeat (409). Read and
+  /// changed only by the change holding the session's turn.
+  std::unordered_map<double, std::uint32_t> stamps;  // stamp -> sequence
+
+  std::shared_ptr<const Snapshot> snapshot() const { return std::atomic_load(&snapshot_); }
+  /// Publishes a new snapshot; call with map_mutex held (shared is enough).
+  void publish();
+
+ private:
+  std::shared_ptr<const Snapshot> snapshot_;
+};
+
+}  // namespace semmap::server
