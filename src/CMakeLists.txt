@@ -1,5 +1,5 @@
 # One library per module; each links only the modules before it:
-# core -> geometry -> nav, segmentation -> mapping -> sim, dataset -> eval.
+# core -> geometry -> nav, segmentation -> mapping -> sim, dataset, language -> eval.
 
 add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp core/image_size.cpp)
 target_include_directories(semmap_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
@@ -55,3 +55,13 @@ add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp)
 target_link_libraries(semmap_eval
   PUBLIC semmap_dataset semmap_mapping
   PRIVATE semmap_options nlohmann_json::nlohmann_json)
+
+# Goals in words: regions, the phrase grammar and its answers over a session's objects.
+add_library(semmap_language
+  language/region.cpp
+  language/lexicon.cpp
+  language/phrase.cpp
+  language/parser.cpp
+  language/relations.cpp
+  language/answer.cpp)
+target_link_libraries(semmap_language PUBLIC semmap_mapping PRIVATE semmap_options)
