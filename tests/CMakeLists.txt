@@ -65,6 +65,15 @@ semmap_add_test(semmap_mapping_tests LABEL unit
   LIBS semmap_mapping semmap_sim)
 target_link_libraries(semmap_mapping_tests PRIVATE semmap_octomap)
 
+# Goals in words: regions, the grammar, the relations and the phrase table over the demo room.
+semmap_add_test(semmap_language_tests LABEL unit
+  SOURCES
+    unit/language/region_test.cpp
+    unit/language/relations_test.cpp
+    unit/language/parser_test.cpp
+    unit/language/phrase_table_test.cpp
+  LIBS semmap_language semmap_sim)
+
 semmap_add_test(semmap_service_unit_tests LABEL unit
   SOURCES unit/server/server_units_test.cpp
   LIBS semmap_service nlohmann_json::nlohmann_json)

@@ -203,6 +203,9 @@ class Evaluator {
     for (const Candidate& c : cands) {
       if (std::fabs(c.rank - chosen) <= options_.tie_tolerance) d.items.push_back(c);
     }
+    // Tied values differ by float rounding only: the tie is in id order.
+    std::sort(d.items.begin(), d.items.end(),
+              [](const Candidate& a, const Candidate& b) { return a.object->id < b.object->id; });
     d.tie = d.items.size() > 1;
     return d;
   }
