@@ -63,5 +63,6 @@ add_library(semmap_language
   language/phrase.cpp
   language/parser.cpp
   language/relations.cpp
-  language/answer.cpp)
+  language/answer.cpp
+  language/region_goal.cpp)
 target_link_libraries(semmap_language PUBLIC semmap_mapping PRIVATE semmap_options)

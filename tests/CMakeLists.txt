@@ -72,6 +72,7 @@ semmap_add_test(semmap_language_tests LABEL unit
     unit/language/relations_test.cpp
     unit/language/parser_test.cpp
     unit/language/phrase_table_test.cpp
+    unit/language/region_goal_test.cpp
   LIBS semmap_language semmap_sim)
 
 semmap_add_test(semmap_service_unit_tests LABEL unit
