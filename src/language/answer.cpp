@@ -86,13 +86,16 @@ class Evaluator {
  public:
   Evaluator(const std::vector<SemanticObject>& objects, const std::vector<Region>& regions,
             const Viewpoint& viewpoint, const PhraseOptions& options)
-      : objects_(objects), regions_(regions), viewpoint_(viewpoint), options_(options) {}
+      : objects_(objects), regions_(regions), viewpoint_(viewpoint), options_(options) {
+    names_.reserve(objects.size());
+    for (const SemanticObject& o : objects) names_.push_back(normalizeClassName(o.class_name));
+  }
 
   Result<Denotation, PhraseError> eval(const NounPhrase& np) {
     Denotation d;
     std::vector<Candidate> cands;
-    for (const SemanticObject& o : objects_) {
-      if (normalizeClassName(o.class_name) == np.head_class) cands.push_back({&o, 0.0, 0.0});
+    for (std::size_t i = 0; i < objects_.size(); ++i) {
+      if (names_[i] == np.head_class) cands.push_back({&objects_[i], 0.0, 0.0});
     }
     if (cands.empty()) {
       d.empty_reason = "there is no " + np.head_class + " in the map";
@@ -286,6 +289,7 @@ class Evaluator {
   const std::vector<Region>& regions_;
   const Viewpoint& viewpoint_;
   const PhraseOptions& options_;
+  std::vector<std::string> names_;  // the objects' class names, canonical
 };
 
 }  // namespace

@@ -144,46 +144,64 @@ const std::set<std::string>& grammarWords() {
   return kWords;
 }
 
-Lexicon::Lexicon(const std::vector<std::string>& session_classes,
-                 const std::vector<std::string>& region_names) {
-  auto addClass = [&](const std::string& phrase, const std::string& class_name) {
-    const std::vector<std::string> singular = splitWords(phrase);
-    const std::vector<std::string> plural = splitWords(pluralOf(phrase));
-    if (singular.empty()) return;
-    // A plural spelled like another class's singular ("skis") stays that class's.
-    if (classes_.count(plural) == 0 || classes_[plural].plural) {
-      classes_[plural] = Entry{class_name, plural != singular};
-    }
-    classes_[singular] = Entry{class_name, false};
-    for (const auto& w : singular) words_.insert(w);
-    for (const auto& w : plural) words_.insert(w);
-    longest_class_ = std::max(longest_class_, singular.size());
+void Lexicon::addClass(Tables& t, const std::string& phrase, const std::string& class_name,
+                       const Tables* below) {
+  const std::vector<std::string> singular = splitWords(phrase);
+  const std::vector<std::string> plural = splitWords(pluralOf(phrase));
+  if (singular.empty()) return;
+  // A plural spelled like another class's singular ("skis") stays that class's.
+  const auto singularIn = [&](const Tables& in) {
+    auto it = in.classes.find(plural);
+    return it != in.classes.end() && !it->second.plural;
   };
-  for (const auto& [word, cls] : classSynonyms()) addClass(word, cls);
-  for (const auto& name : cocoClassNames()) addClass(name, name);
+  if (plural != singular && !singularIn(t) && (below == nullptr || !singularIn(*below))) {
+    t.classes[plural] = Entry{class_name, true};
+  }
+  t.classes[singular] = Entry{class_name, false};
+  for (const auto& w : singular) t.words.insert(w);
+  for (const auto& w : plural) t.words.insert(w);
+  t.longest_class = std::max(t.longest_class, singular.size());
+}
+
+std::shared_ptr<const Lexicon::Tables> Lexicon::sharedBase() {
+  static const std::shared_ptr<const Tables> kBase = [] {
+    auto t = std::make_shared<Tables>();
+    for (const auto& [word, cls] : classSynonyms()) addClass(*t, word, cls, nullptr);
+    for (const auto& name : cocoClassNames()) addClass(*t, name, name, nullptr);
+    t->words.insert(grammarWords().begin(), grammarWords().end());
+    return std::shared_ptr<const Tables>(std::move(t));
+  }();
+  return kBase;
+}
+
+Lexicon::Lexicon(const std::vector<std::string>& session_classes,
+                 const std::vector<std::string>& region_names)
+    : base_(sharedBase()) {
   for (const auto& name : session_classes) {
     const std::string canonical = normalizeClassName(name);
-    if (!canonical.empty()) addClass(canonical, canonical);
+    if (!canonical.empty()) addClass(own_, canonical, canonical, base_.get());
   }
   for (const auto& name : region_names) {
     const std::string canonical = normalizeClassName(name);
     const std::vector<std::string> words = splitWords(canonical);
     if (words.empty()) continue;
-    regions_[words] = canonical;
-    for (const auto& w : words) words_.insert(w);
-    longest_region_ = std::max(longest_region_, words.size());
+    own_.regions[words] = canonical;
+    for (const auto& w : words) own_.words.insert(w);
+    own_.longest_region = std::max(own_.longest_region, words.size());
   }
-  words_.insert(grammarWords().begin(), grammarWords().end());
 }
 
 std::optional<Lexicon::ClassMatch> Lexicon::matchClass(const std::vector<Token>& words,
                                                        std::size_t at) const {
-  const std::size_t most = std::min(longest_class_, words.size() - std::min(at, words.size()));
+  const std::size_t longest = std::max(own_.longest_class, base_->longest_class);
+  const std::size_t most = std::min(longest, words.size() - std::min(at, words.size()));
   for (std::size_t n = most; n >= 1; --n) {
     std::vector<std::string> key;
     for (std::size_t i = 0; i < n; ++i) key.push_back(words[at + i].text);
-    if (auto it = classes_.find(key); it != classes_.end()) {
-      return ClassMatch{it->second.class_name, n, it->second.plural};
+    for (const Tables* t : {&own_, base_.get()}) {
+      if (auto it = t->classes.find(key); it != t->classes.end()) {
+        return ClassMatch{it->second.class_name, n, it->second.plural};
+      }
     }
   }
   return std::nullopt;
@@ -191,31 +209,38 @@ std::optional<Lexicon::ClassMatch> Lexicon::matchClass(const std::vector<Token>&
 
 std::optional<std::pair<std::string, std::size_t>> Lexicon::matchRegion(
     const std::vector<Token>& words, std::size_t at) const {
-  const std::size_t most = std::min(longest_region_, words.size() - std::min(at, words.size()));
+  const std::size_t most = std::min(own_.longest_region, words.size() - std::min(at, words.size()));
   for (std::size_t n = most; n >= 1; --n) {
     std::vector<std::string> key;
     for (std::size_t i = 0; i < n; ++i) key.push_back(words[at + i].text);
-    if (auto it = regions_.find(key); it != regions_.end()) return std::make_pair(it->second, n);
+    if (auto it = own_.regions.find(key); it != own_.regions.end()) {
+      return std::make_pair(it->second, n);
+    }
   }
   return std::nullopt;
 }
 
 std::vector<std::string> Lexicon::wordsAtDistance1(const std::string& word) const {
-  std::vector<std::string> out;
-  for (const auto& w : words_) {
-    const std::size_t diff =
-        w.size() > word.size() ? w.size() - word.size() : word.size() - w.size();
-    if (diff <= 1 && editDistance(w, word) == 1) out.push_back(w);
+  std::set<std::string> out;
+  for (const Tables* t : {&own_, base_.get()}) {
+    for (const auto& w : t->words) {
+      const std::size_t diff =
+          w.size() > word.size() ? w.size() - word.size() : word.size() - w.size();
+      if (diff <= 1 && editDistance(w, word) == 1) out.insert(w);
+    }
   }
-  return out;
+  return std::vector<std::string>(out.begin(), out.end());
 }
 
 std::vector<std::string> Lexicon::closestWords(const std::string& word, std::size_t n) const {
-  std::vector<std::pair<std::size_t, std::string>> scored;
-  for (const auto& w : words_) scored.emplace_back(editDistance(w, word), w);
-  std::sort(scored.begin(), scored.end());
+  std::set<std::pair<std::size_t, std::string>> scored;
+  for (const Tables* t : {&own_, base_.get()}) {
+    for (const auto& w : t->words) scored.emplace(editDistance(w, word), w);
+  }
   std::vector<std::string> out;
-  for (std::size_t i = 0; i < scored.size() && i < n; ++i) out.push_back(scored[i].second);
+  for (auto it = scored.begin(); it != scored.end() && out.size() < n; ++it) {
+    out.push_back(it->second);
+  }
   return out;
 }
 

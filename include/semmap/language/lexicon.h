@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -61,7 +62,9 @@ class Lexicon {
                                                                  std::size_t at) const;
 
   /// Whether a single word appears in any known name or in the grammar.
-  bool knows(const std::string& word) const { return words_.count(word) > 0; }
+  bool knows(const std::string& word) const {
+    return own_.words.count(word) > 0 || base_->words.count(word) > 0;
+  }
 
   /// The known words at edit distance exactly 1 from `word`, sorted.
   std::vector<std::string> wordsAtDistance1(const std::string& word) const;
@@ -69,19 +72,25 @@ class Lexicon {
   /// Up to `n` known words closest to `word` (edit distance, then alphabetical).
   std::vector<std::string> closestWords(const std::string& word, std::size_t n) const;
 
-  /// Plural of a canonical class name, as messages write it.
-  static std::string pluralClass(const std::string& class_name) { return pluralOf(class_name); }
-
  private:
   struct Entry {
     std::string class_name;
     bool plural = false;
   };
-  std::map<std::vector<std::string>, Entry> classes_;  // word sequence -> class
-  std::map<std::vector<std::string>, std::string> regions_;
-  std::set<std::string> words_;
-  std::size_t longest_class_ = 1;
-  std::size_t longest_region_ = 1;
+  // Word sequences -> classes and regions, and every single word known.
+  struct Tables {
+    std::map<std::vector<std::string>, Entry> classes;
+    std::map<std::vector<std::string>, std::string> regions;
+    std::set<std::string> words;
+    std::size_t longest_class = 1;
+    std::size_t longest_region = 1;
+  };
+  static void addClass(Tables& tables, const std::string& phrase, const std::string& class_name,
+                       const Tables* below);
+  static std::shared_ptr<const Tables> sharedBase();  // COCO, synonyms, grammar: built once
+
+  std::shared_ptr<const Tables> base_;
+  Tables own_;  // the session's classes and regions, looked up first
 };
 
 }  // namespace semmap
