@@ -10,3 +10,8 @@ target_link_libraries(semmap_bench_fusion PRIVATE semmap_mapping semmap_sim semm
 add_executable(semmap_bench_server server_bench.cpp)
 target_link_libraries(semmap_bench_server PRIVATE semmap_service semmap_dataset semmap_sim
                                                   semmap_options nlohmann_json::nlohmann_json)
+
+# Goals in words: a phrase over a map of 1,000 objects, beside the nearest-object query.
+add_executable(semmap_bench_language language_bench.cpp)
+target_link_libraries(semmap_bench_language PRIVATE semmap_language semmap_options
+                                                    benchmark::benchmark)
