@@ -242,6 +242,7 @@ std::vector<Row> phraseTable() {
       ok("the cup nearest to the couch", {12}, "nearest"),
       ok("the second nearest cup to the sofa", {13}, "ordinal nearest synonym").at(std::nullopt),
       fails("the fifth nearest cup", kNone, "only 4 cups", "ordinal nearest"),
+      ok("the second cup from the couch", {13}, "ordinal").at(std::nullopt),
       // near / next to / beside.
       amb("the bottle near the cup", {6, 9}, "near"),
       ok("the chair next to the box", {4}, "near"),
@@ -297,6 +298,10 @@ std::vector<Row> phraseTable() {
             "region all"),
       fails("the cup in the garage", kBad, "garage", "region"),
       region("the kitchen", "kitchen", ""),
+      // in / inside an object: the centroid in its box.
+      ok("the box inside the table", {16}, "inside"),
+      ok("the box in a dining table", {16}, "inside"),
+      fails("the book in the cabinet", kNone, "there are books, but none in the cabinet", "inside"),
       // Nesting.
       amb("the cup on the table in the living room", {12, 13}, "nesting on region"),
       ok("the cup on the box in the hall", {20}, "nesting on region"),
@@ -310,6 +315,7 @@ std::vector<Row> phraseTable() {
       ok("bring me to the nearest bottle", {9}, "order nearest").order(),
       ok("find a cup on the table", {12, 13}, "order a on").order(),
       ok("take me to the sofa", {17}, "order synonym").order(),
+      ok("navigate to the clock", {18}, "order").order(),
       region("go to the kitchen", "kitchen", "order").order(),
       region("bring me to the living room", "living room", "order").order(),
   };
@@ -398,10 +404,10 @@ TEST(PhraseTable, EveryPhraseIsAnsweredAsWorkedOut) {
     if (verdict) ++correct;
   }
   for (const char* c :
-       {"class",   "plural",   "synonym", "typo",     "the",     "a",        "all",   "howmany",
-        "nearest", "farthest", "largest", "smallest", "ordinal", "near",     "on",    "under",
-        "above",   "below",    "between", "front",    "behind",  "left",     "right", "seenfrom",
-        "region",  "nesting",  "order",   "unknown",  "nothing", "ambiguous"}) {
+       {"class",   "plural",   "synonym", "typo",     "the",     "a",       "all",      "howmany",
+        "nearest", "farthest", "largest", "smallest", "ordinal", "near",    "on",       "under",
+        "above",   "below",    "between", "front",    "behind",  "left",    "right",    "seenfrom",
+        "region",  "inside",   "nesting", "order",    "unknown", "nothing", "ambiguous"}) {
     EXPECT_GE(per_construct[c], 3) << "construct " << c << " has too few rows";
   }
   std::cout << "phrase table: " << correct << " of " << rows.size() << " rows answered correctly"
