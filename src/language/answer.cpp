@@ -37,11 +37,19 @@ std::string ordinalWord(int n) {
 
 // The head as written (after a typo's correction), in the plural when asked.
 std::string headWords(const NounPhrase& np, bool plural) {
-  if (np.head_words.empty()) return plural ? pluralOf(np.head_class) : np.head_class;
+  if (np.head_words.empty() || (!plural && np.plural)) {
+    return plural ? pluralOf(np.head_class) : np.head_class;
+  }
   return plural && !np.plural ? pluralOf(np.head_words) : np.head_words;
 }
 
 std::string spoken(const NounPhrase& np);
+
+// "a book", "an oven".
+std::string withArticle(const std::string& noun) {
+  const bool vowel = !noun.empty() && std::string("aeiou").find(noun[0]) != std::string::npos;
+  return (vowel ? "an " : "a ") + noun;
+}
 
 std::string spokenRelation(const Relation& r) {
   if (r.kind == RelationKind::kInRegion) return r.words + " the " + r.region;
@@ -108,9 +116,12 @@ class Evaluator {
       if (!kept.ok()) return kept.error();
       if (!d.empty_reason.empty()) return d;  // an argument denoted nothing
       if (kept->empty()) {
-        std::string so_far = headWords(np, true);
+        // "there are cups, but none on the couch"; "there is a book, but not on the table".
+        const bool one = cands.size() == 1;
+        std::string so_far = one ? withArticle(headWords(np, false)) : headWords(np, true);
         for (std::size_t j = 0; j < i; ++j) so_far += " " + spokenRelation(np.relations[j]);
-        d.empty_reason = "there are " + so_far + ", but none " + spokenRelation(r);
+        d.empty_reason = std::string(one ? "there is " : "there are ") + so_far +
+                         (one ? ", but not " : ", but none ") + spokenRelation(r);
         d.empty_part = spokenRelation(r);
         return d;
       }

@@ -254,18 +254,19 @@ std::vector<Row> phraseTable() {
       ok("the book on the cabinet", {14}, "on"),
       ok("the cup on top of the box", {20}, "on"),
       fails("the cup on the couch", kNone, "there are cups, but none on the couch", "on"),
-      fails("the book on the table", kNone, "there are books, but none on the table", "on"),
+      fails("the book on the table", kNone, "there is a book, but not on the table", "on"),
       // under.
       ok("the box under the table", {16}, "under"),
       ok("the box beneath the dining table", {16}, "under"),
       ok("the box underneath a table", {16}, "under"),
-      fails("the cabinet under the book", kNone, "none under the book", "under"),
+      fails("the cabinet under the book", kNone, "there is a cabinet, but not under the book",
+            "under"),
       // above / below.
       ok("the clock above the oven", {18}, "above"),
       ok("the book above the cabinet", {14}, "above"),
       amb("the cup over the table", {12, 13}, "above"),
       ok("the oven below the clock", {2}, "below"),
-      fails("the tv below the clock", kNone, "there are tvs, but none below the clock", "below"),
+      fails("the tv below the clock", kNone, "there is a tv, but not below the clock", "below"),
       ok("the table below the cup", {11}, "below synonym"),
       // between A and B.
       ok("the tv between the oven and the cabinet", {3}, "between"),
@@ -293,15 +294,16 @@ std::vector<Row> phraseTable() {
       amb("the cup in the hall", {5, 20}, "region"),
       ok("the oven in the kitchen", {2}, "region"),
       ok("the book in the top shelf", {14}, "region"),
-      fails("the cabinet in the top shelf", kNone, "none in the top shelf", "region"),
-      fails("all chairs in the living room", kNone, "there are chairs, but none in the living room",
+      fails("the cabinet in the top shelf", kNone, "there is a cabinet, but not in the top shelf",
+            "region"),
+      fails("all chairs in the living room", kNone, "there is a chair, but not in the living room",
             "region all"),
       fails("the cup in the garage", kBad, "garage", "region"),
       region("the kitchen", "kitchen", ""),
       // in / inside an object: the centroid in its box.
       ok("the box inside the table", {16}, "inside"),
       ok("the box in a dining table", {16}, "inside"),
-      fails("the book in the cabinet", kNone, "there are books, but none in the cabinet", "inside"),
+      fails("the book in the cabinet", kNone, "there is a book, but not in the cabinet", "inside"),
       // Nesting.
       amb("the cup on the table in the living room", {12, 13}, "nesting on region"),
       ok("the cup on the box in the hall", {20}, "nesting on region"),
@@ -439,7 +441,7 @@ TEST(PhraseTable, AnswersCarryTheParseTheCorrectionAndTheDistances) {
       answerPhrase("how many chairs are in the kitchen", objects, regions, Viewpoint::none());
   ASSERT_TRUE(none.ok());
   EXPECT_EQ(none->count, 0u);
-  EXPECT_EQ(none->note, "there are chairs, but none in the kitchen");
+  EXPECT_EQ(none->note, "there is a chair, but not in the kitchen");
 
   auto bad =
       answerPhrase("the oven", objects, {Region{"x", {{0, 0}, {1, 1}}, {}, {}}}, Viewpoint::none());
