@@ -48,12 +48,13 @@ class Lexicon {
   Lexicon(const std::vector<std::string>& session_classes,
           const std::vector<std::string>& region_names);
 
-  /// A class name found at the start of `words[at..]`: the longest match.
+  /// A class name matched in a phrase.
   struct ClassMatch {
     std::string class_name;  ///< canonical
     std::size_t words = 0;   ///< how many words it took
-    bool plural = false;
+    bool plural = false;     ///< written in the plural
   };
+  /// The class name at the start of `words[at..]` (the longest match), or nothing.
   std::optional<ClassMatch> matchClass(const std::vector<Token>& words, std::size_t at) const;
 
   /// A region name found at the start of `words[at..]` (longest match): its canonical name and
