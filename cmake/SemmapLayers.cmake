@@ -1,7 +1,7 @@
 # The module order, lowest first: a module links and includes only the modules of the layers
 # before its own (and itself). Modules of one layer do not use each other.
 #
-#   core -> geometry -> nav, segmentation -> mapping -> sim, dataset -> eval
+#   core -> geometry -> nav, segmentation -> mapping -> sim, dataset, language -> eval
 #        -> proto (links geometry only: the leaf the client stands on)
 #        -> store -> app, client -> http -> service
 set(SEMMAP_LAYERS
@@ -9,7 +9,7 @@ set(SEMMAP_LAYERS
   "geometry"
   "nav segmentation"
   "mapping"
-  "sim dataset"
+  "sim dataset language"
   "eval"
   "proto"
   "store"
