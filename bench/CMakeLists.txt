@@ -10,3 +10,14 @@ target_link_libraries(semmap_bench_fusion PRIVATE semmap_mapping semmap_sim semm
 add_executable(semmap_bench_server server_bench.cpp)
 target_link_libraries(semmap_bench_server PRIVATE semmap_service semmap_dataset semmap_sim
                                                   semmap_options nlohmann_json::nlohmann_json)
+
+# Path queries on a 4096 x 4096 grid: the full distance field against the goal-directed search.
+add_executable(semmap_bench_navigation navigation_bench.cpp)
+target_link_libraries(semmap_bench_navigation PRIVATE semmap_mapping semmap_options
+                                                      benchmark::benchmark)
+
+# Imports of crafted OctoMap files (time here, peak memory under /usr/bin/time -v).
+add_executable(semmap_bench_import import_bench.cpp)
+target_include_directories(semmap_bench_import PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(semmap_bench_import PRIVATE semmap_mapping semmap_options
+                                                  benchmark::benchmark)

@@ -1,7 +1,8 @@
 # One library per module; each links only the modules before it:
 # core -> geometry -> nav, segmentation -> mapping -> sim, dataset -> eval.
 
-add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp core/image_size.cpp)
+add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp core/image_size.cpp
+  core/names.cpp)
 target_include_directories(semmap_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(semmap_core PUBLIC Eigen3::Eigen PRIVATE semmap_options)
 
@@ -9,7 +10,7 @@ add_library(semmap_geometry
   geometry/camera.cpp geometry/transform.cpp geometry/frame_tree.cpp geometry/pose_noise.cpp)
 target_link_libraries(semmap_geometry PUBLIC semmap_core PRIVATE semmap_options)
 
-add_library(semmap_nav nav/occupancy_grid.cpp nav/planner.cpp)
+add_library(semmap_nav nav/occupancy_grid.cpp nav/planner.cpp nav/path_search.cpp)
 target_link_libraries(semmap_nav
   PUBLIC semmap_geometry
   PRIVATE semmap_options opencv_core opencv_imgcodecs yaml-cpp)
@@ -18,6 +19,7 @@ add_library(semmap_segmentation
   segmentation/frame.cpp
   segmentation/decode.cpp
   segmentation/pcd_reader.cpp
+  segmentation/pcd_header.cpp
   segmentation/segmenter.cpp
   segmentation/erosion.cpp
   segmentation/expansion.cpp

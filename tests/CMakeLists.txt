@@ -40,7 +40,17 @@ target_compile_definitions(semmap_image_segmentation_tests PRIVATE
   SEMMAP_PYTHON3="${SEMMAP_PYTHON3}"
   SEMMAP_MODEL_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/models/make_test_models.py")
 
+# The PCD header checks and the instances' class names: the segmentation module alone.
+semmap_add_test(semmap_segmentation_tests LABEL unit
+  SOURCES unit/segmentation/pcd_header_test.cpp unit/segmentation/instance_names_test.cpp
+  LIBS semmap_segmentation)
+target_link_libraries(semmap_segmentation_tests PRIVATE semmap_pcl)
+
 # Modules without PCL get their own programs, which build in seconds.
+semmap_add_test(semmap_core_tests LABEL unit
+  SOURCES unit/core/names_test.cpp
+  LIBS semmap_core)
+
 semmap_add_test(semmap_geometry_tests LABEL unit
   SOURCES
     unit/geometry/transform_test.cpp
@@ -52,6 +62,7 @@ semmap_add_test(semmap_nav_tests LABEL unit
   SOURCES
     unit/nav/occupancy_grid_test.cpp
     unit/nav/planner_test.cpp
+    unit/nav/path_search_test.cpp
   LIBS semmap_nav)
 target_link_libraries(semmap_nav_tests PRIVATE opencv_core opencv_imgcodecs)
 

@@ -1,6 +1,7 @@
 #pragma once
 // Helpers shared by the tests: small hand-built clouds and masks.
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -8,6 +9,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <string>
@@ -26,6 +28,17 @@ inline std::filesystem::path uniqueTempDir(const std::string& stem) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+/// For a death-test child: caps its address space at 512 MiB above its current size and sets a
+/// 30 s alarm, so that a runaway allocation fails quickly instead of exhausting the machine.
+inline void capChildResources() {
+  long pages = 0;
+  std::ifstream("/proc/self/statm") >> pages;
+  const auto vm = static_cast<rlim_t>(pages) * static_cast<rlim_t>(sysconf(_SC_PAGESIZE));
+  const rlimit limit{vm + (rlim_t{512} << 20), vm + (rlim_t{512} << 20)};
+  setrlimit(RLIMIT_AS, &limit);
+  alarm(30);
 }
 
 /// The recorded cabinet sequence: SEMMAP_CABINET_DIR, else SEMMAP_DATA_DIR/tum-fr3-cabinet,

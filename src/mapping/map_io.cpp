@@ -14,6 +14,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "semmap/core/names.h"
+
 namespace semmap {
 namespace {
 
@@ -108,15 +110,9 @@ Result<TreeFile> parseTreeHeader(std::string_view bytes) {
       const std::string_view rest = line.substr(kClassComment.size());
       auto colour = parseHexColour(rest.substr(0, 7));
       if (colour.ok() && rest.size() > 8 && rest[7] == ' ') {
-        // A name the map could not hold (not UTF-8, too long) is left to the colour lookup.
-        std::string name = normalizeClassName(rest.substr(8));
-        bool utf8 = true;
-        try {
-          (void)nlohmann::json(name).dump();
-        } catch (const nlohmann::json::exception&) {
-          utf8 = false;
-        }
-        if (utf8 && !name.empty() && name.size() <= 64) f.classes.emplace_back(*colour, name);
+        // A name the map could not hold (the class name rule) is left to the colour lookup.
+        auto name = checkName(rest.substr(8), NameKind::kClass, "class");
+        if (name.ok()) f.classes.emplace_back(*colour, std::move(*name));
       }
     }
     if (line.empty() || line[0] == '#') continue;
@@ -143,40 +139,94 @@ Result<TreeFile> parseTreeHeader(std::string_view bytes) {
                    "OctoMap header without id, a positive res, or the data line");
 }
 
+// A pruned leaf stands for (size / res)^3 cells, so a small file could ask for far too many:
+// the walk counts them, and the nodes OctoMap would allocate, before OctoMap reads anything.
+constexpr std::uint64_t kMaxImportCells = std::uint64_t{1} << 24;
+constexpr std::uint64_t kMaxImportNodes = std::uint64_t{1} << 24;
+constexpr int kMaxTreeDepth = 16;  // OctoMap's
+
+// What a walk found: the nodes, and the map cells its leaves expand to (saturating).
+struct TreeCount {
+  std::uint64_t nodes = 0;
+  std::uint64_t cells = 0;
+  void addLeaf(int depth) {  // a leaf at `depth` spans 2^(16 - depth) cells a side
+    cells =
+        std::min(cells + (std::uint64_t{1} << (3 * (kMaxTreeDepth - depth))), kMaxImportCells + 1);
+  }
+  bool over() const { return nodes > kMaxImportNodes || cells > kMaxImportCells; }
+};
+
+// Which leaves of a text (.ot) stream become map cells, as importOcTree decides: a ColorOcTree's
+// above the map's prune_below, an OcTree's when occupied (log-odds >= 0, OctoMap's default
+// threshold of 0.5). NaN counts, so that the count never falls short.
+struct LeafRule {
+  bool colour = false;
+  float min_p = 0.0f;
+  bool counts(float logodds) const {
+    if (std::isnan(logodds)) return true;
+    if (!colour) return logodds >= 0.0f;
+    const auto p = static_cast<float>(1.0 - 1.0 / (1.0 + std::exp(static_cast<double>(logodds))));
+    return p > min_p;
+  }
+};
+
 // Walks the nodes of a stream written by OcTree::writeBinary (two bytes per inner node, two
-// bits per child: 01 occupied leaf, 10 free leaf, 11 inner node) or by AbstractOcTree::write
-// (value_bytes per node, then one byte of child flags). Depth is bounded by OctoMap's 16.
+// bits per child, bit 2i + 1 then bit 2i: 10 occupied leaf, 01 free leaf, 11 inner node) or
+// by AbstractOcTree::write (value_bytes per node, its float log-odds first, then one byte of
+// child flags), counting
+// nodes and cells; false when the stream is truncated, deeper than OctoMap's 16 levels, or
+// counts beyond the caps (count.over() tells which).
 bool walkNodes(std::string_view data, std::size_t& pos, int depth, bool binary,
-               std::size_t value_bytes) {
-  constexpr int kMaxDepth = 16;
+               std::size_t value_bytes, const LeafRule& rule, TreeCount& count) {
+  if (++count.nodes > kMaxImportNodes) return false;
   if (binary) {
     if (pos + 2 > data.size()) return false;
     int inner = 0;
     for (int b = 0; b < 2; ++b) {
       const auto bits = static_cast<unsigned char>(data[pos + b]);
-      for (int i = 0; i < 4; ++i) inner += ((bits >> (2 * i)) & 3u) == 3u ? 1 : 0;
+      for (int i = 0; i < 4; ++i) {
+        const unsigned child = (bits >> (2 * i)) & 3u;
+        inner += child == 3u ? 1 : 0;
+        if (child == 1u || child == 2u) ++count.nodes;  // a leaf is a node too
+        if (child == 2u && depth + 1 <= kMaxTreeDepth) count.addLeaf(depth + 1);
+      }
     }
     pos += 2;
-    if (inner > 0 && depth + 1 >= kMaxDepth) return false;
+    if (count.over()) return false;
+    if (inner > 0 && depth + 1 >= kMaxTreeDepth) return false;
     for (int i = 0; i < inner; ++i) {
-      if (!walkNodes(data, pos, depth + 1, binary, value_bytes)) return false;
+      if (!walkNodes(data, pos, depth + 1, binary, value_bytes, rule, count)) return false;
     }
     return true;
   }
   if (pos + value_bytes + 1 > data.size()) return false;
+  float logodds = 0.0f;
+  std::memcpy(&logodds, data.data() + pos, sizeof(float));
   pos += value_bytes;
   const auto children = static_cast<unsigned char>(data[pos++]);
-  if (children != 0 && depth >= kMaxDepth) return false;
+  if (children != 0 && depth >= kMaxTreeDepth) return false;
+  if (children == 0 && rule.counts(logodds)) {
+    count.addLeaf(depth);
+    if (count.over()) return false;
+  }
   for (int i = 0; i < 8; ++i) {
-    if (((children >> i) & 1u) != 0 && !walkNodes(data, pos, depth + 1, binary, value_bytes)) {
+    if (((children >> i) & 1u) != 0 &&
+        !walkNodes(data, pos, depth + 1, binary, value_bytes, rule, count)) {
       return false;
     }
   }
   return true;
 }
 
-// The length of the tree data after the header, once walked; an empty tree has none.
-Result<std::size_t> checkTreeData(std::string_view bytes, const TreeFile& f, bool binary) {
+// The tree data after the header, once walked: its length (an empty tree has none) and the
+// cells it expands to.
+struct TreeData {
+  std::size_t length = 0;
+  std::uint64_t cells = 0;
+};
+
+Result<TreeData> checkTreeData(std::string_view bytes, const TreeFile& f, bool binary,
+                               float min_p) {
   std::size_t value_bytes = 0;
   if (binary) {
     if (f.id != "OcTree") {
@@ -193,7 +243,17 @@ Result<std::size_t> checkTreeData(std::string_view bytes, const TreeFile& f, boo
   }
   const std::string_view data = bytes.substr(f.data_offset);
   std::size_t pos = 0;
-  if (!f.empty && !walkNodes(data, pos, 0, binary, value_bytes)) {
+  const LeafRule rule{f.id == "ColorOcTree", min_p};
+  TreeCount count;
+  if (!f.empty && !walkNodes(data, pos, 0, binary, value_bytes, rule, count)) {
+    if (count.cells > kMaxImportCells) {
+      return makeError(ErrorCode::kTooLarge, "OctoMap file expands to more than " +
+                                                 std::to_string(kMaxImportCells) + " cells");
+    }
+    if (count.nodes > kMaxImportNodes) {
+      return makeError(ErrorCode::kTooLarge, "OctoMap file holds more than " +
+                                                 std::to_string(kMaxImportNodes) + " nodes");
+    }
     return makeError(ErrorCode::kInvalidArgument, "OctoMap file is truncated or corrupt");
   }
   for (std::size_t i = pos; i < data.size(); ++i) {
@@ -201,7 +261,7 @@ Result<std::size_t> checkTreeData(std::string_view bytes, const TreeFile& f, boo
       return makeError(ErrorCode::kInvalidArgument, "OctoMap file has bytes after its tree");
     }
   }
-  return pos;
+  return TreeData{pos, count.cells};
 }
 
 }  // namespace
@@ -374,27 +434,29 @@ Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
   // OctoMap never sees the header: the tree is built here and reads only the walked nodes.
   auto header = parseTreeHeader(data);
   if (!header.ok()) return header.error();
-  auto length = checkTreeData(data, *header, is_binary);
-  if (!length.ok()) return length.error();
+  const float threshold = static_cast<float>(map.options().prune_below);
+  auto tree_data = checkTreeData(data, *header, is_binary, threshold);
+  if (!tree_data.ok()) return tree_data.error();
+  const std::size_t length = tree_data->length;
   if (std::fabs(header->resolution - map.options().voxel_m) > 1e-6 * map.options().voxel_m) {
     return makeError(ErrorCode::kInvalidArgument, "OctoMap resolution " +
                                                       std::to_string(header->resolution) +
                                                       " m differs from the map's voxel " +
                                                       std::to_string(map.options().voxel_m) + " m");
   }
-  std::istringstream body(data.substr(header->data_offset, *length));
+  std::istringstream body(data.substr(header->data_offset, length));
   std::unique_ptr<octomap::AbstractOcTree> tree;
   if (is_binary) {
     auto t = std::make_unique<octomap::OcTree>(header->resolution);
-    if (*length > 0) t->readBinaryData(body);
+    if (length > 0) t->readBinaryData(body);
     tree = std::move(t);
   } else if (header->id == "ColorOcTree") {
     auto t = std::make_unique<octomap::ColorOcTree>(header->resolution);
-    if (*length > 0) t->readData(body);
+    if (length > 0) t->readData(body);
     tree = std::move(t);
   } else {
     auto t = std::make_unique<octomap::OcTree>(header->resolution);
-    if (*length > 0) t->readData(body);
+    if (length > 0) t->readData(body);
     tree = std::move(t);
   }
   const double res = header->resolution;
@@ -406,6 +468,7 @@ Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
     float p;
   };
   std::vector<Cell> cells;
+  cells.reserve(static_cast<std::size_t>(tree_data->cells));  // counted by the walk, capped
   std::vector<std::string> names;
   auto nameIndex = [&names](const std::string& n) {
     const auto it = std::find(names.begin(), names.end(), n);
@@ -413,7 +476,6 @@ Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
     names.push_back(n);
     return static_cast<std::uint32_t>(names.size() - 1);
   };
-  const float threshold = static_cast<float>(map.options().prune_below);
   auto classOfColour = [&](const octomap::ColorOcTreeNode::Color& c) {
     const Rgb rgb{c.r, c.g, c.b};
     for (const auto& [colour, name] : header->classes) {
@@ -427,8 +489,8 @@ Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
     }
     return default_class;
   };
-  // A pruned leaf stands for (size / res)^3 cells; a small file could ask for far too many.
-  constexpr double kMaxCells = 1 << 24;
+  // The walk counted the cells already; this guards the count against OctoMap's own reading.
+  constexpr auto kMaxCells = static_cast<double>(kMaxImportCells);
   double total = 0.0;
   auto addLeaf = [&](const octomap::point3d& centre, double size, float p,
                      const std::string& name) {
@@ -449,9 +511,9 @@ Result<std::size_t> importOcTree(SemanticMap& map, std::string_view bytes,
     }
     return true;
   };
-  const Error too_many = makeError(
-      ErrorCode::kOutOfRange,
-      "OctoMap file holds more than " + std::to_string(static_cast<long>(kMaxCells)) + " cells");
+  const Error too_many =
+      makeError(ErrorCode::kTooLarge, "OctoMap file holds more than " +
+                                          std::to_string(static_cast<long>(kMaxCells)) + " cells");
   if (auto* colour_tree = dynamic_cast<octomap::ColorOcTree*>(tree.get())) {
     for (auto it = colour_tree->begin_leafs(); it != colour_tree->end_leafs(); ++it) {
       const auto p = static_cast<float>(it->getOccupancy());

@@ -1,5 +1,7 @@
 #include "semmap/mapping/navigation.h"
 
+#include "semmap/nav/path_search.h"
+
 #include <cmath>
 
 namespace semmap {
@@ -7,22 +9,32 @@ namespace semmap {
 Result<std::optional<NearestAnswer>> nearest(const std::vector<SemanticObject>& objects,
                                              const NearestQuery& query) {
   const std::string wanted = normalizeClassName(query.class_name);
-  std::vector<float> distances;
-  if (query.planner != nullptr) {
-    auto d = query.planner->distancesFrom(query.from.head<2>().cast<double>());
-    if (!d.ok()) return d.error();
-    distances = std::move(*d);
-  }
-  std::optional<NearestAnswer> best;
+  std::vector<const SemanticObject*> candidates;
   for (const SemanticObject& o : objects) {
-    if (o.class_name != wanted || o.confidence < query.min_confidence) continue;
-    NearestAnswer a{o, (o.centroid - query.from).cast<double>().norm(), std::nullopt};
-    if (query.planner != nullptr) {
-      a.path_length_m = pathLengthToObject(*query.planner, distances, o.box);
-      if (!a.path_length_m) continue;  // unreachable
+    if (o.class_name == wanted && o.confidence >= query.min_confidence) candidates.push_back(&o);
+  }
+  auto answer = [&query](const SemanticObject& o) {
+    return NearestAnswer{o, (o.centroid - query.from).cast<double>().norm(), std::nullopt};
+  };
+  std::optional<NearestAnswer> best;
+  if (query.planner == nullptr) {
+    for (const SemanticObject* o : candidates) {
+      NearestAnswer a = answer(*o);
+      if (!best || a.distance_m < best->distance_m) best = std::move(a);
     }
-    const double key = a.path_length_m.value_or(a.distance_m);
-    if (!best || key < best->path_length_m.value_or(best->distance_m)) best = std::move(a);
+    return best;
+  }
+  // One search for all candidates: it stops at the first object's cells it reaches.
+  std::vector<Aabb> boxes;
+  boxes.reserve(candidates.size());
+  for (const SemanticObject* o : candidates) boxes.push_back(o->box);
+  auto path =
+      nearestObjectByPath(*query.planner, query.from.head<2>().cast<double>(), boxes,
+                          query.max_expansions.value_or(query.planner->options().max_expansions));
+  if (!path.ok()) return path.error();
+  if (*path) {
+    best = answer(*candidates[(*path)->index]);
+    best->path_length_m = (*path)->path_length_m;
   }
   return best;
 }

@@ -1,5 +1,7 @@
 #include "semmap/nav/planner.h"
 
+#include "semmap/nav/path_search.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -75,6 +77,7 @@ Status validate(const NavOptions& options) {
         options.standoff_m <= 20.0)) {
     return bad("standoff_m must be in (0, 20] m");
   }
+  if (options.max_expansions < 1) return bad("max_expansions must be at least 1");
   return {};
 }
 
@@ -205,6 +208,68 @@ bool seesFootprint(const OccupancyGrid& g, const Aabb& box, const Eigen::Vector2
   return true;
 }
 
+// Path lengths within this of the shortest count as equally short when a goal is chosen.
+constexpr double kGoalTie_m = 1e-6;
+
+Error noGoal(const Eigen::Vector2d& start, double standoff) {
+  return makeError(ErrorCode::kNotFound,
+                   "no cell reachable from start " + pointText(start) + " lies " +
+                       metres(standoff) +
+                       " m (within one cell) from the object's footprint in line of sight");
+}
+
+// The cells (x, y) whose centre may lie within `reach` of the box's footprint, as a range of
+// cell indices clamped to the grid (the grid may be rotated: the range bounds the footprint's
+// rectangle grown by reach, seen in the grid's own axes). False when there is none.
+bool cellRange(const OccupancyGrid& g, const Aabb& box, double reach, Eigen::Vector2i& lo,
+               Eigen::Vector2i& hi) {
+  if (box.empty() || !box.min.allFinite() || !box.max.allFinite() || !(g.resolution_m > 0.0) ||
+      g.width <= 0 || g.height <= 0) {
+    return false;
+  }
+  const double c = std::cos(g.origin.z()), s = std::sin(g.origin.z());
+  double x0 = kInf, y0 = kInf, x1 = -kInf, y1 = -kInf;
+  for (const double x : {box.min.x() - reach, box.max.x() + reach}) {
+    for (const double y : {box.min.y() - reach, box.max.y() + reach}) {
+      const double dx = x - g.origin.x(), dy = y - g.origin.y();
+      const double lx = (c * dx + s * dy) / g.resolution_m,
+                   ly = (-s * dx + c * dy) / g.resolution_m;
+      x0 = std::min(x0, lx);
+      x1 = std::max(x1, lx);
+      y0 = std::min(y0, ly);
+      y1 = std::max(y1, ly);
+    }
+  }
+  // One cell of margin for rounding; clamped in double, so that far boxes cast safely.
+  auto clampTo = [](double v, int n) {
+    return static_cast<int>(std::clamp(v, -1.0, static_cast<double>(n)));
+  };
+  lo = Eigen::Vector2i(std::max(clampTo(std::floor(x0) - 1.0, g.width), 0),
+                       std::max(clampTo(std::floor(y0) - 1.0, g.height), 0));
+  hi = Eigen::Vector2i(std::min(clampTo(std::ceil(x1) + 1.0, g.width), g.width - 1),
+                       std::min(clampTo(std::ceil(y1) + 1.0, g.height), g.height - 1));
+  return lo.x() <= hi.x() && lo.y() <= hi.y();
+}
+
+// The traversable cells of the box's neighbourhood, in sight of its footprint, whose centre's
+// footprint distance lies in [min_m, max_m].
+std::vector<Eigen::Vector2i> cellsAround(const GridPlanner& planner, const Aabb& box, double min_m,
+                                         double max_m) {
+  std::vector<Eigen::Vector2i> out;
+  const OccupancyGrid& g = planner.grid();
+  Eigen::Vector2i lo, hi;
+  if (!cellRange(g, box, max_m + g.resolution_m, lo, hi)) return out;
+  for (int cy = lo.y(); cy <= hi.y(); ++cy) {
+    for (int cx = lo.x(); cx <= hi.x(); ++cx) {
+      if (!planner.traversable(cx, cy)) continue;
+      const Eigen::Vector2d c = g.cellCentre(cx, cy);
+      const double fd = footprintDistance(box, c);
+      if (fd >= min_m && fd <= max_m && seesFootprint(g, box, c)) out.emplace_back(cx, cy);
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 std::optional<double> pathLengthToObject(const GridPlanner& planner,
@@ -228,6 +293,17 @@ std::optional<double> pathLengthToObject(const GridPlanner& planner,
   return best;
 }
 
+std::vector<Eigen::Vector2i> approachCells(const GridPlanner& planner, const Aabb& box) {
+  return cellsAround(planner, box, -kInf,
+                     planner.options().standoff_m + planner.grid().resolution_m);
+}
+
+std::vector<Eigen::Vector2i> goalRingCells(const GridPlanner& planner, const Aabb& box,
+                                           double standoff_m) {
+  const double res = planner.grid().resolution_m;
+  return cellsAround(planner, box, standoff_m - res, standoff_m + res);
+}
+
 Result<GoalPose> goalNearObject(const GridPlanner* planner, const Aabb& box,
                                 const Eigen::Vector3d& target, const Eigen::Vector2d& start,
                                 const NavOptions& options) {
@@ -242,43 +318,35 @@ Result<GoalPose> goalNearObject(const GridPlanner* planner, const Aabb& box,
   auto facing = [&t](const Eigen::Vector2d& p) { return std::atan2(t.y() - p.y(), t.x() - p.x()); };
 
   if (planner != nullptr) {
-    auto distances = planner->distancesFrom(start);
-    if (!distances) return distances.error();
+    const std::vector<std::vector<Eigen::Vector2i>> ring{goalRingCells(*planner, box, standoff)};
+    auto hits = shortestPathsToTargets(*planner, start, ring, kGoalTie_m, options.max_expansions);
+    if (!hits) return hits.error();
+    if (hits->empty()) return noGoal(start, standoff);
+    // Of the cells as short as the shortest (within the tie), the one nearest the ring's middle;
+    // then the shorter, then the first in row-major order, so that the answer is one cell.
     const OccupancyGrid& g = planner->grid();
-    const double res = g.resolution_m;
-    const double tie = 1e-6;
-    bool found = false;
-    double best_length = kInf, best_off = kInf;
-    Eigen::Vector2d best_p = Eigen::Vector2d::Zero();
-    for (int cy = 0; cy < g.height; ++cy) {
-      for (int cx = 0; cx < g.width; ++cx) {
-        const double d =
-            (*distances)[static_cast<std::size_t>(cy) * static_cast<std::size_t>(g.width) +
-                         static_cast<std::size_t>(cx)];
-        if (!std::isfinite(d) || d > best_length + tie || !planner->traversable(cx, cy)) continue;
-        const Eigen::Vector2d p = g.cellCentre(cx, cy);
-        const double fd = footprintDistance(box, p);
-        if (fd < standoff - res || fd > standoff + res || !seesFootprint(g, box, p)) continue;
-        const double off = std::abs(fd - standoff);
-        if (d < best_length - tie || off < best_off) {
-          found = true;
-          best_length = d;
-          best_off = off;
-          best_p = p;
-        }
+    const PathHit* best = nullptr;
+    double best_off = kInf;
+    for (const PathHit& h : *hits) {
+      const double off =
+          std::abs(footprintDistance(box, g.cellCentre(h.cell.x(), h.cell.y())) - standoff);
+      const bool better =
+          best == nullptr || off < best_off ||
+          (off == best_off && (h.path_length_m < best->path_length_m ||
+                               (h.path_length_m == best->path_length_m &&
+                                std::make_pair(h.cell.y(), h.cell.x()) <
+                                    std::make_pair(best->cell.y(), best->cell.x()))));
+      if (better) {
+        best = &h;
+        best_off = off;
       }
     }
-    if (!found) {
-      return makeError(ErrorCode::kNotFound,
-                       "no cell reachable from start " + pointText(start) + " lies " +
-                           metres(standoff) +
-                           " m (within one cell) from the object's footprint in line of sight");
-    }
+    const Eigen::Vector2d p = g.cellCentre(best->cell.x(), best->cell.y());
     GoalPose goal;
-    goal.position = Eigen::Vector3d(best_p.x(), best_p.y(), 0.0);
-    goal.yaw = facing(best_p);
-    goal.path_length_m = best_length;
-    goal.clearance_m = footprintDistance(box, best_p);
+    goal.position = Eigen::Vector3d(p.x(), p.y(), 0.0);
+    goal.yaw = facing(p);
+    goal.path_length_m = best->path_length_m;
+    goal.clearance_m = footprintDistance(box, p);
     return goal;
   }
 
@@ -316,6 +384,56 @@ Result<GoalPose> goalNearObject(const GridPlanner* planner, const Aabb& box,
   goal.path_length_m = (start - p).norm();
   goal.clearance_m = footprintDistance(box, p);
   return goal;
+}
+
+Result<GoalPose> goalFromDistances(const GridPlanner& planner, const std::vector<float>& distances,
+                                   const Aabb& box, const Eigen::Vector3d& target,
+                                   const Eigen::Vector2d& start, const NavOptions& options) {
+  if (Status st = validate(options); !st) return st.error();
+  if (box.empty() || !box.min.allFinite() || !box.max.allFinite()) {
+    return bad("the object's box is empty or not finite");
+  }
+  if (!target.allFinite()) return bad("the object's centroid is not finite");
+  const double standoff = options.standoff_m;
+  const Eigen::Vector2d t = target.head<2>();
+  auto facing = [&t](const Eigen::Vector2d& p) { return std::atan2(t.y() - p.y(), t.x() - p.x()); };
+  {
+    const OccupancyGrid& g = planner.grid();
+    if (distances.size() != static_cast<std::size_t>(std::max(g.width, 0)) *
+                                static_cast<std::size_t>(std::max(g.height, 0))) {
+      return bad("the distances are not of this planner's grid");
+    }
+    const double res = g.resolution_m;
+    const double tie = kGoalTie_m;
+    bool found = false;
+    double best_length = kInf, best_off = kInf;
+    Eigen::Vector2d best_p = Eigen::Vector2d::Zero();
+    for (int cy = 0; cy < g.height; ++cy) {
+      for (int cx = 0; cx < g.width; ++cx) {
+        const double d =
+            distances[static_cast<std::size_t>(cy) * static_cast<std::size_t>(g.width) +
+                      static_cast<std::size_t>(cx)];
+        if (!std::isfinite(d) || d > best_length + tie || !planner.traversable(cx, cy)) continue;
+        const Eigen::Vector2d p = g.cellCentre(cx, cy);
+        const double fd = footprintDistance(box, p);
+        if (fd < standoff - res || fd > standoff + res || !seesFootprint(g, box, p)) continue;
+        const double off = std::abs(fd - standoff);
+        if (d < best_length - tie || off < best_off) {
+          found = true;
+          best_length = d;
+          best_off = off;
+          best_p = p;
+        }
+      }
+    }
+    if (!found) return noGoal(start, standoff);
+    GoalPose goal;
+    goal.position = Eigen::Vector3d(best_p.x(), best_p.y(), 0.0);
+    goal.yaw = facing(best_p);
+    goal.path_length_m = best_length;
+    goal.clearance_m = footprintDistance(box, best_p);
+    return goal;
+  }
 }
 
 }  // namespace semmap

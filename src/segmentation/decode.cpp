@@ -11,6 +11,7 @@
 
 #include "semmap/core/class_registry.h"
 #include "semmap/core/image_size.h"
+#include "semmap/core/names.h"
 
 namespace semmap {
 
@@ -206,10 +207,12 @@ Result<InstanceInfo> parseOneInstance(const json& j, std::size_t index) {
   info.id = static_cast<std::uint32_t>(id_value);
   auto cls = j.find("class");
   if (cls == j.end()) cls = j.find("class_name");
-  if (cls == j.end() || !cls->is_string() || normalizeClassName(cls->get<std::string>()).empty()) {
-    return makeError(ErrorCode::kInvalidArgument, where + ".class must be a non-empty string");
+  if (cls == j.end() || !cls->is_string()) {
+    return makeError(ErrorCode::kInvalidArgument, where + ".class must be a string");
   }
-  info.class_name = normalizeClassName(cls->get<std::string>());
+  auto class_name = checkName(cls->get<std::string>(), NameKind::kClass, where + ".class");
+  if (!class_name.ok()) return class_name.error();
+  info.class_name = std::move(*class_name);
   const auto score = j.find("score");
   if (score != j.end()) {
     if (!score->is_number()) {

@@ -22,6 +22,8 @@
 
 #include "semmap/segmentation/image_segmenter.h"
 
+#include "semmap/core/names.h"
+
 namespace semmap {
 
 namespace {
@@ -492,7 +494,9 @@ Status validate(const OnnxSegmenterOptions& o) {
     return bad("classes must name 1 to 4096 classes, in the model's order");
   }
   for (const std::string& c : o.classes) {
-    if (c.empty() || c.size() > 64) return bad("classes: every name must have 1 to 64 characters");
+    if (auto name = checkName(c, NameKind::kClass, "classes: every name"); !name.ok()) {
+      return name.error();
+    }
   }
   auto in01 = [](float v) { return std::isfinite(v) && v >= 0.0f && v <= 1.0f; };
   if (!in01(o.score_threshold)) return bad("score_threshold must be in [0, 1]");

@@ -1,50 +1,45 @@
 // The only translation unit that includes PCL's I/O headers.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <sstream>
+#include <string>
 
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
 
 #include "semmap/segmentation/decode.h"
+#include "semmap/segmentation/pcd_header.h"
 
 namespace semmap {
 
 namespace {
 
-// PCL 1.13's reader crashes on a file without a PCD header and never returns on a directory, so
-// the header is checked here first: a regular file whose first lines name FIELDS, WIDTH, HEIGHT
-// and DATA.
-Status checkPcdHeader(const std::string& path) {
+// PCL 1.13's reader crashes on a file without a PCD header, never returns on a directory, and
+// sizes its buffers from the header's declared points, so the header is checked here first
+// (checkPcdHeader): a regular file whose declared points fit the limit and the file's length.
+Status checkPcdFile(const std::string& path, std::uint64_t max_points) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
     return makeError(ErrorCode::kNotFound, "PCD " + path + " is not a readable file");
   }
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
   std::ifstream in(path, std::ios::binary);
-  if (!in) return makeError(ErrorCode::kIo, "PCD " + path + " could not be opened");
-  bool fields = false, width = false, height = false, data = false;
-  std::string line;
-  for (int i = 0; i < 32 && !data && std::getline(in, line); ++i) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream ls(line);
-    std::string key;
-    ls >> key;
-    fields = fields || key == "FIELDS";
-    width = width || key == "WIDTH";
-    height = height || key == "HEIGHT";
-    data = key == "DATA";
-  }
-  if (!(fields && width && height && data)) {
-    return makeError(ErrorCode::kInvalidArgument, "PCD " + path + " has no valid PCD header");
-  }
+  if (ec || !in) return makeError(ErrorCode::kIo, "PCD " + path + " could not be opened");
+  constexpr std::size_t kHeadBytes = 64 * 1024;  // a header's 64 lines and the sizes after it
+  std::string head(static_cast<std::size_t>(std::min<std::uintmax_t>(size, kHeadBytes)), '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  auto header = checkPcdHeader(head, size, max_points);
+  if (!header.ok())
+    return makeError(header.error().code, "PCD " + path + ": " + header.error().message);
   return {};
 }
 
 }  // namespace
 
-Result<OrganizedCloud> readOrganizedPcd(const std::string& path) {
-  if (Status s = checkPcdHeader(path); !s) return s.error();
+Result<OrganizedCloud> readOrganizedPcd(const std::string& path, std::uint64_t max_points) {
+  if (Status s = checkPcdFile(path, max_points); !s) return s.error();
   pcl::PCLPointCloud2 blob;
   pcl::PCDReader reader;
   int rc = -1;

@@ -2,6 +2,7 @@
 // Semantic navigation queries: the nearest object of a class by straight line or by path length
 // on the session's occupancy grid, and a goal pose next to an object.
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,6 +23,9 @@ struct NearestQuery {
   /// planner's standoff (its NavOptions) of their footprint, and unreachable ones are left out;
   /// goalNear with the same options then finds a goal for the answer.
   const GridPlanner* planner = nullptr;
+  /// Cells the path search may expand (kUnavailable beyond); the planner's max_expansions when
+  /// unset.
+  std::optional<std::size_t> max_expansions;
 };
 
 struct NearestAnswer {
@@ -31,7 +35,9 @@ struct NearestAnswer {
 };
 
 /// The nearest object of the class, or nothing when there is none (or none reachable). Fails
-/// when a planner is given and `from` lies outside its grid or in a blocked cell.
+/// when a planner is given and `from` lies outside its grid or in a blocked cell, and with
+/// kUnavailable when the path search needs more than max_expansions cells (see
+/// nearestObjectByPath in nav/planner.h: its cost is the answer's, not the grid's).
 Result<std::optional<NearestAnswer>> nearest(const std::vector<SemanticObject>& objects,
                                              const NearestQuery& query);
 

@@ -2,6 +2,7 @@
 // Path lengths and goal poses on an occupancy grid, for semantic navigation: how far an object
 // is along free space, and a pose next to it from which the robot faces it.
 
+#include <cstddef>
 #include <optional>
 #include <vector>
 
@@ -13,15 +14,21 @@
 
 namespace semmap {
 
+/// Default number of cells one path query may expand before it answers kUnavailable: about a
+/// 1024 x 1024 region searched in full.
+inline constexpr std::size_t kDefaultMaxExpansions = std::size_t{1} << 20;
+
 struct NavOptions {
   /// Cells closer than this to an occupied cell (or an unknown one, unless unknown_is_free)
   /// are blocked.
   double robot_radius_m = 0.2;
   bool unknown_is_free = false;  ///< whether the robot may drive through unknown cells
   double standoff_m = 0.6;       ///< goal distance from the object's footprint
+  /// Cells a path query (nearest by path, goal) may expand; beyond, it fails with kUnavailable.
+  std::size_t max_expansions = kDefaultMaxExpansions;
 };
 
-/// Status of the options: radius in [0, 10] m, standoff in (0, 20] m.
+/// Status of the options: radius in [0, 10] m, standoff in (0, 20] m, max_expansions >= 1.
 Status validate(const NavOptions& options);
 
 /// Path lengths over a grid's traversable cells (8-connected, diagonal steps of sqrt(2) cells),
@@ -64,12 +71,29 @@ double footprintDistance(const Aabb& box, const Eigen::Vector2d& p);
 std::optional<double> pathLengthToObject(const GridPlanner& planner,
                                          const std::vector<float>& distances, const Aabb& box);
 
+/// The traversable cells (x, y) whose centre lies within the planner's standoff + one cell of
+/// the box's footprint and in line of sight of it: where pathLengthToObject's paths may end.
+std::vector<Eigen::Vector2i> approachCells(const GridPlanner& planner, const Aabb& box);
+
+/// The traversable cells (x, y) whose centre lies standoff_m +- one cell from the box's
+/// footprint and in line of sight of it: where goalNearObject may put a goal.
+std::vector<Eigen::Vector2i> goalRingCells(const GridPlanner& planner, const Aabb& box,
+                                           double standoff_m);
+
 /// A goal at `options.standoff_m` from the object's footprint, facing `target` (the object's
 /// centroid); which cells are blocked comes from the planner's own options. With a planner: the
 /// reachable traversable cell on that ring, in line of sight of the footprint, with the shortest
-/// path from start; kNotFound when there is none. Without: the point on the ring towards the start.
+/// path from start (a search of at most options.max_expansions cells, kUnavailable beyond);
+/// kNotFound when there is none. Without: the point on the ring towards the start.
 Result<GoalPose> goalNearObject(const GridPlanner* planner, const Aabb& box,
                                 const Eigen::Vector3d& target, const Eigen::Vector2d& start,
                                 const NavOptions& options);
+
+/// goalNearObject's answer on a grid from a full distance field (distances =
+/// planner.distancesFrom(start)): every cell of the grid is looked at. The reference that the
+/// search above is tested and measured against.
+Result<GoalPose> goalFromDistances(const GridPlanner& planner, const std::vector<float>& distances,
+                                   const Aabb& box, const Eigen::Vector3d& target,
+                                   const Eigen::Vector2d& start, const NavOptions& options);
 
 }  // namespace semmap

@@ -10,6 +10,7 @@
 #include "semmap/core/result.h"
 #include "semmap/geometry/camera.h"
 #include "semmap/segmentation/frame.h"
+#include "semmap/segmentation/pcd_header.h"
 
 namespace semmap {
 
@@ -43,8 +44,11 @@ Result<DepthImage> depthFromFloat32(std::string_view bytes, int width, int heigh
 Result<OrganizedCloud> makeOrganizedCloud(const DepthImage& depth, const ColourImage* colour,
                                           const PinholeIntrinsics& intrinsics);
 
-/// Reads an organized XYZ or XYZRGB PCD file (height > 1); NaN points have no depth.
-Result<OrganizedCloud> readOrganizedPcd(const std::string& path);
+/// Reads an organized XYZ or XYZRGB PCD file (height > 1); NaN points have no depth. Its header
+/// is checked before PCL reads it (checkPcdHeader in pcd_header.h): at most `max_points`
+/// declared points (kTooLarge beyond), as many as the file's length can hold.
+Result<OrganizedCloud> readOrganizedPcd(const std::string& path,
+                                        std::uint64_t max_points = kDefaultMaxPcdPoints);
 
 /// Parses a JSON list of instances: [{"id": 1, "class": "cup", "score": 0.9}, ...]; also
 /// accepts an object with an "instances" member. Ids must be unique and in [1, 65535], scores

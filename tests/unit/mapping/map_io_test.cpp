@@ -26,6 +26,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "test_util.h"
+#include "unit/mapping/crafted_octree.h"
 #include "unit/mapping/mapping_test_util.h"
 
 using namespace semmap;
@@ -33,17 +35,6 @@ using namespace semmap;
 namespace {
 
 constexpr int kHalf = 32768;  // OctoMap's key of coordinate 0
-
-/// For a child process: caps its address space at 512 MiB above the current size and sets a
-/// 30 s alarm, so that a runaway import dies quickly instead of exhausting the machine.
-void capChildResources() {
-  long pages = 0;
-  std::ifstream("/proc/self/statm") >> pages;
-  const auto vm = static_cast<rlim_t>(pages) * static_cast<rlim_t>(sysconf(_SC_PAGESIZE));
-  const rlimit limit{vm + (rlim_t{512} << 20), vm + (rlim_t{512} << 20)};
-  setrlimit(RLIMIT_AS, &limit);
-  alarm(30);
-}
 
 using test::testOptions;
 
@@ -842,17 +833,23 @@ TEST(MapIoImport, GarbageBytesFailAndChangeNothing) {
   }
 }
 
-// Imports `bytes` into a map holding one cell and exits 0 when the import failed and left the
-// map as it was. Runs in a child process with capped resources: OctoMap fills what a truncated
-// stream lacks with garbage nodes, whose expansion into cells could otherwise take all memory.
-[[noreturn]] void importTruncatedAndExit(const std::string& bytes) {
-  capChildResources();
+// Imports `bytes` into a map holding one cell and exits 0 when the import failed (with `code`
+// and a message holding `why`, when given) and left the map as it was. Runs in a child process
+// with capped resources: OctoMap fills what a truncated stream lacks with garbage nodes, and a
+// crafted file can ask for more nodes and cells than memory holds.
+[[noreturn]] void importRefusedAndExit(const std::string& bytes,
+                                       std::optional<ErrorCode> code = std::nullopt,
+                                       const std::string& why = "") {
+  test::capChildResources();
   SemanticMap map(testOptions());
   setCell(map, {1, 2, 3}, "chair", 0.4f);
   const auto before = contents(map);
   const auto r = importOcTree(map, bytes);
   if (r.ok()) std::fprintf(stderr, "import succeeded with %zu cells\n", *r);
-  std::exit(!r.ok() && contents(map) == before ? 0 : 1);
+  if (!r.ok()) std::fprintf(stderr, "import failed: %s\n", r.error().message.c_str());
+  const bool as_expected = !r.ok() && (!code || r.error().code == *code) &&
+                           r.error().message.find(why) != std::string::npos;
+  std::exit(as_expected && contents(map) == before ? 0 : 1);
 }
 
 TEST(MapIoImportDeathTest, TruncatedFilesFailAndChangeNothing) {
@@ -866,7 +863,7 @@ TEST(MapIoImportDeathTest, TruncatedFilesFailAndChangeNothing) {
     for (const double kept : {0.0, 0.5, 0.95}) {
       const auto cut =
           data + static_cast<std::size_t>(kept * static_cast<double>(bytes.size() - data));
-      EXPECT_EXIT(importTruncatedAndExit(bytes.substr(0, cut)), ::testing::ExitedWithCode(0), "")
+      EXPECT_EXIT(importRefusedAndExit(bytes.substr(0, cut)), ::testing::ExitedWithCode(0), "")
           << (binary ? ".bt" : ".ot") << " cut to " << cut << " of " << bytes.size() << " bytes";
     }
   }
@@ -1033,7 +1030,8 @@ TEST(MapIoImport, ALeafStandingForTooManyCellsFailsAndChangesNothing) {
   const auto before = contents(map);
   const auto r = importOcTree(map, bytes);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.error().code, ErrorCode::kOutOfRange);
+  EXPECT_EQ(r.error().code, ErrorCode::kTooLarge);
+  EXPECT_NE(r.error().message.find("more than 16777216 cells"), std::string::npos);
   EXPECT_EQ(contents(map), before);
 }
 
@@ -1049,4 +1047,68 @@ TEST(MapIoImport, HeadersOctoMapWouldReadDifferentlyCannotSmuggleData) {
     EXPECT_FALSE(r.ok()) << header;
     EXPECT_EQ(map.size(), 0u);
   }
+}
+
+TEST(MapIoImportDeathTest, AmplifyingFilesAreRefusedBeforeOctoMapBuildsThem) {
+  // 2^21 inner nodes at depth 14 with eight occupied leaves of 2^3 cells each: a 4.8 MB file
+  // of 2^27 cells, and 19 M nodes OctoMap would allocate first.
+  const std::string occupied = test::craftedBinaryTree(7, 14, 0xAA);
+  ASSERT_GT(occupied.size(), 4'000'000u);
+  EXPECT_EXIT(
+      importRefusedAndExit(occupied, ErrorCode::kTooLarge, "expands to more than 16777216 cells"),
+      ::testing::ExitedWithCode(0), "");
+  // The same of free leaves expands to no cell, yet to 2^24 leaf nodes.
+  const std::string free = test::craftedBinaryTree(7, 14, 0x55);
+  EXPECT_EXIT(importRefusedAndExit(free, ErrorCode::kTooLarge, "more than 16777216 nodes"),
+              ::testing::ExitedWithCode(0), "");
+  // Two occupied leaves at depth 7: 14 bytes for 2^28 cells.
+  const std::string tiny = test::craftedBinaryTree(6, 6, 0x02);
+  EXPECT_LT(tiny.size(), 80u);
+  EXPECT_EXIT(importRefusedAndExit(tiny, ErrorCode::kTooLarge, "expands to more than"),
+              ::testing::ExitedWithCode(0), "");
+}
+
+TEST(MapIoImport, TheCountFollowsWhichLeavesBecomeCells) {
+  // Leaves that the import skips do not count: a free root leaf of an OcTree (65536^3 cells of
+  // free space), a ColorOcTree root leaf at or under prune_below.
+  auto rootLeaf = [](const std::string& id, float log_odds) {
+    std::string bytes = "# Octomap OcTree file\nid " + id + "\nsize 1\nres 0.05\ndata\n";
+    bytes.append(reinterpret_cast<const char*>(&log_odds), sizeof(log_odds));
+    if (id == "ColorOcTree") bytes += std::string("\xff\x00\x00", 3);
+    bytes += std::string(1, '\0');
+    return bytes;
+  };
+  SemanticMap map(testOptions());  // prune_below 0.02
+  const auto free_space = importOcTree(map, rootLeaf("OcTree", -2.0f));
+  ASSERT_TRUE(free_space.ok()) << free_space.error().message;
+  EXPECT_EQ(*free_space, 0u);
+  const auto faint = importOcTree(map, rootLeaf("ColorOcTree", octomap::logodds(0.01)));
+  ASSERT_TRUE(faint.ok()) << faint.error().message;
+  EXPECT_EQ(*faint, 0u);
+  EXPECT_EQ(map.size(), 0u);
+  const auto occupied = importOcTree(map, rootLeaf("OcTree", 0.5f));
+  ASSERT_FALSE(occupied.ok());
+  EXPECT_EQ(occupied.error().code, ErrorCode::kTooLarge);
+  // A tree at the cap's edge in leaves of 8 cells is counted exactly: 8 leaves of 8 cells.
+  const std::string small = test::craftedBinaryTree(15, 15, 0xAA);
+  const auto n = importOcTree(map, small);
+  ASSERT_TRUE(n.ok()) << n.error().message;
+  EXPECT_EQ(*n, 8u);  // one node at depth 15 with 8 occupied leaves at depth 16
+}
+
+TEST(MapIoImport, ClassNamesUpToTheLimitSurviveAnOtRoundTrip) {
+  // 64 code points of two bytes each: 128 bytes, within the class name rule.
+  std::string long_name;
+  for (int i = 0; i < 64; ++i) long_name += "\xC3\xA9";
+  SemanticMap source(testOptions());
+  setCell(source, {1, 1, 1}, long_name, 0.8f);
+  setCell(source, {2, 1, 1}, "cup", 0.7f);
+  const ExportResult ot = exportColorOcTree(source);
+  ASSERT_EQ(ot.cells, 2u);
+  SemanticMap fresh(testOptions());
+  const auto n = importOcTree(fresh, ot.bytes);
+  ASSERT_TRUE(n.ok()) << n.error().message;
+  EXPECT_EQ(topOf(fresh, VoxelKey{1, 1, 1}).cls, long_name);
+  EXPECT_EQ(topOf(fresh, VoxelKey{2, 1, 1}).cls, "cup");
+  EXPECT_EQ(fresh.findClass("unknown"), kNoClass);
 }

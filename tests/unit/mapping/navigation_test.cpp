@@ -115,3 +115,33 @@ TEST(Navigation, GoalFacesTheObjectFromAFreeReachableCell) {
   bad.standoff_m = -1.0;
   EXPECT_FALSE(goalNear(oven, Eigen::Vector2d(1.0, 1.0), &planner, bad).ok());
 }
+
+TEST(Navigation, APathSearchBeyondItsBudgetIsUnavailable) {
+  // The oven behind the wall is reached through the door, a detour of some 200 cells: a budget
+  // of 50 expanded cells cannot answer, the planner's default can.
+  const std::vector<SemanticObject> objects = {object(1, "oven", {4.5f, 1.0f, 0.3f})};
+  NavOptions nav;
+  nav.robot_radius_m = 0.15;
+  nav.standoff_m = 0.5;
+  const GridPlanner planner(splitRoom(), nav);
+  NearestQuery q;
+  q.class_name = "oven";
+  q.from = Eigen::Vector3f(1.0f, 1.0f, 0.0f);
+  q.planner = &planner;
+  auto answer = nearest(objects, q);
+  ASSERT_TRUE(answer.ok()) << answer.error().message;
+  ASSERT_TRUE(answer->has_value());
+  q.max_expansions = 50;
+  auto capped = nearest(objects, q);
+  ASSERT_FALSE(capped.ok());
+  EXPECT_EQ(capped.error().code, ErrorCode::kUnavailable);
+
+  NavOptions small = nav;
+  small.max_expansions = 50;
+  const GridPlanner small_planner(splitRoom(), small);
+  EXPECT_EQ(goalNear(objects[0], Eigen::Vector2d(1.0, 1.0), &small_planner, small).error().code,
+            ErrorCode::kUnavailable);
+  // Without a grid the query needs no search and no budget.
+  q.planner = nullptr;
+  EXPECT_TRUE(nearest(objects, q).ok());
+}

@@ -9,26 +9,19 @@
 #include <string>
 #include <vector>
 
+#include "unit/nav/nav_test_util.h"
+
 using namespace semmap;
+using test::box;
+using test::centroid;
+using test::openGrid;
+using test::options;
+using test::set;
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 const double kSqrt2 = std::sqrt(2.0);
-
-// A width x height grid of free cells at `res` m, its corner at the map origin.
-OccupancyGrid openGrid(int width, int height, double res) {
-  OccupancyGrid g;
-  g.width = width;
-  g.height = height;
-  g.resolution_m = res;
-  g.cells.assign(static_cast<std::size_t>(width) * height, CellState::kFree);
-  return g;
-}
-
-void set(OccupancyGrid& g, int cx, int cy, CellState s) {
-  g.cells[static_cast<std::size_t>(cy) * g.width + cx] = s;
-}
 
 // Occupies every cell of the rectangle [x0, x1] x [y0, y1] (cell indices, inclusive).
 void fill(OccupancyGrid& g, int x0, int y0, int x1, int y1, CellState s = CellState::kOccupied) {
@@ -45,23 +38,6 @@ void occupyFootprint(OccupancyGrid& g, const Aabb& box) {
     }
   }
 }
-
-NavOptions options(double radius, double standoff = 0.6, bool unknown_is_free = false) {
-  NavOptions o;
-  o.robot_radius_m = radius;
-  o.standoff_m = standoff;
-  o.unknown_is_free = unknown_is_free;
-  return o;
-}
-
-Aabb box(double x0, double y0, double x1, double y1) {
-  Aabb b;
-  b.extend(Eigen::Vector3f(static_cast<float>(x0), static_cast<float>(y0), 0.0f));
-  b.extend(Eigen::Vector3f(static_cast<float>(x1), static_cast<float>(y1), 0.5f));
-  return b;
-}
-
-Eigen::Vector3d centroid(const Aabb& b) { return ((b.min + b.max) / 2.0f).cast<double>(); }
 
 float distanceAt(const GridPlanner& p, const std::vector<float>& d, int cx, int cy) {
   return d[static_cast<std::size_t>(cy) * p.grid().width + cx];
