@@ -6,9 +6,11 @@
 //   Arg 0: 599 KB, 2^21 occupied leaves of 8 cells (exactly 2^24 cells: accepted);
 //   Arg 1: 4.8 MB, 2^24 occupied leaves of 8 cells (2^27 cells: refused);
 //   Arg 2: 4.8 MB, 2^24 free leaves (no cell, 19 M nodes: refused);
-//   Arg 3: a real map's export, 1 M cells in 8 blocks (accepted), for comparison.
+//   Arg 3: a real map's export, 1 M cells in 8 blocks (accepted), for comparison;
+//   BM_MapAtTheCap: a map of 2^24 cells set directly, the memory the cap itself allows.
 #include <benchmark/benchmark.h>
 
+#include <cstddef>
 #include <string>
 
 #include "semmap/mapping/map_io.h"
@@ -62,7 +64,27 @@ void BM_Import(benchmark::State& state) {
   state.counters["file_bytes"] = static_cast<double>(bytes.size());
 }
 
+// The cap's own size: a map holding 2^24 cells (a 256^3 block) set directly, no import.
+void BM_MapAtTheCap(benchmark::State& state) {
+  std::size_t cells = 0;
+  for (auto _ : state) {
+    FusionOptions o;
+    o.voxel_m = 0.05;
+    SemanticMap map(o);
+    const ClassId c = map.classId("unknown");
+    for (int x = 0; x < 256; ++x) {
+      for (int y = 0; y < 256; ++y) {
+        for (int z = 0; z < 256; ++z) map.setProbability(VoxelKey{x, y, z}, c, 0.97f);
+      }
+    }
+    cells = map.size();
+    benchmark::DoNotOptimize(cells);
+  }
+  state.counters["cells"] = static_cast<double>(cells);
+}
+
 BENCHMARK(BM_Import)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_MapAtTheCap)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 
