@@ -6,10 +6,10 @@
 #include <functional>
 #include <limits>
 #include <locale>
+#include <optional>
 #include <queue>
 #include <sstream>
 #include <string>
-#include <unordered_map>
 #include <utility>
 
 namespace semmap {
@@ -90,10 +90,10 @@ class CellCosts {
 
 }  // namespace
 
-Result<std::vector<PathHit>> shortestPathsToTargets(
-    const GridPlanner& planner, const Eigen::Vector2d& start_map,
-    const std::vector<std::vector<Eigen::Vector2i>>& targets, double tie_m,
-    std::size_t max_expansions) {
+Result<std::vector<PathHit>> shortestPathsToTargets(const GridPlanner& planner,
+                                                    const Eigen::Vector2d& start_map,
+                                                    const std::vector<PathTarget>& targets,
+                                                    double tie_m, std::size_t max_expansions) {
   const OccupancyGrid& g = planner.grid();
   const auto start = g.cellOf(start_map);
   if (!start) return bad("start " + pointText(start_map) + " lies outside the map");
@@ -107,34 +107,32 @@ Result<std::vector<PathHit>> shortestPathsToTargets(
     return static_cast<std::size_t>(cy) * static_cast<std::size_t>(w) +
            static_cast<std::size_t>(cx);
   };
-  // Which target a cell serves (the lowest index when several), and each target's bounding
-  // cells, to which the octile distance is a lower bound of any path's length.
-  std::unordered_map<std::size_t, std::size_t> target_of;
-  struct Bounds {
-    int x0, y0, x1, y1;
-  };
-  std::vector<Bounds> bounds;
+  // The targets that can be reached at all; the octile distance to a target's range is a lower
+  // bound of any path's length to it.
+  std::vector<std::size_t> live;
   for (std::size_t t = 0; t < targets.size(); ++t) {
-    if (targets[t].empty()) continue;
-    Bounds b{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(),
-             std::numeric_limits<int>::min(), std::numeric_limits<int>::min()};
-    for (const Eigen::Vector2i& c : targets[t]) {
-      if (!planner.traversable(c.x(), c.y())) continue;
-      target_of.emplace(index(c.x(), c.y()), t);
-      b = {std::min(b.x0, c.x()), std::min(b.y0, c.y()), std::max(b.x1, c.x()),
-           std::max(b.y1, c.y())};
-    }
-    if (b.x0 <= b.x1) bounds.push_back(b);
+    if (!targets[t].empty()) live.push_back(t);
   }
   std::vector<PathHit> hits;
-  if (bounds.empty()) return hits;
+  if (live.empty()) return hits;
+  auto targetOf = [&](int cx, int cy) -> std::optional<std::size_t> {
+    for (const std::size_t t : live) {
+      const PathTarget& target = targets[t];
+      if (cx >= target.lo.x() && cx <= target.hi.x() && cy >= target.lo.y() &&
+          cy <= target.hi.y() && target.accepts(cx, cy)) {
+        return t;
+      }
+    }
+    return std::nullopt;
+  };
 
   const double res = g.resolution_m, straight = res, diagonal = std::sqrt(2.0) * res;
   auto heuristic = [&](int cx, int cy) {
     double h = kInf;
-    for (const Bounds& b : bounds) {
-      const double dx = std::max({b.x0 - cx, 0, cx - b.x1});
-      const double dy = std::max({b.y0 - cy, 0, cy - b.y1});
+    for (const std::size_t t : live) {
+      const PathTarget& b = targets[t];
+      const double dx = std::max({b.lo.x() - cx, 0, cx - b.hi.x()});
+      const double dy = std::max({b.lo.y() - cy, 0, cy - b.hi.y()});
       h = std::min(h, (std::max(dx, dy) + (std::sqrt(2.0) - 1.0) * std::min(dx, dy)) * res);
     }
     return h;
@@ -173,9 +171,9 @@ Result<std::vector<PathHit>> shortestPathsToTargets(
     // estimate its first expansion had its shortest cost.
     if (here.closed || quantize(gi + top.h) != top.f) continue;
     cost.set(top.cell, {gi, true});
-    if (const auto it = target_of.find(top.cell); it != target_of.end()) {
+    if (const auto t = targetOf(cx, cy)) {
       if (!std::isfinite(shortest)) shortest = gi;
-      if (gi <= shortest + tie_m) hits.push_back({it->second, Eigen::Vector2i(cx, cy), gi});
+      if (gi <= shortest + tie_m) hits.push_back({*t, Eigen::Vector2i(cx, cy), gi});
       continue;  // a path through a target is never the shortest to another
     }
     if (expansions == max_expansions) {
@@ -214,9 +212,9 @@ Result<std::optional<ObjectPath>> nearestObjectByPath(const GridPlanner& planner
                                                       const Eigen::Vector2d& start_map,
                                                       const std::vector<Aabb>& boxes,
                                                       std::size_t max_expansions) {
-  std::vector<std::vector<Eigen::Vector2i>> targets;
+  std::vector<PathTarget> targets;
   targets.reserve(boxes.size());
-  for (const Aabb& box : boxes) targets.push_back(approachCells(planner, box));
+  for (const Aabb& box : boxes) targets.push_back(approachTarget(planner, box));
   auto hits = shortestPathsToTargets(planner, start_map, targets, 0.0, max_expansions);
   if (!hits) return hits.error();
   std::optional<ObjectPath> best;

@@ -252,22 +252,31 @@ bool cellRange(const OccupancyGrid& g, const Aabb& box, double reach, Eigen::Vec
 }
 
 // The traversable cells of the box's neighbourhood, in sight of its footprint, whose centre's
-// footprint distance lies in [min_m, max_m].
-std::vector<Eigen::Vector2i> cellsAround(const GridPlanner& planner, const Aabb& box, double min_m,
-                                         double max_m) {
-  std::vector<Eigen::Vector2i> out;
-  const OccupancyGrid& g = planner.grid();
+// footprint distance lies in [min_m, max_m]. The cells are not stored, so that a box as large
+// as the grid costs no memory: one pass finds the range they span (a tight range keeps the
+// search's estimate tight), and the search checks each cell it reaches again.
+PathTarget cellsAround(const GridPlanner& planner, const Aabb& box, double min_m, double max_m) {
+  const GridPlanner* p = &planner;
+  auto accepts = [p, box, min_m, max_m](int cx, int cy) {
+    if (!p->traversable(cx, cy)) return false;
+    const Eigen::Vector2d c = p->grid().cellCentre(cx, cy);
+    const double fd = footprintDistance(box, c);
+    return fd >= min_m && fd <= max_m && seesFootprint(p->grid(), box, c);
+  };
   Eigen::Vector2i lo, hi;
-  if (!cellRange(g, box, max_m + g.resolution_m, lo, hi)) return out;
+  PathTarget t;
+  if (!cellRange(planner.grid(), box, max_m + planner.grid().resolution_m, lo, hi)) return t;
+  t.lo = Eigen::Vector2i(hi.x() + 1, hi.y() + 1);
+  t.hi = Eigen::Vector2i(lo.x() - 1, lo.y() - 1);
   for (int cy = lo.y(); cy <= hi.y(); ++cy) {
     for (int cx = lo.x(); cx <= hi.x(); ++cx) {
-      if (!planner.traversable(cx, cy)) continue;
-      const Eigen::Vector2d c = g.cellCentre(cx, cy);
-      const double fd = footprintDistance(box, c);
-      if (fd >= min_m && fd <= max_m && seesFootprint(g, box, c)) out.emplace_back(cx, cy);
+      if (!accepts(cx, cy)) continue;
+      t.lo = t.lo.cwiseMin(Eigen::Vector2i(cx, cy));
+      t.hi = t.hi.cwiseMax(Eigen::Vector2i(cx, cy));
     }
   }
-  return out;
+  t.accepts = accepts;
+  return t;
 }
 
 }  // namespace
@@ -293,13 +302,12 @@ std::optional<double> pathLengthToObject(const GridPlanner& planner,
   return best;
 }
 
-std::vector<Eigen::Vector2i> approachCells(const GridPlanner& planner, const Aabb& box) {
+PathTarget approachTarget(const GridPlanner& planner, const Aabb& box) {
   return cellsAround(planner, box, -kInf,
                      planner.options().standoff_m + planner.grid().resolution_m);
 }
 
-std::vector<Eigen::Vector2i> goalRingCells(const GridPlanner& planner, const Aabb& box,
-                                           double standoff_m) {
+PathTarget goalRingTarget(const GridPlanner& planner, const Aabb& box, double standoff_m) {
   const double res = planner.grid().resolution_m;
   return cellsAround(planner, box, standoff_m - res, standoff_m + res);
 }
@@ -318,7 +326,7 @@ Result<GoalPose> goalNearObject(const GridPlanner* planner, const Aabb& box,
   auto facing = [&t](const Eigen::Vector2d& p) { return std::atan2(t.y() - p.y(), t.x() - p.x()); };
 
   if (planner != nullptr) {
-    const std::vector<std::vector<Eigen::Vector2i>> ring{goalRingCells(*planner, box, standoff)};
+    const std::vector<PathTarget> ring{goalRingTarget(*planner, box, standoff)};
     auto hits = shortestPathsToTargets(*planner, start, ring, kGoalTie_m, options.max_expansions);
     if (!hits) return hits.error();
     if (hits->empty()) return noGoal(start, standoff);

@@ -3,6 +3,7 @@
 // is along free space, and a pose next to it from which the robot faces it.
 
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -71,14 +72,24 @@ double footprintDistance(const Aabb& box, const Eigen::Vector2d& p);
 std::optional<double> pathLengthToObject(const GridPlanner& planner,
                                          const std::vector<float>& distances, const Aabb& box);
 
-/// The traversable cells (x, y) whose centre lies within the planner's standoff + one cell of
-/// the box's footprint and in line of sight of it: where pathLengthToObject's paths may end.
-std::vector<Eigen::Vector2i> approachCells(const GridPlanner& planner, const Aabb& box);
+/// Cells where a path search may end: those of the range [lo, hi] (cell indices, inclusive)
+/// that `accepts(cx, cy)` admits. The range bounds them, for the search's straight-line
+/// estimate; it is empty when lo > hi on an axis.
+struct PathTarget {
+  Eigen::Vector2i lo = Eigen::Vector2i::Zero();
+  Eigen::Vector2i hi = Eigen::Vector2i::Constant(-1);
+  std::function<bool(int, int)> accepts;
+  bool empty() const { return lo.x() > hi.x() || lo.y() > hi.y() || !accepts; }
+};
 
-/// The traversable cells (x, y) whose centre lies standoff_m +- one cell from the box's
-/// footprint and in line of sight of it: where goalNearObject may put a goal.
-std::vector<Eigen::Vector2i> goalRingCells(const GridPlanner& planner, const Aabb& box,
-                                           double standoff_m);
+/// The traversable cells whose centre lies within the planner's standoff + one cell of the
+/// box's footprint and in line of sight of it: where pathLengthToObject's paths may end. Holds
+/// the planner by reference and the box by value.
+PathTarget approachTarget(const GridPlanner& planner, const Aabb& box);
+
+/// The traversable cells whose centre lies standoff_m +- one cell from the box's footprint and
+/// in line of sight of it: where goalNearObject may put a goal.
+PathTarget goalRingTarget(const GridPlanner& planner, const Aabb& box, double standoff_m);
 
 /// A goal at `options.standoff_m` from the object's footprint, facing `target` (the object's
 /// centroid); which cells are blocked comes from the planner's own options. With a planner: the

@@ -27,6 +27,20 @@ NavOptions options(double radius, double standoff, std::size_t max_expansions) {
   return o;
 }
 
+// A target of exactly these cells.
+PathTarget cells(const std::vector<Eigen::Vector2i>& list) {
+  PathTarget t;
+  t.lo = t.hi = list.front();
+  for (const Eigen::Vector2i& c : list) {
+    t.lo = t.lo.cwiseMin(c);
+    t.hi = t.hi.cwiseMax(c);
+  }
+  t.accepts = [list](int cx, int cy) {
+    return std::find(list.begin(), list.end(), Eigen::Vector2i(cx, cy)) != list.end();
+  };
+  return t;
+}
+
 // The nearest box by the full distance field: the reference the search must agree with.
 std::optional<ObjectPath> referenceNearest(const GridPlanner& p, const Eigen::Vector2d& start,
                                            const std::vector<Aabb>& boxes) {
@@ -186,18 +200,30 @@ TEST(PathSearch, StartOutsideOrBlockedFailsAndNoTargetsIsNoPath) {
   auto blocked = shortestPathsToTargets(p, g.cellCentre(5, 5), {}, 0.0, 100);
   ASSERT_FALSE(blocked.ok());
   EXPECT_NE(blocked.error().message.find("blocked"), std::string::npos);
-  auto none = shortestPathsToTargets(p, g.cellCentre(1, 1), {{}, {}}, 0.0, 100);
+  auto none = shortestPathsToTargets(p, g.cellCentre(1, 1), {PathTarget{}, PathTarget{}}, 0.0, 100);
   ASSERT_TRUE(none.ok());
   EXPECT_TRUE(none->empty());
   // Two targets: the nearer wins, and ties within tie_m are all returned.
-  auto two = shortestPathsToTargets(p, g.cellCentre(1, 1),
-                                    {{Eigen::Vector2i(8, 1)}, {Eigen::Vector2i(1, 4)}}, 0.0, 100);
+  auto two =
+      shortestPathsToTargets(p, g.cellCentre(1, 1), {cells({{8, 1}}), cells({{1, 4}})}, 0.0, 100);
   ASSERT_TRUE(two.ok());
   ASSERT_EQ(two->size(), 1u);
   EXPECT_EQ((*two)[0].target, 1u);
   EXPECT_NEAR((*two)[0].path_length_m, 0.3, 1e-12);
-  auto tied = shortestPathsToTargets(p, g.cellCentre(1, 1),
-                                     {{Eigen::Vector2i(4, 1), Eigen::Vector2i(1, 4)}}, 1e-6, 100);
+  auto tied = shortestPathsToTargets(p, g.cellCentre(1, 1), {cells({{4, 1}, {1, 4}})}, 1e-6, 100);
   ASSERT_TRUE(tied.ok());
   EXPECT_EQ(tied->size(), 2u);
+}
+
+TEST(PathSearch, AnObjectAsLargeAsTheGridNeedsNoSearchOfItsSize) {
+  // A flat object over most of a 2048 x 2048 grid: its approach cells are millions, none of
+  // them stored, and the search expands only the few hundred cells around its short path to
+  // the object's corner (22 diagonal steps).
+  OccupancyGrid g = openGrid(2048, 2048, 0.05);
+  const Aabb floor_wide = box(2.0, 2.0, 100.0, 100.0);
+  const GridPlanner p(g, options(0.0, 0.5, kDefaultMaxExpansions));
+  auto path = nearestObjectByPath(p, g.cellCentre(10, 10), {floor_wide}, 2000);
+  ASSERT_TRUE(path.ok()) << path.error().message;
+  ASSERT_TRUE(path->has_value());
+  EXPECT_NEAR((*path)->path_length_m, 22 * std::sqrt(2.0) * 0.05, 1e-9);
 }
