@@ -122,11 +122,45 @@ void BM_GoalSearch(benchmark::State& state) {
   setCounters(state, length);
 }
 
+// The worst case the budget allows: the object is enclosed by walls, so no path reaches it and
+// the search runs until it has expanded the default max_expansions (2^18) cells, then answers
+// kUnavailable. The full field answers "unreachable" after visiting every cell.
+const GridPlanner& enclosedObjectGrid() {
+  static const std::unique_ptr<GridPlanner> planner = [] {
+    OccupancyGrid g = hugeFreeGrid().grid();
+    for (int i = 2000; i <= 2100; ++i) {
+      for (const int j : {2000, 2100}) {
+        g.cells[static_cast<std::size_t>(j) * kSide + static_cast<std::size_t>(i)] =
+            CellState::kOccupied;
+        g.cells[static_cast<std::size_t>(i) * kSide + static_cast<std::size_t>(j)] =
+            CellState::kOccupied;
+      }
+    }
+    return std::make_unique<GridPlanner>(std::move(g), NavOptions{});
+  }();
+  return *planner;
+}
+
+void BM_UnreachableSearch(benchmark::State& state) {
+  const GridPlanner& p = enclosedObjectGrid();
+  const Eigen::Vector2d c = p.grid().cellCentre(2050, 2050);
+  Aabb box;
+  box.extend(Eigen::Vector3f(static_cast<float>(c.x() - 0.2), static_cast<float>(c.y() - 0.2), 0));
+  box.extend(Eigen::Vector3f(static_cast<float>(c.x() + 0.2), static_cast<float>(c.y() + 0.2), 1));
+  for (auto _ : state) {
+    auto path = nearestObjectByPath(p, start(), {box}, p.options().max_expansions);
+    if (path.ok()) state.SkipWithError("the enclosed object was reached or proved unreachable");
+    benchmark::DoNotOptimize(path);
+  }
+  state.counters["expansions"] = static_cast<double>(p.options().max_expansions);
+}
+
 // 40 cells (2 m), 400 cells (20 m), 3900 cells (195 m: across the whole grid, diagonally).
 BENCHMARK(BM_NearestFullField)->Arg(40)->Arg(3900)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_NearestSearch)->Arg(40)->Arg(400)->Arg(3900)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_GoalFullField)->Arg(40)->Arg(3900)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_GoalSearch)->Arg(40)->Arg(400)->Arg(3900)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_UnreachableSearch)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -15,9 +15,10 @@
 
 namespace semmap {
 
-/// Default number of cells one path query may expand before it answers kUnavailable: about a
-/// 1024 x 1024 region searched in full.
-inline constexpr std::size_t kDefaultMaxExpansions = std::size_t{1} << 20;
+/// Default number of cells one path query may expand before it answers kUnavailable: a 512 x
+/// 512 region searched in full, about a quarter of a second of one core at worst (measured by
+/// bench/navigation_bench.cpp, BM_UnreachableSearch).
+inline constexpr std::size_t kDefaultMaxExpansions = std::size_t{1} << 18;
 
 struct NavOptions {
   /// Cells closer than this to an occupied cell (or an unknown one, unless unknown_is_free)
