@@ -39,3 +39,28 @@ endif()
 if(SEMMAP_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
+
+# ROS 1 bags: Debian's rosbag_storage, sensor_msgs, tf2 (scripts/install-deps.sh). Debian's
+# rosbag_storage.pc requires a pluginlib.pc that no Debian package ships (its pluginlib is ROS
+# 2's, found by ament), so the library is found by name and the headers that rosbag/bag.h pulls
+# in (pluginlib, class_loader, rcpputils, rcutils, ament_index_cpp) by their folders.
+pkg_check_modules(SEMMAP_ROS REQUIRED IMPORTED_TARGET
+  roslz4 rostime roscpp_serialization cpp_common tf2 sensor_msgs tf2_msgs geometry_msgs)
+find_library(SEMMAP_ROSBAG_STORAGE rosbag_storage REQUIRED)
+find_library(SEMMAP_CONSOLE_BRIDGE console_bridge REQUIRED)
+find_package(Boost REQUIRED COMPONENTS filesystem)
+find_path(SEMMAP_PLUGINLIB_INCLUDE pluginlib/class_loader.hpp PATH_SUFFIXES pluginlib REQUIRED)
+find_path(SEMMAP_CLASS_LOADER_INCLUDE class_loader/multi_library_class_loader.hpp
+  PATH_SUFFIXES class_loader REQUIRED)
+find_path(SEMMAP_RCPPUTILS_INCLUDE rcpputils/shared_library.hpp PATH_SUFFIXES rcpputils REQUIRED)
+find_path(SEMMAP_RCUTILS_INCLUDE rcutils/types.h PATH_SUFFIXES rcutils REQUIRED)
+find_path(SEMMAP_AMENT_INDEX_INCLUDE ament_index_cpp/get_package_prefix.hpp
+  PATH_SUFFIXES ament_index_cpp REQUIRED)
+if(NOT TARGET semmap_rosbag)
+  add_library(semmap_rosbag INTERFACE)
+  target_include_directories(semmap_rosbag SYSTEM INTERFACE
+    ${SEMMAP_PLUGINLIB_INCLUDE} ${SEMMAP_CLASS_LOADER_INCLUDE} ${SEMMAP_RCPPUTILS_INCLUDE}
+    ${SEMMAP_RCUTILS_INCLUDE} ${SEMMAP_AMENT_INDEX_INCLUDE})
+  target_link_libraries(semmap_rosbag INTERFACE
+    ${SEMMAP_ROSBAG_STORAGE} PkgConfig::SEMMAP_ROS ${SEMMAP_CONSOLE_BRIDGE} Boost::filesystem)
+endif()

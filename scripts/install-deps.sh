@@ -2,7 +2,8 @@
 # Installs every Debian package that semmap's build, tests, benchmarks, tools and web viewer
 # need (chromium: the headless browser of the viewer's tests; python3-onnx and python3-numpy:
 # the small ONNX models of the 2D segmentation tests; curl and python3-requests: the client
-# examples). Safe to run again: apt-get skips what is already installed.
+# examples; librosbag-dev, libsensor-msgs-dev, libtf2-dev and the ROS 2 headers that Debian's
+# rosbag/bag.h includes: ROS 1 bags). Safe to run again: apt-get skips what is already installed.
 set -euo pipefail
 
 packages=(
@@ -13,6 +14,8 @@ packages=(
   curl python3 python3-requests
   chromium
   python3-onnx python3-numpy
+  librosbag-dev libsensor-msgs-dev libtf2-dev libtf2-msgs-dev libgeometry-msgs-dev
+  librcpputils-dev librcutils-dev libament-index-cpp-dev
 )
 # The web viewer's build and browser tests need node and npm; Debian's (node 18) unless this
 # machine already has them from elsewhere.

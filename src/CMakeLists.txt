@@ -46,10 +46,12 @@ target_link_libraries(semmap_sim
   PUBLIC semmap_segmentation semmap_nav
   PRIVATE semmap_options opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 
-add_library(semmap_dataset dataset/tum_sequence.cpp dataset/ground_truth.cpp dataset/frame_message.cpp)
+add_library(semmap_dataset dataset/tum_sequence.cpp dataset/ground_truth.cpp dataset/frame_message.cpp
+  dataset/recording.cpp dataset/tum_layout_recording.cpp dataset/tum_benchmark_recording.cpp
+  dataset/scannet_recording.cpp dataset/rosbag_recording.cpp)
 target_link_libraries(semmap_dataset
   PUBLIC semmap_segmentation semmap_mapping
-  PRIVATE semmap_options nlohmann_json::nlohmann_json)
+  PRIVATE semmap_options nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs semmap_rosbag)
 
 add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp)
 target_link_libraries(semmap_eval

@@ -1,0 +1,419 @@
+// ScanNet's exported scenes: color/N.jpg, depth/N.png (mm), pose/N.txt (camera to world, -inf
+// when tracking was lost), intrinsic/intrinsic_color.txt and intrinsic_depth.txt, and the
+// instance masks instance-filt/N.png with label-filt/N.png, named through
+// scannetv2-labels.combined.tsv. Colour and masks are resampled onto the depth grid.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "recording_impl.h"
+#include "semmap/core/class_registry.h"
+#include "semmap/core/image_size.h"
+#include "semmap/dataset/tum_sequence.h"
+
+namespace semmap::dataset::detail {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// A 4x4 matrix of a ScanNet text file, row by row.
+Result<Eigen::Matrix4d> readMatrix4(const fs::path& path) {
+  auto text = readFile(path.string());
+  if (!text) return text.error();
+  std::istringstream in(*text);
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      std::string word;
+      if (!(in >> word)) {
+        return makeError(ErrorCode::kInvalidArgument,
+                         path.string() + ": expected a 4x4 matrix, 16 numbers");
+      }
+      // ScanNet writes lost poses as -inf, which operator>> does not read.
+      m(r, c) = std::strtod(word.c_str(), nullptr);
+    }
+  }
+  return m;
+}
+
+Result<PinholeIntrinsics> readIntrinsics(const fs::path& path) {
+  auto m = readMatrix4(path);
+  if (!m) return m.error();
+  PinholeIntrinsics K;
+  K.fx = (*m)(0, 0);
+  K.fy = (*m)(1, 1);
+  K.cx = (*m)(0, 2);
+  K.cy = (*m)(1, 2);
+  if (!(K.fx > 0.0) || !(K.fy > 0.0) || !std::isfinite(K.cx) || !std::isfinite(K.cy)) {
+    return makeError(ErrorCode::kInvalidArgument, path.string() + ": no pinhole intrinsics");
+  }
+  return K;
+}
+
+// The COCO name of a ScanNet category where COCO has one.
+std::string cocoName(const std::string& category) {
+  static const std::map<std::string, std::string> kAlias = {{"sofa", "couch"},
+                                                            {"sofa chair", "chair"},
+                                                            {"office chair", "chair"},
+                                                            {"armchair", "chair"},
+                                                            {"television", "tv"},
+                                                            {"monitor", "tv"},
+                                                            {"refridgerator", "refrigerator"},
+                                                            {"fridge", "refrigerator"},
+                                                            {"table", "dining table"},
+                                                            {"dining table", "dining table"},
+                                                            {"books", "book"},
+                                                            {"mug", "cup"},
+                                                            {"plant", "potted plant"},
+                                                            {"potted plant", "potted plant"},
+                                                            {"bathroom sink", "sink"},
+                                                            {"kitchen sink", "sink"},
+                                                            {"stove", "oven"},
+                                                            {"phone", "cell phone"},
+                                                            {"computer keyboard", "keyboard"},
+                                                            {"bag", "backpack"},
+                                                            {"luggage", "suitcase"},
+                                                            {"bicycle", "bicycle"},
+                                                            {"toilet", "toilet"},
+                                                            {"bed", "bed"}};
+  const std::string name = normalizeClassName(category);
+  if (auto it = kAlias.find(name); it != kAlias.end()) return it->second;
+  const auto& coco = cocoClassNames();
+  if (std::find(coco.begin(), coco.end(), name) != coco.end()) return name;
+  return name;
+}
+
+// id -> class name of scannetv2-labels.combined.tsv ("id" and "category" columns).
+Result<std::map<int, std::string>> readLabelTsv(const fs::path& path) {
+  auto text = readFile(path.string());
+  if (!text) return text.error();
+  std::istringstream in(*text);
+  std::string line;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream ls(l);
+    while (std::getline(ls, cell, '\t')) {
+      if (!cell.empty() && cell.back() == '\r') cell.pop_back();
+      cells.push_back(cell);
+    }
+    return cells;
+  };
+  if (!std::getline(in, line)) {
+    return makeError(ErrorCode::kInvalidArgument, path.string() + " is empty");
+  }
+  const auto header = split(line);
+  const auto col = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const std::size_t id_col = col("id");
+  const std::size_t name_col = col("category");
+  if (id_col >= header.size() || name_col >= header.size()) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     path.string() + ": its header has no \"id\" and \"category\" columns");
+  }
+  std::map<int, std::string> out;
+  for (int n = 2; std::getline(in, line); ++n) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split(line);
+    if (cells.size() <= std::max(id_col, name_col) || cells[name_col].empty()) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       path.string() + ":" + std::to_string(n) + ": too few columns");
+    }
+    char* end = nullptr;
+    const long id = std::strtol(cells[id_col].c_str(), &end, 10);
+    if (end == cells[id_col].c_str() || id < 1 || id > 65535) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       path.string() + ":" + std::to_string(n) + ": bad id " + cells[id_col]);
+    }
+    out[static_cast<int>(id)] = cocoName(cells[name_col]);
+  }
+  return out;
+}
+
+// For each pixel of the depth grid, the pixel of an image of size w x h whose intrinsics are
+// K_image (nearest neighbour; -1 outside).
+std::vector<int> depthToImageLookup(const PinholeIntrinsics& K_depth,
+                                    const PinholeIntrinsics& K_image, int w, int h) {
+  std::vector<int> out(static_cast<std::size_t>(K_depth.width) * K_depth.height, -1);
+  for (int v = 0; v < K_depth.height; ++v) {
+    const long vi = std::lround(K_image.fy * (v - K_depth.cy) / K_depth.fy + K_image.cy);
+    for (int u = 0; u < K_depth.width; ++u) {
+      const long ui = std::lround(K_image.fx * (u - K_depth.cx) / K_depth.fx + K_image.cx);
+      if (ui < 0 || vi < 0 || ui >= w || vi >= h) continue;
+      out[static_cast<std::size_t>(v) * K_depth.width + u] = static_cast<int>(vi * w + ui);
+    }
+  }
+  return out;
+}
+
+struct ScanNetFrame {
+  std::string name;  ///< N of color/N.jpg
+  fs::path colour, depth, instances, labels;
+  Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
+};
+
+class ScanNetRecording : public Recording {
+ public:
+  ScanNetRecording(std::vector<ScanNetFrame> frames, PinholeIntrinsics K_colour,
+                   PinholeIntrinsics K_depth, std::map<int, std::string> labels, RecordingInfo info)
+      : frames_(std::move(frames)),
+        K_colour_(K_colour),
+        K_depth_(K_depth),
+        labels_(std::move(labels)),
+        info_(std::move(info)) {}
+
+  const RecordingInfo& info() const override { return info_; }
+
+  Result<std::optional<RecordedFrame>> next() override {
+    if (next_ >= frames_.size()) return std::optional<RecordedFrame>();
+    const ScanNetFrame& f = frames_[next_];
+    RecordedFrame out;
+    out.position = next_;
+    out.stamp_s = info_.stamps_s[next_];
+    out.source = f.colour.string();
+    out.intrinsics = K_depth_;
+    out.depth_scale = 1000.0;
+    out.transforms = cameraPoseEdges(f.T_world_camera, info_.frame_names);
+    auto depth = readFile(f.depth.string());
+    if (!depth) return depth.error();
+    out.depth = std::move(*depth);
+    std::uint64_t dw = 0;
+    std::uint64_t dh = 0;
+    if (!peekImageSize(out.depth, dw, dh) || static_cast<int>(dw) != K_depth_.width ||
+        static_cast<int>(dh) != K_depth_.height) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       f.depth.string() + " is not a " + std::to_string(K_depth_.width) + "x" +
+                           std::to_string(K_depth_.height) + " PNG as the first depth image");
+    }
+    // Colour onto the depth grid.
+    const cv::Mat colour = cv::imread(f.colour.string(), cv::IMREAD_COLOR);
+    if (colour.empty()) {
+      return makeError(ErrorCode::kInvalidArgument, "cannot decode " + f.colour.string());
+    }
+    const auto lookup = lookupFor(colour.cols, colour.rows, lookup_colour_, colour_size_);
+    cv::Mat resampled(K_depth_.height, K_depth_.width, CV_8UC3, cv::Scalar(0, 0, 0));
+    for (int k = 0; k < static_cast<int>(lookup.size()); ++k) {
+      if (lookup[k] < 0) continue;
+      resampled.at<cv::Vec3b>(k / K_depth_.width, k % K_depth_.width) =
+          colour.at<cv::Vec3b>(lookup[k] / colour.cols, lookup[k] % colour.cols);
+    }
+    auto png = encodePng(resampled);
+    if (!png) return png.error();
+    out.colour = std::move(*png);
+    if (!f.instances.empty()) {
+      if (Status s = attachMasks(f, out); !s.ok()) return s.error();
+    }
+    ++next_;
+    return std::optional<RecordedFrame>(std::move(out));
+  }
+
+  Result<bool> skip() override {
+    if (next_ >= frames_.size()) return false;
+    ++next_;
+    return true;
+  }
+
+ private:
+  // The nearest-neighbour lookup from the depth grid into an image of w x h: through the
+  // colour camera's intrinsics for an image of the colour camera's size, by scaling otherwise.
+  const std::vector<int>& lookupFor(int w, int h, std::vector<int>& cache,
+                                    std::pair<int, int>& cached_size) const {
+    if (cached_size != std::pair{w, h}) {
+      PinholeIntrinsics K = K_colour_;
+      if (w != K_colour_.width || h != K_colour_.height) {
+        const double sx = static_cast<double>(w) / K_depth_.width;
+        const double sy = static_cast<double>(h) / K_depth_.height;
+        K = PinholeIntrinsics{w,
+                              h,
+                              K_depth_.fx * sx,
+                              K_depth_.fy * sy,
+                              (K_depth_.cx + 0.5) * sx - 0.5,
+                              (K_depth_.cy + 0.5) * sy - 0.5};
+      }
+      cache = depthToImageLookup(K_depth_, K, w, h);
+      cached_size = {w, h};
+    }
+    return cache;
+  }
+
+  Status attachMasks(const ScanNetFrame& f, RecordedFrame& out) {
+    const cv::Mat inst = cv::imread(f.instances.string(), cv::IMREAD_UNCHANGED);
+    const cv::Mat label = cv::imread(f.labels.string(), cv::IMREAD_UNCHANGED);
+    if (inst.empty() || inst.channels() != 1) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "cannot decode " + f.instances.string() + " as a one-channel PNG");
+    }
+    if (label.empty() || label.channels() != 1 || label.size() != inst.size()) {
+      return makeError(
+          ErrorCode::kInvalidArgument,
+          f.labels.string() + " is not a one-channel PNG the size of " + f.instances.string());
+    }
+    cv::Mat inst16, label16;
+    inst.convertTo(inst16, CV_16U);
+    label.convertTo(label16, CV_16U);
+    const auto lookup = lookupFor(inst.cols, inst.rows, lookup_mask_, mask_size_);
+    cv::Mat ids(K_depth_.height, K_depth_.width, CV_16UC1, cv::Scalar(0));
+    // Each instance's class: the label most of its pixels carry.
+    std::map<int, std::map<int, std::size_t>> votes;
+    for (int k = 0; k < static_cast<int>(lookup.size()); ++k) {
+      if (lookup[k] < 0) continue;
+      const int r = lookup[k] / inst.cols;
+      const int c = lookup[k] % inst.cols;
+      const int id = inst16.at<std::uint16_t>(r, c);
+      if (id == 0) continue;
+      ids.at<std::uint16_t>(k / K_depth_.width, k % K_depth_.width) =
+          static_cast<std::uint16_t>(id);
+      ++votes[id][label16.at<std::uint16_t>(r, c)];
+    }
+    for (const auto& [id, count] : votes) {
+      const auto best =
+          std::max_element(count.begin(), count.end(),
+                           [](const auto& a, const auto& b) { return a.second < b.second; });
+      const auto name = labels_.find(best->first);
+      if (name == labels_.end()) {
+        return makeError(ErrorCode::kInvalidArgument,
+                         f.labels.string() + ": label " + std::to_string(best->first) +
+                             " of instance " + std::to_string(id) + " is not in the label tsv");
+      }
+      out.instances.push_back(InstanceInfo{static_cast<std::uint32_t>(id), name->second, 1.0f});
+    }
+    auto png = encodePng(ids);
+    if (!png) return png.error();
+    out.masks = std::move(*png);
+    return Status();
+  }
+
+  std::vector<ScanNetFrame> frames_;
+  PinholeIntrinsics K_colour_;
+  PinholeIntrinsics K_depth_;
+  std::map<int, std::string> labels_;
+  RecordingInfo info_;
+  std::size_t next_ = 0;
+  std::vector<int> lookup_colour_, lookup_mask_;
+  std::pair<int, int> colour_size_{0, 0}, mask_size_{0, 0};
+};
+
+}  // namespace
+
+Result<std::unique_ptr<Recording>> openScanNet(const std::string& dir,
+                                               const RecordingOptions& options) {
+  const fs::path root(dir);
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) return makeError(ErrorCode::kNotFound, "no folder " + dir);
+  auto K_colour = readIntrinsics(root / "intrinsic" / "intrinsic_color.txt");
+  if (!K_colour) return K_colour.error();
+  auto K_depth = readIntrinsics(root / "intrinsic" / "intrinsic_depth.txt");
+  if (!K_depth) return K_depth.error();
+
+  // The frames: color/N.jpg in the order of N.
+  std::vector<std::pair<long, std::string>> names;
+  for (const auto& e : fs::directory_iterator(root / "color", ec)) {
+    const std::string stem = e.path().stem().string();
+    char* end = nullptr;
+    const long n = std::strtol(stem.c_str(), &end, 10);
+    if (e.path().extension() != ".jpg" || stem.empty() || *end != '\0' || n < 0) continue;
+    names.emplace_back(n, stem);
+  }
+  if (ec) return makeError(ErrorCode::kIo, "cannot list " + (root / "color").string());
+  std::sort(names.begin(), names.end());
+  if (names.empty()) {
+    return makeError(ErrorCode::kInvalidArgument, (root / "color").string() + " holds no N.jpg");
+  }
+
+  const bool masks = fs::is_directory(root / "instance-filt", ec);
+  std::map<int, std::string> labels;
+  if (masks) {
+    fs::path tsv = root / "scannetv2-labels.combined.tsv";
+    if (!fs::exists(tsv, ec)) tsv = root.parent_path() / "scannetv2-labels.combined.tsv";
+    if (!fs::exists(tsv, ec)) {
+      return makeError(ErrorCode::kNotFound,
+                       "instance-filt/ needs its label map scannetv2-labels.combined.tsv, in " +
+                           dir + " or beside it");
+    }
+    auto l = readLabelTsv(tsv);
+    if (!l) return l.error();
+    labels = std::move(*l);
+  } else if (!options.allow_empty) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     dir +
+                         " has no instance-filt/, so nothing would be detected; allow frames "
+                         "without masks (--allow-empty; a session with a 2D segmenter finds "
+                         "its own)");
+  }
+
+  RecordingInfo info;
+  info.format = RecordingFormat::kScanNet;
+  info.path = dir;
+  info.has_masks = masks;
+  std::vector<ScanNetFrame> frames;
+  std::size_t with_pose = 0;
+  for (const auto& [n, name] : names) {
+    ScanNetFrame f;
+    f.name = name;
+    f.colour = root / "color" / (name + ".jpg");
+    f.depth = root / "depth" / (name + ".png");
+    const fs::path pose = root / "pose" / (name + ".txt");
+    if (masks) {
+      f.instances = root / "instance-filt" / (name + ".png");
+      f.labels = root / "label-filt" / (name + ".png");
+    }
+    for (const fs::path* p :
+         std::initializer_list<const fs::path*>{&f.depth, &pose, &f.instances, &f.labels}) {
+      if (!p->empty() && !fs::is_regular_file(*p, ec)) {
+        return makeError(ErrorCode::kNotFound, "frame " + name + ": no file " + p->string());
+      }
+    }
+    auto m = readMatrix4(pose);
+    if (!m) return m.error();
+    if (!m->allFinite()) {
+      ++info.skipped_no_pose;  // ScanNet's mark of lost tracking
+      continue;
+    }
+    if (with_pose++ % options.every != 0) {
+      ++info.skipped_every;
+      continue;
+    }
+    const Eigen::Matrix3d R = m->topLeftCorner<3, 3>();
+    if (std::fabs(R.determinant() - 1.0) > 1e-3 ||
+        !(R * R.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-3)) {
+      return makeError(ErrorCode::kInvalidArgument, pose.string() + " is not a rigid transform");
+    }
+    f.T_world_camera.linear() = Eigen::Quaterniond(R).normalized().toRotationMatrix();
+    f.T_world_camera.translation() = m->topRightCorner<3, 1>();
+    frames.push_back(std::move(f));
+    // ScanNet's sensor streams run at 30 Hz; frame N is N / 30 s into the scan.
+    info.stamps_s.push_back(static_cast<double>(n) / 30.0);
+  }
+  if (frames.empty()) {
+    return makeError(ErrorCode::kInvalidArgument, dir + ": no frame has a pose");
+  }
+  // Sizes: the depth grid from the first depth image, the colour's from the first colour one.
+  auto first_depth = readFile(frames.front().depth.string());
+  if (!first_depth) return first_depth.error();
+  std::uint64_t w = 0;
+  std::uint64_t h = 0;
+  if (!peekImageSize(*first_depth, w, h)) {
+    return makeError(ErrorCode::kInvalidArgument, frames.front().depth.string() + " is not a PNG");
+  }
+  K_depth->width = static_cast<int>(w);
+  K_depth->height = static_cast<int>(h);
+  const cv::Mat first_colour = cv::imread(frames.front().colour.string(), cv::IMREAD_COLOR);
+  if (first_colour.empty()) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "cannot decode " + frames.front().colour.string());
+  }
+  K_colour->width = first_colour.cols;
+  K_colour->height = first_colour.rows;
+  info.frames = frames.size();
+  return std::unique_ptr<Recording>(new ScanNetRecording(std::move(frames), *K_colour, *K_depth,
+                                                         std::move(labels), std::move(info)));
+}
+
+}  // namespace semmap::dataset::detail
