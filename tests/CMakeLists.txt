@@ -116,3 +116,10 @@ else()
     "echo 'SKIP: node and npm are missing, so the web viewer was not built (scripts/install-deps.sh)'; exit 77")
   set_tests_properties(web.viewer PROPERTIES LABELS "integration;browser" SKIP_RETURN_CODE 77)
 endif()
+
+# Recorded sequences in every layout the dataset readers take, written from the synthetic scene
+# (the bag with rosbag's own API) and replayed through MappingSession.
+semmap_add_test(semmap_dataset_tests LABEL unit
+  SOURCES unit/dataset/recording_test.cpp
+  LIBS semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
+target_link_libraries(semmap_dataset_tests PRIVATE opencv_core opencv_imgcodecs semmap_rosbag)

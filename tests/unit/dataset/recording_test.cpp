@@ -1,0 +1,462 @@
+// Recordings of the synthetic demo scene written in each layout the readers take (file names
+// and encodings as the datasets publish them; the bag through rosbag's own C++ API), replayed
+// through MappingSession and compared with the same scene in the cabinet folder's layout.
+#include "semmap/dataset/recording.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <random>
+
+#include <geometry_msgs/TransformStamped.h>
+#include <gtest/gtest.h>
+#include <rosbag/bag.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
+#include <sensor_msgs/Image.h>
+#include <tf2_msgs/TFMessage.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "semmap/sim/scene.h"
+#include "test_util.h"
+
+using namespace semmap;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kFrames = 6;
+constexpr double kStart_s = 1305031102.0;  // a stamp of the benchmark's own era
+constexpr double kPeriod_s = 0.2;
+const Eigen::Vector3d kTarget_W(0.0, 1.2, 0.3);
+
+// The camera on an arc around the scene, at any time: one radian over the recording.
+Eigen::Isometry3d cameraAt(double stamp_s) {
+  const double a = -M_PI / 2 - 0.5 + (stamp_s - kStart_s) / (kPeriod_s * (kFrames - 1));
+  return sim::lookAt(kTarget_W + Eigen::Vector3d(3.0 * std::cos(a), 3.0 * std::sin(a), 1.0),
+                     kTarget_W);
+}
+
+sim::RenderOptions exactRender(const PinholeIntrinsics& K) {
+  sim::RenderOptions r;
+  r.intrinsics = K;
+  r.depth_noise = false;  // the layouts, not the noise, should differ
+  r.flying_pixel_share = 0.0;
+  return r;
+}
+
+cv::Mat bgrOf(const ColourImage& c) {
+  cv::Mat m(c.height, c.width, CV_8UC3);
+  for (int v = 0; v < c.height; ++v) {
+    for (int u = 0; u < c.width; ++u) {
+      const Rgb& p = c.pixels[static_cast<std::size_t>(v) * c.width + u];
+      m.at<cv::Vec3b>(v, u) = cv::Vec3b(p.b, p.g, p.r);
+    }
+  }
+  return m;
+}
+
+cv::Mat depthUnits(const DepthImage& d, double per_m) {
+  cv::Mat m(d.height, d.width, CV_16UC1, cv::Scalar(0));
+  for (int k = 0; k < d.width * d.height; ++k) {
+    const float z = d.depth_m[static_cast<std::size_t>(k)];
+    if (std::isfinite(z) && z > 0) {
+      m.at<std::uint16_t>(k / d.width, k % d.width) =
+          static_cast<std::uint16_t>(std::lround(z * per_m));
+    }
+  }
+  return m;
+}
+
+cv::Mat idsOf(const std::vector<std::uint32_t>& ids, int w, int h, int type) {
+  cv::Mat m(h, w, type, cv::Scalar(0));
+  for (int k = 0; k < w * h; ++k) {
+    const auto id = ids[static_cast<std::size_t>(k)];
+    if (type == CV_8UC1) m.at<std::uint8_t>(k / w, k % w) = static_cast<std::uint8_t>(id);
+    if (type == CV_16UC1) m.at<std::uint16_t>(k / w, k % w) = static_cast<std::uint16_t>(id);
+  }
+  return m;
+}
+
+std::string stampName(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6f", s);
+  return buf;
+}
+
+void writeText(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+std::string poseLine(double stamp, const Eigen::Isometry3d& T) {
+  const Eigen::Quaterniond q(T.rotation());
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", stamp,
+                T.translation().x(), T.translation().y(), T.translation().z(), q.x(), q.y(), q.z(),
+                q.w());
+  return buf;
+}
+
+std::string instanceList(const sim::Scene& scene) {
+  json list = json::array();
+  for (const auto& o : scene.objects)
+    list.push_back({{"id", o.id}, {"class", o.class_name}, {"score", 0.9}});
+  return list.dump();
+}
+
+// The objects of a map: class and centroid.
+struct Found {
+  std::string class_name;
+  Eigen::Vector3f centroid;
+};
+
+Result<std::vector<Found>> mapOf(const std::string& path, const dataset::RecordingOptions& options,
+                                 dataset::ReplaySummary* summary = nullptr) {
+  auto rec = dataset::openRecording(path, options);
+  if (!rec) return rec.error();
+  SessionConfig config;
+  config.frames = (*rec)->info().frame_names;
+  auto session = MappingSession::create(config);
+  if (!session) return session.error();
+  auto s = dataset::replayRecording(path, options, **session);
+  if (!s) return s.error();
+  if (summary) *summary = *s;
+  std::vector<Found> out;
+  for (const auto& o : (*session)->objects().objects()) out.push_back({o.class_name, o.centroid});
+  return out;
+}
+
+// Every object of `expected` has one of its class in `actual` within tolerance_m, one to one.
+void expectSameObjects(const std::vector<Found>& expected, const std::vector<Found>& actual,
+                       double tolerance_m) {
+  ASSERT_GE(expected.size(), 5u) << "the reference map is too small to compare";
+  EXPECT_EQ(actual.size(), expected.size());
+  std::vector<bool> used(actual.size(), false);
+  double worst = 0.0;
+  for (const Found& e : expected) {
+    double best = 1e9;
+    std::size_t best_k = actual.size();
+    for (std::size_t k = 0; k < actual.size(); ++k) {
+      if (used[k] || actual[k].class_name != e.class_name) continue;
+      const double d = (actual[k].centroid - e.centroid).norm();
+      if (d < best) best = d, best_k = k;
+    }
+    ASSERT_LT(best_k, actual.size()) << "no " << e.class_name << " near " << e.centroid.transpose();
+    used[best_k] = true;
+    worst = std::max(worst, best);
+    EXPECT_LT(best, tolerance_m) << e.class_name << " at " << e.centroid.transpose();
+  }
+  std::cout << "  compared " << expected.size() << " objects, largest centroid offset "
+            << worst * 1000.0 << " mm\n";
+}
+
+// The recordings, written once for the whole suite.
+class RecordingTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = new fs::path(test::uniqueTempDir("semmap-recordings"));
+    scene_ = new sim::Scene(sim::demoScene());
+    const PinholeIntrinsics fr3{640, 480, 535.4, 539.2, 320.1, 247.6};
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> jitter(-0.004, 0.004);
+    std::vector<Eigen::Isometry3d> poses;
+    for (int k = 0; k < kFrames; ++k) {
+      colour_stamps_.push_back(kStart_s + kPeriod_s * k + jitter(rng));
+      poses.push_back(cameraAt(colour_stamps_.back()));
+    }
+    sim::MaskDegradation exact;
+    exact.dilate_px = 0;
+    ASSERT_TRUE(
+        sim::writeSequence((*root_ / "tum").string(), *scene_, poses, exactRender(fr3), exact, 1)
+            .ok());
+    for (int k = 0; k < kFrames; ++k) {
+      renders_.push_back(sim::renderFrame(*scene_, poses[k], exactRender(fr3), 1));
+    }
+    writeInstances();
+    writeBenchmark();
+    writeBag();
+  }
+
+  static void TearDownTestSuite() {
+    fs::remove_all(*root_);
+    delete root_;
+    delete scene_;
+  }
+
+  // Per frame an id PNG and its instance list, named by the colour stamp.
+  static void writeInstances() {
+    const fs::path dir = *root_ / "instances";
+    fs::create_directories(dir);
+    for (int k = 0; k < kFrames; ++k) {
+      const auto& r = renders_[k];
+      const std::string stem = stampName(colour_stamps_[k]);
+      cv::imwrite((dir / (stem + ".png")).string(),
+                  idsOf(r.gt_ids, r.colour.width, r.colour.height, CV_16UC1));
+      writeText(dir / (stem + ".json"), instanceList(*scene_));
+    }
+  }
+
+  // rgb/ and depth/ named by stamp, depth a few ms off the colour, 100 Hz ground truth.
+  static void writeBenchmark() {
+    const fs::path dir = *root_ / "rgbd_dataset_freiburg3_synthetic";
+    fs::create_directories(dir / "rgb");
+    fs::create_directories(dir / "depth");
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> jitter(-0.012, 0.012);
+    std::string rgb = "# color images\n# file: 'synthetic.bag'\n# timestamp filename\n";
+    std::string depth = "# depth maps\n# file: 'synthetic.bag'\n# timestamp filename\n";
+    for (int k = 0; k < kFrames; ++k) {
+      const std::string c = stampName(colour_stamps_[k]);
+      const std::string d = stampName(colour_stamps_[k] + jitter(rng));
+      cv::imwrite((dir / "rgb" / (c + ".png")).string(), bgrOf(renders_[k].colour));
+      cv::imwrite((dir / "depth" / (d + ".png")).string(), depthUnits(renders_[k].depth, 5000.0));
+      rgb += c + " rgb/" + c + ".png\n";
+      depth += d + " depth/" + d + ".png\n";
+    }
+    writeText(dir / "rgb.txt", rgb);
+    writeText(dir / "depth.txt", depth);
+    std::string gt = "# ground truth trajectory\n# timestamp tx ty tz qx qy qz qw\n";
+    std::uniform_real_distribution<double> gt_jitter(-0.001, 0.001);
+    for (double t = kStart_s - 0.05; t < colour_stamps_.back() + 0.05; t += 0.01) {
+      const double s = t + gt_jitter(rng);
+      gt += poseLine(s, cameraAt(s));
+    }
+    writeText(dir / "groundtruth.txt", gt);
+  }
+
+  // The chain world -> kinect (100 Hz on /tf) -> openni_camera (/tf_static) ->
+  // openni_rgb_optical_frame (30 Hz on /tf); raw and compressed colour, depth in m and mm.
+  static void writeBag() {
+    rosbag::Bag bag;
+    bag.open((*root_ / "synthetic.bag").string(), rosbag::bagmode::Write);
+    Eigen::Isometry3d T_kinect_camera = Eigen::Isometry3d::Identity();
+    T_kinect_camera.translate(Eigen::Vector3d(0.05, -0.02, 0.1));
+    T_kinect_camera.rotate(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()));
+    Eigen::Isometry3d T_camera_optical = Eigen::Isometry3d::Identity();
+    T_camera_optical.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;  // REP 103 optical axes
+    auto stamped = [](const std::string& parent, const std::string& child,
+                      const Eigen::Isometry3d& T, double s) {
+      geometry_msgs::TransformStamped t;
+      t.header.stamp = ros::Time(s);
+      t.header.frame_id = parent;
+      t.child_frame_id = child;
+      const Eigen::Quaterniond q(T.rotation());
+      t.transform.translation.x = T.translation().x();
+      t.transform.translation.y = T.translation().y();
+      t.transform.translation.z = T.translation().z();
+      t.transform.rotation.x = q.x();
+      t.transform.rotation.y = q.y();
+      t.transform.rotation.z = q.z();
+      t.transform.rotation.w = q.w();
+      return t;
+    };
+    tf2_msgs::TFMessage static_tf;
+    static_tf.transforms.push_back(
+        stamped("/kinect", "/openni_camera", T_kinect_camera, kStart_s - 0.1));
+    bag.write("/tf_static", ros::Time(kStart_s - 0.1), static_tf);
+    const Eigen::Isometry3d T_kinect_optical = T_kinect_camera * T_camera_optical;
+    for (double t = kStart_s - 0.05; t < colour_stamps_.back() + 0.05; t += 0.01) {
+      tf2_msgs::TFMessage m;
+      m.transforms.push_back(
+          stamped("/world", "/kinect", cameraAt(t) * T_kinect_optical.inverse(), t));
+      if (std::lround((t - kStart_s) * 100) % 3 == 0) {
+        m.transforms.push_back(
+            stamped("/openni_camera", "/openni_rgb_optical_frame", T_camera_optical, t));
+      }
+      bag.write("/tf", ros::Time(t), m);
+    }
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<double> jitter(-0.008, 0.008);
+    for (int k = 0; k < kFrames; ++k) {
+      const auto& r = renders_[k];
+      const double s = colour_stamps_[k];
+      const int w = r.colour.width;
+      const int h = r.colour.height;
+      std_msgs::Header header;
+      header.stamp = ros::Time(s);
+      header.frame_id = "/openni_rgb_optical_frame";
+      sensor_msgs::CameraInfo info;
+      info.header = header;
+      info.width = static_cast<std::uint32_t>(w);
+      info.height = static_cast<std::uint32_t>(h);
+      info.K = {535.4, 0, 320.1, 0, 539.2, 247.6, 0, 0, 1};
+      bag.write("/camera/rgb/camera_info", header.stamp, info);
+      sensor_msgs::Image colour;
+      colour.header = header;
+      colour.width = info.width;
+      colour.height = info.height;
+      colour.encoding = "rgb8";
+      colour.step = static_cast<std::uint32_t>(3 * w);
+      for (const Rgb& p : r.colour.pixels) colour.data.insert(colour.data.end(), {p.r, p.g, p.b});
+      bag.write("/camera/rgb/image_color", header.stamp, colour);
+      sensor_msgs::CompressedImage png;
+      png.header = header;
+      png.format = "rgb8; png compressed bgr8";
+      cv::imencode(".png", bgrOf(r.colour), png.data);
+      bag.write("/camera/rgb/image_color/compressed", header.stamp, png);
+      std_msgs::Header depth_header = header;
+      depth_header.stamp = ros::Time(s + jitter(rng));
+      sensor_msgs::Image metres;
+      metres.header = depth_header;
+      metres.width = info.width;
+      metres.height = info.height;
+      metres.encoding = "32FC1";
+      metres.step = static_cast<std::uint32_t>(4 * w);
+      metres.data.resize(static_cast<std::size_t>(4 * w * h));
+      std::vector<float> z(r.depth.depth_m);
+      for (float& v : z) v = std::isfinite(v) ? v : std::nanf("");
+      std::memcpy(metres.data.data(), z.data(), metres.data.size());
+      bag.write("/camera/depth/image", depth_header.stamp, metres);
+      sensor_msgs::Image mm;
+      mm.header = depth_header;
+      mm.width = info.width;
+      mm.height = info.height;
+      mm.encoding = "16UC1";
+      mm.step = static_cast<std::uint32_t>(2 * w);
+      const cv::Mat units = depthUnits(r.depth, 1000.0);
+      mm.data.assign(units.datastart, units.dataend);
+      bag.write("/camera/depth/image_raw", depth_header.stamp, mm);
+    }
+    bag.close();
+  }
+
+  static dataset::RecordingOptions withInstances() {
+    dataset::RecordingOptions o;
+    o.instances_dir = (*root_ / "instances").string();
+    return o;
+  }
+
+  static std::vector<Found> reference() {
+    static std::vector<Found> found = [] {
+      auto m = mapOf((*root_ / "tum").string(), {});
+      EXPECT_TRUE(m.ok()) << m.error().message;
+      return m.ok() ? *m : std::vector<Found>{};
+    }();
+    return found;
+  }
+
+  static fs::path* root_;
+  static sim::Scene* scene_;
+  static std::vector<double> colour_stamps_;
+  static std::vector<sim::RenderedFrame> renders_;
+};
+
+fs::path* RecordingTest::root_ = nullptr;
+sim::Scene* RecordingTest::scene_ = nullptr;
+std::vector<double> RecordingTest::colour_stamps_;
+std::vector<sim::RenderedFrame> RecordingTest::renders_;
+
+}  // namespace
+
+TEST_F(RecordingTest, DetectsEachFormat) {
+  const std::pair<const char*, dataset::RecordingFormat> cases[] = {
+      {"tum", dataset::RecordingFormat::kTum},
+      {"rgbd_dataset_freiburg3_synthetic", dataset::RecordingFormat::kTumBenchmark},
+      {"synthetic.bag", dataset::RecordingFormat::kRosbag}};
+  for (const auto& [name, format] : cases) {
+    auto f = dataset::detectFormat((*root_ / name).string());
+    ASSERT_TRUE(f.ok()) << name << ": " << f.error().message;
+    EXPECT_EQ(dataset::formatName(*f), dataset::formatName(format));
+  }
+  EXPECT_FALSE(dataset::detectFormat((*root_ / "instances").string()).ok());
+  EXPECT_FALSE(dataset::parseFormat("kitti").ok());
+  EXPECT_EQ(*dataset::parseFormat("tum-benchmark"), dataset::RecordingFormat::kTumBenchmark);
+}
+
+TEST_F(RecordingTest, TumBenchmarkReplaysIntoTheSameObjects) {
+  const std::string dir = (*root_ / "rgbd_dataset_freiburg3_synthetic").string();
+  auto rec = dataset::openRecording(dir, withInstances());
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  const auto& info = (*rec)->info();
+  EXPECT_EQ(info.format, dataset::RecordingFormat::kTumBenchmark);
+  ASSERT_EQ(info.frames, static_cast<std::size_t>(kFrames));
+  for (int k = 0; k < kFrames; ++k)
+    EXPECT_DOUBLE_EQ(info.stamps_s[k], std::stod(stampName(colour_stamps_[k])));
+  // The interpolated ground truth is the camera's pose at the colour stamp.
+  auto first = (*rec)->next();
+  ASSERT_TRUE(first.ok() && first->has_value());
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (const FrameEdge& e : (*first)->transforms) T = T * e.T_parent_child;
+  EXPECT_LT((T.translation() - cameraAt(info.stamps_s[0]).translation()).norm(), 1e-4);
+  EXPECT_DOUBLE_EQ((*first)->intrinsics.fx, 535.4);  // freiburg3, from the folder's name
+
+  auto found = mapOf(dir, withInstances());
+  ASSERT_TRUE(found.ok()) << found.error().message;
+  expectSameObjects(reference(), *found, 0.01);
+}
+
+TEST_F(RecordingTest, RosbagReplaysIntoTheSameObjectsWithTheBagsFrameNames) {
+  const std::string bag = (*root_ / "synthetic.bag").string();
+  auto rec = dataset::openRecording(bag, withInstances());
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  EXPECT_EQ((*rec)->info().frames, static_cast<std::size_t>(kFrames));
+  EXPECT_EQ((*rec)->info().frame_names.map, "world");
+  EXPECT_EQ((*rec)->info().frame_names.sensor, "openni_rgb_optical_frame");
+  auto first = (*rec)->next();
+  ASSERT_TRUE(first.ok() && first->has_value()) << (first.ok() ? "" : first.error().message);
+  std::vector<std::string> chain;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (const FrameEdge& e : (*first)->transforms) {
+    chain.push_back(e.parent + ">" + e.child);
+    T = T * e.T_parent_child;
+  }
+  const std::vector<std::string> expected_chain = {"world>base_footprint", "base_footprint>kinect",
+                                                   "kinect>openni_camera",
+                                                   "openni_camera>openni_rgb_optical_frame"};
+  EXPECT_EQ(chain, expected_chain);
+  EXPECT_LT((T.translation() - cameraAt(colour_stamps_[0]).translation()).norm(), 1e-3);
+
+  auto raw = mapOf(bag, withInstances());
+  ASSERT_TRUE(raw.ok()) << raw.error().message;
+  expectSameObjects(reference(), *raw, 0.01);
+
+  dataset::RecordingOptions compressed = withInstances();
+  compressed.colour_topic = "/camera/rgb/image_color/compressed";
+  compressed.depth_topic = "/camera/depth/image_raw";
+  auto png = mapOf(bag, compressed);
+  ASSERT_TRUE(png.ok()) << png.error().message;
+  expectSameObjects(reference(), *png, 0.03);  // millimetre depth
+}
+
+TEST_F(RecordingTest, RefusalsSayWhatIsWrongAndIngestNothing) {
+  auto session = MappingSession::create(SessionConfig{});
+  ASSERT_TRUE(session.ok());
+  const std::string bench = (*root_ / "rgbd_dataset_freiburg3_synthetic").string();
+
+  dataset::RecordingOptions no_topic = withInstances();
+  no_topic.depth_topic = "/camera/depth/missing";
+  auto r = dataset::replayRecording((*root_ / "synthetic.bag").string(), no_topic, **session);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("has no topic /camera/depth/missing"), std::string::npos)
+      << r.error().message;
+
+  auto no_masks = dataset::replayRecording(bench, {}, **session);
+  ASSERT_FALSE(no_masks.ok());
+  EXPECT_NE(no_masks.error().message.find("--allow-empty"), std::string::npos);
+
+  // Depth stamps 5 s after every colour stamp: no pair.
+  const fs::path shifted = *root_ / "rgbd_dataset_freiburg3_shifted";
+  fs::copy(bench, shifted, fs::copy_options::recursive);
+  {
+    std::ifstream in(shifted / "depth.txt");
+    std::string out, line;
+    while (std::getline(in, line)) {
+      if (line[0] == '#') {
+        out += line + "\n";
+        continue;
+      }
+      out += stampName(std::stod(line.substr(0, line.find(' '))) + 5.0) +
+             line.substr(line.find(' ')) + "\n";
+    }
+    in.close();
+    writeText(shifted / "depth.txt", out);
+  }
+  auto never = dataset::replayRecording(shifted.string(), withInstances(), **session);
+  ASSERT_FALSE(never.ok());
+  EXPECT_NE(never.error().message.find("no depth image of depth.txt"), std::string::npos)
+      << never.error().message;
+  EXPECT_EQ((*session)->frames(), 0u);
+}
