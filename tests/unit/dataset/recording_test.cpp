@@ -10,6 +10,7 @@
 #include <iostream>
 #include <map>
 #include <random>
+#include <set>
 
 #include <geometry_msgs/TransformStamped.h>
 #include <gtest/gtest.h>
@@ -156,29 +157,55 @@ void expectSameObjects(const std::vector<Found>& expected, const std::vector<Fou
 // The recordings, written once for the whole suite.
 class RecordingTest : public ::testing::Test {
  protected:
+  // Each recording is written when a test first needs it: CTest runs every test in a process
+  // of its own.
   static void SetUpTestSuite() {
     root_ = new fs::path(test::uniqueTempDir("semmap-recordings"));
     scene_ = new sim::Scene(sim::demoScene());
-    const PinholeIntrinsics fr3{640, 480, 535.4, 539.2, 320.1, 247.6};
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> jitter(-0.004, 0.004);
-    std::vector<Eigen::Isometry3d> poses;
     for (int k = 0; k < kFrames; ++k) {
       colour_stamps_.push_back(kStart_s + kPeriod_s * k + jitter(rng));
-      poses.push_back(cameraAt(colour_stamps_.back()));
+      poses_.push_back(cameraAt(colour_stamps_.back()));
     }
-    sim::MaskDegradation exact;
-    exact.dilate_px = 0;
-    ASSERT_TRUE(
-        sim::writeSequence((*root_ / "tum").string(), *scene_, poses, exactRender(fr3), exact, 1)
-            .ok());
-    for (int k = 0; k < kFrames; ++k) {
-      renders_.push_back(sim::renderFrame(*scene_, poses[k], exactRender(fr3), 1));
-    }
-    writeInstances();
-    writeBenchmark();
-    writeBag();
+    exact_.dilate_px = 0;
   }
+
+  static const PinholeIntrinsics& fr3() {
+    static const PinholeIntrinsics K{640, 480, 535.4, 539.2, 320.1, 247.6};
+    return K;
+  }
+
+  static const std::vector<sim::RenderedFrame>& renders() {
+    if (renders_.empty()) {
+      for (int k = 0; k < kFrames; ++k) {
+        renders_.push_back(sim::renderFrame(*scene_, poses_[k], exactRender(fr3()), 1));
+      }
+    }
+    return renders_;
+  }
+
+  static std::string once(const char* name, void (*write)()) {
+    const fs::path p = *root_ / name;
+    if (!fs::exists(p)) write();
+    return p.string();
+  }
+  static std::string tumDir() {
+    return once("tum", [] {
+      ASSERT_TRUE(sim::writeSequence((*root_ / "tum").string(), *scene_, poses_, exactRender(fr3()),
+                                     exact_, 1)
+                      .ok());
+    });
+  }
+  static std::string benchmarkDir() {
+    writeInstances();
+    return once("rgbd_dataset_freiburg3_synthetic", writeBenchmark);
+  }
+  static std::string bagPath() {
+    writeInstances();
+    return once("synthetic.bag", writeBag);
+  }
+  static std::string scanNetDir() { return once("scene0000_00", writeScanNet); }
 
   static void TearDownTestSuite() {
     fs::remove_all(*root_);
@@ -189,9 +216,10 @@ class RecordingTest : public ::testing::Test {
   // Per frame an id PNG and its instance list, named by the colour stamp.
   static void writeInstances() {
     const fs::path dir = *root_ / "instances";
+    if (fs::exists(dir)) return;
     fs::create_directories(dir);
     for (int k = 0; k < kFrames; ++k) {
-      const auto& r = renders_[k];
+      const auto& r = renders()[k];
       const std::string stem = stampName(colour_stamps_[k]);
       cv::imwrite((dir / (stem + ".png")).string(),
                   idsOf(r.gt_ids, r.colour.width, r.colour.height, CV_16UC1));
@@ -211,8 +239,8 @@ class RecordingTest : public ::testing::Test {
     for (int k = 0; k < kFrames; ++k) {
       const std::string c = stampName(colour_stamps_[k]);
       const std::string d = stampName(colour_stamps_[k] + jitter(rng));
-      cv::imwrite((dir / "rgb" / (c + ".png")).string(), bgrOf(renders_[k].colour));
-      cv::imwrite((dir / "depth" / (d + ".png")).string(), depthUnits(renders_[k].depth, 5000.0));
+      cv::imwrite((dir / "rgb" / (c + ".png")).string(), bgrOf(renders()[k].colour));
+      cv::imwrite((dir / "depth" / (d + ".png")).string(), depthUnits(renders()[k].depth, 5000.0));
       rgb += c + " rgb/" + c + ".png\n";
       depth += d + " depth/" + d + ".png\n";
     }
@@ -271,7 +299,7 @@ class RecordingTest : public ::testing::Test {
     std::mt19937 rng(13);
     std::uniform_real_distribution<double> jitter(-0.008, 0.008);
     for (int k = 0; k < kFrames; ++k) {
-      const auto& r = renders_[k];
+      const auto& r = renders()[k];
       const double s = colour_stamps_[k];
       const int w = r.colour.width;
       const int h = r.colour.height;
@@ -323,6 +351,88 @@ class RecordingTest : public ::testing::Test {
     bag.close();
   }
 
+  // An exported ScanNet scene: 1296x968 JPEG colour and instance masks at the colour camera's
+  // grid, 640x480 depth in mm at the depth camera's, one frame with ScanNet's -inf pose, and the
+  // label tsv; beside it the same frames in the cabinet layout at the depth camera's grid.
+  static void writeScanNet() {
+    const auto& poses = poses_;
+    const PinholeIntrinsics K_colour{1296, 968, 1169.6, 1167.1, 647.8, 483.8};
+    const PinholeIntrinsics K_depth{640, 480, 577.6, 578.7, 318.9, 238.5};
+    ASSERT_TRUE(sim::writeSequence((*root_ / "tum-depth-grid").string(), *scene_, poses,
+                                   exactRender(K_depth), exact_, 1)
+                    .ok());
+    const fs::path dir = *root_ / "scene0000_00";
+    for (const char* sub : {"color", "depth", "pose", "intrinsic", "instance-filt", "label-filt"}) {
+      fs::create_directories(dir / sub);
+    }
+    auto matrix = [](const Eigen::Matrix4d& m) {
+      std::string out;
+      char buf[64];
+      for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 4; ++c) {
+          std::snprintf(buf, sizeof buf, c < 3 ? "%.9f " : "%.9f\n", m(r, c));
+          out += buf;
+        }
+      }
+      return out;
+    };
+    auto intrinsic = [&](const PinholeIntrinsics& K) {
+      Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+      m(0, 0) = K.fx;
+      m(1, 1) = K.fy;
+      m(0, 2) = K.cx;
+      m(1, 2) = K.cy;
+      return matrix(m);
+    };
+    writeText(dir / "intrinsic" / "intrinsic_color.txt", intrinsic(K_colour));
+    writeText(dir / "intrinsic" / "intrinsic_depth.txt", intrinsic(K_depth));
+    // ScanNet ids and categories; several are not COCO's names but map to them.
+    const std::map<std::string, std::pair<int, std::string>> labels = {
+        {"cabinet", {3, "cabinet"}},  {"oven", {20, "stove"}},
+        {"tv", {30, "television"}},   {"chair", {2, "chair"}},
+        {"cup", {40, "mug"}},         {"bottle", {41, "bottle"}},
+        {"box", {26, "box"}},         {"picture frame", {21, "picture frame"}},
+        {"suitcase", {50, "luggage"}}};
+    std::string tsv = "id\traw_category\tcategory\tcount\tnyu40id\tnyu40class\n";
+    for (const auto& [name, label] : labels) {
+      tsv += std::to_string(label.first) + "\t" + label.second + "s\t" + label.second +
+             "\t10\t40\totherprop\n";
+    }
+    writeText(dir / "scannetv2-labels.combined.tsv", tsv);
+    std::map<std::uint32_t, int> label_of;
+    for (const auto& o : scene_->objects) label_of[o.id] = labels.at(o.class_name).first;
+    int n = 0;
+    for (int k = 0; k < kFrames; ++k, ++n) {
+      if (n == 3) {
+        // Lost tracking: ScanNet writes the pose as -inf; the images are there.
+        fs::copy_file(dir / "color" / "2.jpg", dir / "color" / "3.jpg");
+        fs::copy_file(dir / "depth" / "2.png", dir / "depth" / "3.png");
+        fs::copy_file(dir / "instance-filt" / "2.png", dir / "instance-filt" / "3.png");
+        fs::copy_file(dir / "label-filt" / "2.png", dir / "label-filt" / "3.png");
+        std::string inf;
+        for (int r = 0; r < 4; ++r) inf += "-inf -inf -inf -inf\n";
+        writeText(dir / "pose" / "3.txt", inf);
+        ++n;
+      }
+      const std::string name = std::to_string(n);
+      const auto colour = sim::renderFrame(*scene_, poses[k], exactRender(K_colour), 1);
+      const auto depth = sim::renderFrame(*scene_, poses[k], exactRender(K_depth), 1);
+      cv::imwrite((dir / "color" / (name + ".jpg")).string(), bgrOf(colour.colour),
+                  {cv::IMWRITE_JPEG_QUALITY, 95});
+      cv::imwrite((dir / "depth" / (name + ".png")).string(), depthUnits(depth.depth, 1000.0));
+      writeText(dir / "pose" / (name + ".txt"), matrix(poses[k].matrix()));
+      cv::imwrite((dir / "instance-filt" / (name + ".png")).string(),
+                  idsOf(colour.gt_ids, K_colour.width, K_colour.height, CV_8UC1));
+      std::vector<std::uint32_t> label_ids(colour.gt_ids.size(), 0);
+      for (std::size_t p = 0; p < label_ids.size(); ++p) {
+        if (colour.gt_ids[p] != 0)
+          label_ids[p] = static_cast<std::uint32_t>(label_of[colour.gt_ids[p]]);
+      }
+      cv::imwrite((dir / "label-filt" / (name + ".png")).string(),
+                  idsOf(label_ids, K_colour.width, K_colour.height, CV_16UC1));
+    }
+  }
+
   static dataset::RecordingOptions withInstances() {
     dataset::RecordingOptions o;
     o.instances_dir = (*root_ / "instances").string();
@@ -331,7 +441,7 @@ class RecordingTest : public ::testing::Test {
 
   static std::vector<Found> reference() {
     static std::vector<Found> found = [] {
-      auto m = mapOf((*root_ / "tum").string(), {});
+      auto m = mapOf(tumDir(), {});
       EXPECT_TRUE(m.ok()) << m.error().message;
       return m.ok() ? *m : std::vector<Found>{};
     }();
@@ -342,32 +452,48 @@ class RecordingTest : public ::testing::Test {
   static sim::Scene* scene_;
   static std::vector<double> colour_stamps_;
   static std::vector<sim::RenderedFrame> renders_;
+  static std::vector<Eigen::Isometry3d> poses_;
+  static sim::MaskDegradation exact_;
 };
 
 fs::path* RecordingTest::root_ = nullptr;
 sim::Scene* RecordingTest::scene_ = nullptr;
 std::vector<double> RecordingTest::colour_stamps_;
 std::vector<sim::RenderedFrame> RecordingTest::renders_;
+std::vector<Eigen::Isometry3d> RecordingTest::poses_;
+sim::MaskDegradation RecordingTest::exact_;
 
 }  // namespace
 
 TEST_F(RecordingTest, DetectsEachFormat) {
-  const std::pair<const char*, dataset::RecordingFormat> cases[] = {
-      {"tum", dataset::RecordingFormat::kTum},
-      {"rgbd_dataset_freiburg3_synthetic", dataset::RecordingFormat::kTumBenchmark},
-      {"synthetic.bag", dataset::RecordingFormat::kRosbag}};
-  for (const auto& [name, format] : cases) {
-    auto f = dataset::detectFormat((*root_ / name).string());
-    ASSERT_TRUE(f.ok()) << name << ": " << f.error().message;
+  // The folders' own files decide; the images need not be there.
+  const fs::path tum = *root_ / "detect-tum";
+  const fs::path bench = *root_ / "detect-bench";
+  const fs::path scannet = *root_ / "detect-scannet";
+  for (const fs::path& d : {tum, bench / "rgb", bench / "depth", scannet / "color",
+                            scannet / "depth", scannet / "pose", scannet / "intrinsic"}) {
+    fs::create_directories(d);
+  }
+  for (const char* f : {"TUM3.yaml", "rgb.txt"}) writeText(tum / f, "");
+  for (const char* f : {"rgb.txt", "depth.txt"}) writeText(bench / f, "");
+  writeText(*root_ / "detect.bag", "#ROSBAG V2.0\n");
+  const std::pair<fs::path, dataset::RecordingFormat> cases[] = {
+      {tum, dataset::RecordingFormat::kTum},
+      {bench, dataset::RecordingFormat::kTumBenchmark},
+      {*root_ / "detect.bag", dataset::RecordingFormat::kRosbag},
+      {scannet, dataset::RecordingFormat::kScanNet}};
+  for (const auto& [path, format] : cases) {
+    auto f = dataset::detectFormat(path.string());
+    ASSERT_TRUE(f.ok()) << path << ": " << f.error().message;
     EXPECT_EQ(dataset::formatName(*f), dataset::formatName(format));
   }
-  EXPECT_FALSE(dataset::detectFormat((*root_ / "instances").string()).ok());
+  EXPECT_FALSE(dataset::detectFormat((scannet / "pose").string()).ok());
   EXPECT_FALSE(dataset::parseFormat("kitti").ok());
   EXPECT_EQ(*dataset::parseFormat("tum-benchmark"), dataset::RecordingFormat::kTumBenchmark);
 }
 
 TEST_F(RecordingTest, TumBenchmarkReplaysIntoTheSameObjects) {
-  const std::string dir = (*root_ / "rgbd_dataset_freiburg3_synthetic").string();
+  const std::string dir = benchmarkDir();
   auto rec = dataset::openRecording(dir, withInstances());
   ASSERT_TRUE(rec.ok()) << rec.error().message;
   const auto& info = (*rec)->info();
@@ -389,7 +515,7 @@ TEST_F(RecordingTest, TumBenchmarkReplaysIntoTheSameObjects) {
 }
 
 TEST_F(RecordingTest, RosbagReplaysIntoTheSameObjectsWithTheBagsFrameNames) {
-  const std::string bag = (*root_ / "synthetic.bag").string();
+  const std::string bag = bagPath();
   auto rec = dataset::openRecording(bag, withInstances());
   ASSERT_TRUE(rec.ok()) << rec.error().message;
   EXPECT_EQ((*rec)->info().frames, static_cast<std::size_t>(kFrames));
@@ -421,42 +547,109 @@ TEST_F(RecordingTest, RosbagReplaysIntoTheSameObjectsWithTheBagsFrameNames) {
   expectSameObjects(reference(), *png, 0.03);  // millimetre depth
 }
 
+TEST_F(RecordingTest, ScanNetReplaysIntoTheSameObjectsAsTheDepthGrid) {
+  const std::string dir = scanNetDir();
+  auto rec = dataset::openRecording(dir);
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  const auto& info = (*rec)->info();
+  EXPECT_EQ(info.format, dataset::RecordingFormat::kScanNet);
+  EXPECT_EQ(info.frames, static_cast<std::size_t>(kFrames));
+  EXPECT_EQ(info.skipped_no_pose, 1u);  // the -inf pose
+  auto first = (*rec)->next();
+  ASSERT_TRUE(first.ok() && first->has_value()) << (first.ok() ? "" : first.error().message);
+  EXPECT_EQ((*first)->intrinsics.width, 640);
+  EXPECT_DOUBLE_EQ((*first)->intrinsics.fx, 577.6);
+  auto input = dataset::frameInput(**first);
+  ASSERT_TRUE(input.ok()) << input.error().message;
+  EXPECT_EQ(input->mask.width, 640);
+  std::set<std::string> classes;
+  for (const auto& inst : (*first)->instances) classes.insert(inst.class_name);
+  EXPECT_TRUE(classes.count("oven") && classes.count("tv")) << "stove and television, as COCO";
+
+  auto reference = mapOf((*root_ / "tum-depth-grid").string(), {});
+  ASSERT_TRUE(reference.ok()) << reference.error().message;
+  dataset::ReplaySummary summary;
+  auto found = mapOf(dir, {}, &summary);
+  ASSERT_TRUE(found.ok()) << found.error().message;
+  EXPECT_EQ(summary.ingested, static_cast<std::size_t>(kFrames));
+  EXPECT_EQ(summary.skipped_no_pose, 1u);
+  // Masks resampled from the colour grid and millimetre depth move the objects a little.
+  expectSameObjects(*reference, *found, 0.03);
+
+  dataset::RecordingOptions every;
+  every.every = 2;
+  auto half = dataset::openRecording(dir, every);
+  ASSERT_TRUE(half.ok());
+  EXPECT_EQ((*half)->info().frames, static_cast<std::size_t>(kFrames / 2));
+}
+
+// The refusals come from the first pass, before any image is read: these recordings have the
+// layouts' index files and empty images.
 TEST_F(RecordingTest, RefusalsSayWhatIsWrongAndIngestNothing) {
   auto session = MappingSession::create(SessionConfig{});
   ASSERT_TRUE(session.ok());
-  const std::string bench = (*root_ / "rgbd_dataset_freiburg3_synthetic").string();
 
-  dataset::RecordingOptions no_topic = withInstances();
-  no_topic.depth_topic = "/camera/depth/missing";
-  auto r = dataset::replayRecording((*root_ / "synthetic.bag").string(), no_topic, **session);
+  // A bag whose depth topic is not there.
+  const std::string bag = (*root_ / "no-depth.bag").string();
+  {
+    rosbag::Bag b;
+    b.open(bag, rosbag::bagmode::Write);
+    sensor_msgs::Image colour;
+    colour.encoding = "rgb8";
+    b.write("/camera/rgb/image_color", ros::Time(kStart_s), colour);
+    b.write("/camera/rgb/camera_info", ros::Time(kStart_s), sensor_msgs::CameraInfo());
+    b.close();
+  }
+  dataset::RecordingOptions allow;
+  allow.allow_empty = true;
+  auto r = dataset::replayRecording(bag, allow, **session);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("has no topic /camera/depth/missing"), std::string::npos)
+  EXPECT_NE(r.error().message.find("has no topic /camera/depth/image (--depth)"), std::string::npos)
       << r.error().message;
 
-  auto no_masks = dataset::replayRecording(bench, {}, **session);
-  ASSERT_FALSE(no_masks.ok());
-  EXPECT_NE(no_masks.error().message.find("--allow-empty"), std::string::npos);
-
-  // Depth stamps 5 s after every colour stamp: no pair.
-  const fs::path shifted = *root_ / "rgbd_dataset_freiburg3_shifted";
-  fs::copy(bench, shifted, fs::copy_options::recursive);
-  {
-    std::ifstream in(shifted / "depth.txt");
-    std::string out, line;
-    while (std::getline(in, line)) {
-      if (line[0] == '#') {
-        out += line + "\n";
-        continue;
-      }
-      out += stampName(std::stod(line.substr(0, line.find(' '))) + 5.0) +
-             line.substr(line.find(' ')) + "\n";
-    }
-    in.close();
-    writeText(shifted / "depth.txt", out);
+  // A benchmark folder whose depth stamps are all 5 s after the colour's.
+  const fs::path bench = *root_ / "rgbd_dataset_freiburg1_shifted";
+  fs::create_directories(bench / "rgb");
+  fs::create_directories(bench / "depth");
+  std::string rgb, depth;
+  for (int k = 0; k < kFrames; ++k) {
+    const std::string c = stampName(kStart_s + kPeriod_s * k);
+    const std::string d = stampName(kStart_s + kPeriod_s * k + 5.0);
+    writeText(bench / "rgb" / (c + ".png"), "");
+    writeText(bench / "depth" / (d + ".png"), "");
+    rgb += c + " rgb/" + c + ".png\n";
+    depth += d + " depth/" + d + ".png\n";
   }
-  auto never = dataset::replayRecording(shifted.string(), withInstances(), **session);
+  writeText(bench / "rgb.txt", rgb);
+  writeText(bench / "depth.txt", depth);
+  writeText(bench / "groundtruth.txt", poseLine(kStart_s, cameraAt(kStart_s)));
+  auto never = dataset::replayRecording(bench.string(), allow, **session);
   ASSERT_FALSE(never.ok());
   EXPECT_NE(never.error().message.find("no depth image of depth.txt"), std::string::npos)
       << never.error().message;
+  // Without masks and without --allow-empty, nothing would be detected.
+  auto no_masks = dataset::replayRecording(bench.string(), {}, **session);
+  ASSERT_FALSE(no_masks.ok());
+  EXPECT_NE(no_masks.error().message.find("--allow-empty"), std::string::npos);
+
+  // A ScanNet scene whose second frame has no pose file.
+  const fs::path scene = *root_ / "scene0001_00";
+  for (const char* sub : {"color", "depth", "pose", "intrinsic"})
+    fs::create_directories(scene / sub);
+  const std::string K = "577.6 0 318.9 0\n0 578.7 238.5 0\n0 0 1 0\n0 0 0 1\n";
+  writeText(scene / "intrinsic" / "intrinsic_color.txt", K);
+  writeText(scene / "intrinsic" / "intrinsic_depth.txt", K);
+  for (const char* n : {"0", "1", "2"}) {
+    writeText(scene / "color" / (std::string(n) + ".jpg"), "");
+    writeText(scene / "depth" / (std::string(n) + ".png"), "");
+    if (std::string(n) != "1") {
+      writeText(scene / "pose" / (std::string(n) + ".txt"), "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+    }
+  }
+  auto no_pose = dataset::replayRecording(scene.string(), allow, **session);
+  ASSERT_FALSE(no_pose.ok());
+  EXPECT_NE(no_pose.error().message.find("frame 1: no file"), std::string::npos)
+      << no_pose.error().message;
+  EXPECT_NE(no_pose.error().message.find("pose/1.txt"), std::string::npos);
   EXPECT_EQ((*session)->frames(), 0u);
 }
