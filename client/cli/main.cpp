@@ -64,22 +64,30 @@ const std::vector<Command>& commands() {
        "  expansion), --keep-raw keeps every posted frame's parts for a later replay.\n"},
       {"replay",
        replayCommand,
-       {{"name", true},
-        {"spec", true},
-        {"resume", false},
-        {"rate", true},
-        {"masks", true},
-        {"limit", true},
-        {"sigma-m", true},
-        {"sigma-rad", true},
-        {"keep-going", false},
-        {"no-progress", false}},
-       "usage: semmap replay DIR [--session ID|NAME | --name NAME] [--spec FILE.json] [--resume]\n"
-       "                    [--rate HZ] [--masks DIR] [--limit N] [--sigma-m M] [--sigma-rad R]\n"
-       "                    [--keep-going] [--no-progress]\n"
-       "Posts the frames of a recorded sequence in the TUM layout (rgb.txt, depth.txt, TUM3.yaml,\n"
-       "truth_cam_poses.txt, masks/) into a session, one at a time, in order. Frame i has stamp\n"
-       "i / rate (default rate 30 Hz); frames without a pose are skipped.\n"
+       {{"name", true},        {"spec", true},         {"resume", false},      {"rate", true},
+        {"masks", true},       {"limit", true},        {"sigma-m", true},      {"sigma-rad", true},
+        {"keep-going", false}, {"no-progress", false}, {"format", true},       {"instances", true},
+        {"boxes", true},       {"box-class", true},    {"allow-empty", false}, {"camera", true},
+        {"association", true}, {"every", true},        {"color", true},        {"depth", true},
+        {"camera-info", true}, {"map-frame", true},    {"ground-truth", true}},
+       "usage: semmap replay DIR|FILE.bag [--format tum|tum-benchmark|scannet|rosbag]\n"
+       "                    [--session ID|NAME | --name NAME] [--spec FILE.json] [--resume]\n"
+       "                    [--rate HZ] [--masks DIR] [--limit N] [--every N] [--sigma-m M]\n"
+       "                    [--sigma-rad R] [--instances DIR | --boxes DIR] [--allow-empty]\n"
+       "                    [--camera FILE.yaml] [--association FILE] [--color TOPIC]\n"
+       "                    [--depth TOPIC] [--camera-info TOPIC] [--map-frame FRAME]\n"
+       "                    [--ground-truth FILE] [--keep-going] [--no-progress]\n"
+       "Posts the frames of a recording into a session, one at a time, in order. The format is\n"
+       "detected and named (--format overrides): tum (rgb.txt, depth.txt, TUM3.yaml,\n"
+       "truth_cam_poses.txt, masks/; frame i has stamp i / rate, default 30 Hz), tum-benchmark\n"
+       "(rgb/, depth/, groundtruth.txt; real stamps, depth and poses within 20 ms, the camera\n"
+       "from the folder's freiburg1/2/3 or --camera), scannet (color/, depth/, pose/,\n"
+       "intrinsic/, instance-filt/ and label-filt/ with scannetv2-labels.combined.tsv) or rosbag\n"
+       "(--color, --depth, --camera-info topics, poses from /tf from --map-frame, default world\n"
+       "or map, or from --ground-truth). Frames without a pose are skipped and counted.\n"
+       "  --instances    per frame <stamp>.png + <stamp>.json, or <stamp>.json of COCO RLE\n"
+       "  --boxes        box files NNNN_*.txt (x y w h score), of class --box-class (object)\n"
+       "  --allow-empty  frames without masks (the session's 2D segmenter finds its own)\n"
        "  --session      an existing session; otherwise a new one named --name (default: the\n"
        "                 folder's name) is created, with --spec when given\n"
        "  --resume       continue an interrupted replay: frames whose stamp the session's frame\n"

@@ -15,10 +15,12 @@
 #include <filesystem>
 #include <future>
 #include <iostream>
+#include <map>
 #include <set>
 
 #include "cli.h"
 #include "semmap/dataset/frame_message.h"
+#include "semmap/dataset/recording.h"
 #include "semmap/dataset/tum_sequence.h"
 
 namespace semmap::cli {
@@ -101,10 +103,41 @@ client::Reply<std::vector<double>> loggedStamps(client::Client& c, const std::st
 }
 
 struct Plan {
-  std::vector<std::size_t> post;  ///< frame indices to post, in order
+  std::vector<std::size_t> post;  ///< positions in the recording to post, in order
   std::size_t no_pose = 0;        ///< frames without a ground-truth pose, never posted
   std::size_t already = 0;        ///< frames the session holds (--resume)
 };
+
+/// The recording's options from the command line; the message names a bad flag.
+Result<dataset::RecordingOptions> recordingOptions(const Args& a, double rate) {
+  dataset::RecordingOptions o;
+  if (a.has("format")) {
+    auto f = dataset::parseFormat(a.get("format"));
+    if (!f.ok()) return f.error();
+    o.format = *f;
+  }
+  o.frame_period_s = 1.0 / rate;
+  o.masks_dir = a.get("masks");
+  o.instances_dir = a.get("instances");
+  o.boxes_dir = a.get("boxes");
+  o.box_class = a.get("box-class", o.box_class);
+  o.allow_empty = a.has("allow-empty");
+  o.camera_yaml = a.get("camera");
+  o.association_file = a.get("association");
+  o.colour_topic = a.get("color", o.colour_topic);
+  o.depth_topic = a.get("depth", o.depth_topic);
+  o.camera_info_topic = a.get("camera-info", o.camera_info_topic);
+  o.map_frame = a.get("map-frame");
+  o.ground_truth_file = a.get("ground-truth");
+  if (a.has("every")) {
+    const auto n = parseNumber(a.get("every"));
+    if (!n || *n != std::floor(*n) || *n < 1 || *n > 1e6) {
+      return makeError(ErrorCode::kInvalidArgument, "--every needs a whole number, at least 1");
+    }
+    o.every = static_cast<std::size_t>(*n);
+  }
+  return o;
+}
 
 }  // namespace
 
@@ -139,26 +172,25 @@ int replayCommand(Context& ctx) {
     return fail(kUsage, "--session and --name exclude each other");
   }
 
-  // The sequence first, so that a bad folder is reported before anything is sent.
+  // The recording first: the whole of it is checked before anything is sent.
+  auto options = recordingOptions(a, rate);
+  if (!options.ok()) return fail(kUsage, options.error().message);
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return fail(kBadInput, dir + " is not a folder");
-  auto seq = dataset::openSequence(dir, a.get("masks"));
-  if (!seq.ok()) return fail(kBadInput, "sequence " + dir + ": " + seq.error().message);
-  const std::size_t count = std::min(limit, seq->frames.size());
-  if (count == 0) return fail(kBadInput, "sequence " + dir + " has no frames");
-  std::vector<std::string> missing;
-  for (std::size_t i = 0; i < count; ++i) {
-    const auto& f = seq->frames[i];
-    for (const std::string* p : {&f.colour_path, &f.depth_path, &f.mask_path}) {
-      if (!p->empty() && !fs::is_regular_file(*p, ec)) missing.push_back(*p);
+  if (!fs::exists(dir, ec)) return fail(kBadInput, dir + " is not a folder or a file");
+  auto rec = dataset::openRecording(dir, *options);
+  if (!rec.ok()) return fail(kBadInput, "recording " + dir + ": " + rec.error().message);
+  const dataset::RecordingInfo& info = (*rec)->info();
+  const std::size_t count = std::min(limit, info.frames);
+  if (count == 0) return fail(kBadInput, "recording " + dir + " has no frames");
+  if (!ctx.json) {
+    std::cerr << "semmap: " << dir << ": " << dataset::formatName(info.format) << " recording"
+              << (options->format ? "" : " (detected)") << ", " << info.frames << " frames";
+    if (info.skipped_no_pose > 0) std::cerr << ", " << info.skipped_no_pose << " without a pose";
+    if (info.skipped_no_depth > 0) {
+      std::cerr << ", " << info.skipped_no_depth << " colour images without depth";
     }
-  }
-  if (!missing.empty()) {
-    std::string list;
-    for (std::size_t k = 0; k < missing.size() && k < 5; ++k) list += "\n  " + missing[k];
-    if (missing.size() > 5) list += "\n  ... and " + std::to_string(missing.size() - 5) + " more";
-    return fail(kBadInput, "sequence " + dir + ": " + std::to_string(missing.size()) +
-                               " files are missing:" + list);
+    if (info.skipped_every > 0) std::cerr << ", " << info.skipped_every << " left out by --every";
+    std::cerr << "\n";
   }
 
   int code = kOk;
@@ -170,7 +202,9 @@ int replayCommand(Context& ctx) {
   // The folder's own name, also for "." or "seq/".
   fs::path folder = fs::absolute(dir, ec).lexically_normal();
   if (folder.filename().empty()) folder = folder.parent_path();
-  const std::string name = a.get("name", folder.filename().string());
+  const std::string name =
+      a.get("name",
+            fs::is_regular_file(folder, ec) ? folder.stem().string() : folder.filename().string());
   if (!ctx.session.empty()) {
     auto r = resolveSession(*c, ctx, code);
     if (!r) return code;
@@ -199,6 +233,12 @@ int replayCommand(Context& ctx) {
         if (!spec.is_object()) return fail(kBadInput, a.get("spec") + " is not a JSON object");
       }
       spec["name"] = name;
+      // A bag's own frame names (the map frame, the camera's frame_id) name the session's.
+      const FrameNames defaults;
+      if (!spec.contains("frames") &&
+          (info.frame_names.map != defaults.map || info.frame_names.sensor != defaults.sensor)) {
+        spec["frames"] = {{"map", info.frame_names.map}, {"sensor", info.frame_names.sensor}};
+      }
       auto parsed = proto::parseSessionSpec(spec);
       if (!parsed.ok()) return fail(kUsage, "session specification: " + parsed.error().message);
       auto d = c->createSession(*parsed);
@@ -216,18 +256,23 @@ int replayCommand(Context& ctx) {
     return fail(kFailed, "session " + id + " already holds " + std::to_string(stamps->size()) +
                              " frames; --resume posts only the frames it lacks");
   }
+  // The recording's stamps, to find the frames of the log among them.
+  std::map<double, std::size_t> position_of;
+  for (std::size_t k = 0; k < info.stamps_s.size(); ++k) position_of[info.stamps_s[k]] = k;
   for (const double s : *stamps) {
-    const double k = std::round(s * rate);
-    if (k < 0 || k >= static_cast<double>(seq->frames.size()) || std::abs(k / rate - s) > 1e-6) {
+    auto it = position_of.lower_bound(s - 1e-6);
+    if (it == position_of.end() || std::abs(it->first - s) > 1e-6) {
       return fail(kFailed, "session " + id + " holds a frame with stamp " + fixed(s, 6) +
-                               ", which is no frame of " + dir + " at --rate " + fixed(rate, 3));
+                               ", which is no frame of " + dir +
+                               (info.format == dataset::RecordingFormat::kTum
+                                    ? " at --rate " + fixed(rate, 3)
+                                    : std::string()));
     }
-    done.insert(static_cast<std::size_t>(k));
+    done.insert(it->second);
   }
+  plan.no_pose = info.skipped_no_pose;
   for (std::size_t i = 0; i < count; ++i) {
-    if (!seq->frames[i].T_world_camera) {
-      ++plan.no_pose;
-    } else if (done.count(i) != 0) {
+    if (done.count(i) != 0) {
       ++plan.already;
     } else {
       plan.post.push_back(i);
@@ -236,8 +281,20 @@ int replayCommand(Context& ctx) {
 
   catchInterrupts();
   Progress progress(plan.post.size(), !a.has("no-progress") && ::isatty(2) == 1 && !ctx.json);
-  const double period = 1.0 / rate;
-  auto load = [&](std::size_t i) { return dataset::frameMessage(*seq, i, noise, period); };
+  // Frames are read in order, one at a time: those the session holds are passed over.
+  std::size_t cursor = 0;
+  dataset::Recording& recording = **rec;
+  auto load = [&](std::size_t i) -> Result<dataset::FrameMessage> {
+    for (; cursor < i; ++cursor) {
+      auto skipped = recording.skip();
+      if (!skipped.ok()) return skipped.error();
+    }
+    auto frame = recording.next();
+    if (!frame.ok()) return frame.error();
+    ++cursor;
+    if (!*frame) return makeError(ErrorCode::kOutOfRange, "the recording ended early");
+    return dataset::frameMessage(**frame, noise);
+  };
   const auto start = std::chrono::steady_clock::now();
   std::size_t posted = 0;
   std::size_t failed = 0;
