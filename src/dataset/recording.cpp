@@ -62,10 +62,10 @@ Result<RecordingFormat> detectFormat(const std::string& path) {
   if (has("color") && has("depth") && has("pose") && has("intrinsic"))
     return RecordingFormat::kScanNet;
   return makeError(ErrorCode::kInvalidArgument,
-                   path +
-                       " is no recording semmap knows: expected TUM3.yaml and rgb.txt (tum), "
-                       "rgb/, depth/, rgb.txt and depth.txt (tum-benchmark), or color/, depth/, "
-                       "pose/ and intrinsic/ (scannet)");
+                   "cannot open " + path +
+                       " as a recording: expected TUM3.yaml and rgb.txt (tum), rgb/, depth/, "
+                       "rgb.txt and depth.txt (tum-benchmark), or color/, depth/, pose/ and "
+                       "intrinsic/ (scannet)");
 }
 
 Result<std::unique_ptr<Recording>> openRecording(const std::string& path,
