@@ -210,8 +210,7 @@ class RosbagRecording : public Recording {
     // The session places the floor at base_footprint: under the camera, heading as it does.
     Eigen::Isometry3d T_map_sensor = Eigen::Isometry3d::Identity();
     for (const FrameEdge& e : chain) T_map_sensor = T_map_sensor * e.T_parent_child;
-    const auto [T_map_base, T_base_sensor] = splitCameraPose(T_map_sensor);
-    (void)T_base_sensor;
+    const Eigen::Isometry3d T_map_base = splitCameraPose(T_map_sensor).first;
     FrameEdge base{map_frame_, info_.frame_names.base_footprint, T_map_base, false};
     chain.front().parent = info_.frame_names.base_footprint;
     chain.front().T_parent_child = T_map_base.inverse() * chain.front().T_parent_child;
