@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "semmap/segmentation/decode.h"
 #include "semmap/sim/scene.h"
 #include "test_util.h"
 
@@ -512,6 +513,83 @@ TEST_F(RecordingTest, TumBenchmarkReplaysIntoTheSameObjects) {
   auto found = mapOf(dir, withInstances());
   ASSERT_TRUE(found.ok()) << found.error().message;
   expectSameObjects(reference(), *found, 0.01);
+}
+
+TEST_F(RecordingTest, TumBenchmarkTakesAnAssociationFileACameraFileBoxesAndRle) {
+  const fs::path dir = benchmarkDir();
+  // associate.py's output: the same pairs, read from the file.
+  std::vector<std::string> depth_lines;
+  {
+    std::ifstream in(dir / "depth.txt");
+    for (std::string line; std::getline(in, line);) {
+      if (!line.empty() && line[0] != '#') depth_lines.push_back(line);
+    }
+  }
+  ASSERT_EQ(depth_lines.size(), static_cast<std::size_t>(kFrames));
+  std::string pairs;
+  for (int k = 0; k < kFrames; ++k) {
+    const std::string c = stampName(colour_stamps_[k]);
+    pairs += c + " rgb/" + c + ".png " + depth_lines[k] + "\n";
+  }
+  writeText(*root_ / "associations.txt", pairs);
+  writeText(*root_ / "camera.yaml",
+            "%YAML:1.0\nCamera.fx: 500.0\nCamera.fy: 501.0\nCamera.cx: 320.0\nCamera.cy: "
+            "240.0\nDepthMapFactor: 5000.0\n");
+  dataset::RecordingOptions o = withInstances();
+  o.association_file = (*root_ / "associations.txt").string();
+  o.camera_yaml = (*root_ / "camera.yaml").string();
+  auto rec = dataset::openRecording(dir.string(), o);
+  ASSERT_TRUE(rec.ok()) << rec.error().message;
+  EXPECT_EQ((*rec)->info().frames, static_cast<std::size_t>(kFrames));
+  auto frame = (*rec)->next();
+  ASSERT_TRUE(frame.ok() && frame->has_value());
+  EXPECT_DOUBLE_EQ((*frame)->intrinsics.fx, 500.0);
+  EXPECT_DOUBLE_EQ((*frame)->intrinsics.fy, 501.0);
+  EXPECT_NE((*frame)->source.find("rgb/" + stampName(colour_stamps_[0]) + ".png"),
+            std::string::npos);
+
+  // Box files as the cabinet's bbox_2d_yolov2/: box-only instances, sent as boxes.
+  const fs::path boxes = *root_ / "boxes";
+  fs::create_directories(boxes);
+  writeText(boxes / "0000_yolo.txt", "10 20 30 40 0.5\n");
+  dataset::RecordingOptions b;
+  b.boxes_dir = boxes.string();
+  auto boxed = dataset::openRecording(dir.string(), b);
+  ASSERT_TRUE(boxed.ok()) << boxed.error().message;
+  auto first = (*boxed)->next();
+  ASSERT_TRUE(first.ok() && first->has_value());
+  ASSERT_EQ((*first)->instances.size(), 1u);
+  ASSERT_TRUE((*first)->instances[0].box.has_value());
+  EXPECT_EQ((*first)->instances[0].box->u_max, 39);
+  EXPECT_EQ((*first)->instances[0].box->v_max, 59);
+  auto message = dataset::frameMessage(**first);
+  ASSERT_TRUE(message.ok());
+  EXPECT_EQ(json::parse(message->meta)["instances"][0]["box"], json({10, 20, 30, 40}));
+  EXPECT_TRUE(message->masks.empty());
+
+  // COCO RLE instances: painted into the frame's id mask.
+  const fs::path rle = *root_ / "rle";
+  fs::create_directories(rle);
+  std::vector<std::uint8_t> bits(640 * 480, 0);
+  for (int v = 100; v < 120; ++v) {
+    for (int u = 200; u < 250; ++u) bits[static_cast<std::size_t>(v) * 640 + u] = 1;
+  }
+  auto counts = encodeCocoRle(bits, 640, 480);
+  ASSERT_TRUE(counts.ok());
+  writeText(rle / (stampName(colour_stamps_[0]) + ".json"),
+            json::array({{{"id", 3}, {"class", "cup"}, {"rle", json::parse(*counts)}}}).dump());
+  dataset::RecordingOptions r;
+  r.instances_dir = rle.string();
+  auto painted = dataset::openRecording(dir.string(), r);
+  ASSERT_TRUE(painted.ok()) << painted.error().message;
+  auto with_rle = (*painted)->next();
+  ASSERT_TRUE(with_rle.ok() && with_rle->has_value());
+  auto input = dataset::frameInput(**with_rle);
+  ASSERT_TRUE(input.ok()) << input.error().message;
+  std::size_t cup = 0;
+  for (const auto id : input->mask.ids) cup += id == 3 ? 1 : 0;
+  EXPECT_EQ(cup, 20u * 50u);
+  EXPECT_EQ(input->mask.instances.at(0).class_name, "cup");
 }
 
 TEST_F(RecordingTest, RosbagReplaysIntoTheSameObjectsWithTheBagsFrameNames) {
