@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "semmap/dataset/recording.h"
 #include "semmap/eval/exp1.h"
 #include "semmap/eval/map_eval.h"
 #include "semmap/mapping/map_io.h"
@@ -50,7 +51,12 @@ constexpr const char* kExp1Usage =
 
 constexpr const char* kMapUsage =
     "usage: semmap-eval map --data DIR [options]\n"
-    "  --data DIR            recorded sequence in the TUM layout, with ground-truth poses\n"
+    "  --data DIR            recorded sequence in the TUM layout, with ground-truth poses; or\n"
+    "                        a TUM-benchmark folder, a ScanNet scene or a ROS bag (fused and\n"
+    "                        listed; ground-truth boxes and pose noise are the TUM layout's)\n"
+    "  --format F            tum, tum-benchmark, scannet or rosbag (default: detected)\n"
+    "  --instances DIR       tum-benchmark, rosbag: <stamp>.png + <stamp>.json per frame\n"
+    "  --every N             every N-th frame of a tum-benchmark, scannet or rosbag recording\n"
     "  --masks DIR           mask folder, default DIR/masks\n"
     "  --voxel-m M           map voxel edge (default 0.05)\n"
     "  --segment-voxel-m M   3D segmentation voxel edge (default 0.02)\n"
@@ -190,9 +196,57 @@ int runExp1(const std::vector<std::string>& args) {
   return 0;
 }
 
+// The map of a recording in another layout than the cabinet's: every frame fused in order, the
+// times measured per frame as runMapEval measures them; no ground truth to compare with.
+semmap::Result<semmap::eval::MapEvalReport> mapOfRecording(
+    const std::string& path, semmap::dataset::RecordingOptions recording,
+    const semmap::eval::MapEvalOptions& options) {
+  recording.allow_empty = recording.allow_empty || !recording.instances_dir.empty();
+  auto rec = semmap::dataset::openRecording(path, recording);
+  if (!rec) return rec.error();
+  const semmap::dataset::RecordingInfo& info = (*rec)->info();
+  semmap::SessionConfig config = options.session;
+  config.frames = info.frame_names;
+  auto session = semmap::MappingSession::create(config);
+  if (!session) return session.error();
+  semmap::dataset::DeclaredNoise noise;
+  if (options.declared_covariance) {
+    noise.sigma_m = std::sqrt((*options.declared_covariance)(0, 0));
+    noise.sigma_rad = std::sqrt((*options.declared_covariance)(3, 3));
+  }
+  semmap::eval::MapEvalReport report;
+  report.data_dir = path;
+  report.frames_skipped = info.skipped_no_pose + info.skipped_no_depth;
+  for (;;) {
+    if (options.max_frames > 0 && report.frames >= options.max_frames) break;
+    auto frame = (*rec)->next();
+    if (!frame) return frame.error();
+    if (!*frame) break;
+    auto input = semmap::dataset::frameInput(**frame, noise);
+    if (!input) return input.error();
+    auto r = (*session)->ingest(*input);
+    if (!r) return semmap::makeError(r.error().code, (*frame)->source + ": " + r.error().message);
+    ++report.frames;
+    report.segmentation_ms_mean += r->times.segmentation_ms;
+    report.fusion_ms_mean += r->times.fusion_ms;
+    report.objects_ms_mean += r->times.objects_ms;
+  }
+  if (report.frames > 0) {
+    report.segmentation_ms_mean /= static_cast<double>(report.frames);
+    report.fusion_ms_mean /= static_cast<double>(report.frames);
+    report.objects_ms_mean /= static_cast<double>(report.frames);
+  }
+  report.objects = (*session)->objects().objects();
+  report.cells = (*session)->map().size();
+  report.memory_bytes = (*session)->map().memoryBytes();
+  report.session = std::move(*session);
+  return report;
+}
+
 int runMap(const std::vector<std::string>& args) {
   semmap::eval::MapEvalOptions options;
   std::string data, masks, export_path;
+  semmap::dataset::RecordingOptions recording;
   bool json = false;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -254,6 +308,16 @@ int runMap(const std::vector<std::string>& args) {
     } else if (a == "--max-frames") {
       if (!number(x) || x < 0) return fail("--max-frames needs a count");
       options.max_frames = static_cast<std::size_t>(x);
+    } else if (a == "--format") {
+      if (!value(v)) return fail("--format needs a name");
+      auto f = semmap::dataset::parseFormat(v);
+      if (!f) return fail(f.error().message);
+      recording.format = *f;
+    } else if (a == "--instances") {
+      if (!value(recording.instances_dir)) return fail("--instances needs a folder");
+    } else if (a == "--every") {
+      if (!number(x) || x < 1 || x != std::floor(x)) return fail("--every needs a count >= 1");
+      recording.every = static_cast<std::size_t>(x);
     } else if (a == "--json") {
       json = true;
     } else if (a == "--export") {
@@ -269,9 +333,21 @@ int runMap(const std::vector<std::string>& args) {
   if (options.pose_noise_m < 0 || options.pose_noise_rad < 0) {
     return fail("pose noise must not be negative");
   }
-  auto seq = semmap::dataset::openSequence(data, masks);
-  if (!seq) return fail(seq.error().message);
-  auto report = semmap::eval::runMapEval(*seq, options);
+  semmap::Result<semmap::eval::MapEvalReport> report = semmap::eval::MapEvalReport{};
+  auto format = recording.format
+                    ? semmap::Result<semmap::dataset::RecordingFormat>(*recording.format)
+                    : semmap::dataset::detectFormat(data);
+  if (!format) return fail(format.error().message);
+  if (*format == semmap::dataset::RecordingFormat::kTum) {
+    auto seq = semmap::dataset::openSequence(data, masks);
+    if (!seq) return fail(seq.error().message);
+    report = semmap::eval::runMapEval(*seq, options);
+  } else {
+    if (options.pose_noise_m > 0 || options.pose_noise_rad > 0) {
+      return fail("--pose-noise-m/-rad are read for the TUM layout only");
+    }
+    report = mapOfRecording(data, recording, options);
+  }
   if (!report) return fail(report.error().message);
   if (!export_path.empty()) {
     const semmap::SemanticMap& map = report->session->map();
