@@ -233,7 +233,10 @@ class RosbagRecording : public Recording {
     const std::string where = options_.depth_topic + " at " + stampText(f.depth_time);
     RecordedFrame out;
     out.position = next_;
-    out.stamp_s = colour->stamp.toSec();
+    // The stamp the first pass listed (the bag's record time of the colour image), so that
+    // --resume finds the frames of a log among info().stamps_s; tf is looked up at the
+    // image's own header stamp.
+    out.stamp_s = info_.stamps_s[next_];
     out.source = options_.colour_topic + " at " + stampText(colour->stamp);
     out.intrinsics = K_;
 

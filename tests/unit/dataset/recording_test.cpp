@@ -611,6 +611,8 @@ TEST_F(RecordingTest, RosbagReplaysIntoTheSameObjectsWithTheBagsFrameNames) {
                                                    "kinect>openni_camera",
                                                    "openni_camera>openni_rgb_optical_frame"};
   EXPECT_EQ(chain, expected_chain);
+  EXPECT_NEAR((*first)->stamp_s, colour_stamps_[0], 1e-6);
+  EXPECT_DOUBLE_EQ((*first)->stamp_s, (*rec)->info().stamps_s[0]);
   EXPECT_LT((T.translation() - cameraAt(colour_stamps_[0]).translation()).norm(), 1e-3);
 
   auto raw = mapOf(bag, withInstances());
