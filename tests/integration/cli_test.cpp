@@ -473,5 +473,46 @@ TEST_F(CliTest, ReplaysTheRecordedCabinetIntoOneCabinet) {
   EXPECT_EQ(nearest["object"]["id"], objects[0]["id"]);
 }
 
+TEST_F(CliTest, ReplayNamesTheFormatAndRefusesOtherLayoutsBeforeCreatingAnything) {
+  const CliRun tum = cli({"replay", syntheticDir(24).string(), "--name", "fmt", "--limit", "2"});
+  EXPECT_EQ(tum.code, 0) << tum.err;
+  EXPECT_NE(tum.err.find("tum recording (detected)"), std::string::npos) << tum.err;
+
+  // The refusals come from the first pass: index files and empty images are enough.
+  const fs::path d = test::uniqueTempDir("semmap-cli-formats");
+  const fs::path bench = d / "rgbd_dataset_freiburg2_shifted";
+  fs::create_directories(bench / "rgb");
+  fs::create_directories(bench / "depth");
+  std::ofstream(bench / "rgb.txt") << "1.000000 rgb/1.000000.png\n";
+  std::ofstream(bench / "depth.txt") << "6.000000 depth/6.000000.png\n";
+  std::ofstream(bench / "groundtruth.txt") << "1.0 0 0 1 0 0 0 1\n";
+  const CliRun no_masks = cli({"replay", bench.string(), "--name", "bench"});
+  EXPECT_EQ(no_masks.code, 5);
+  EXPECT_NE(no_masks.err.find("--allow-empty"), std::string::npos) << no_masks.err;
+  const CliRun never = cli({"replay", bench.string(), "--name", "bench", "--allow-empty"});
+  EXPECT_EQ(never.code, 5);
+  EXPECT_NE(never.err.find("no depth image of depth.txt"), std::string::npos) << never.err;
+  EXPECT_EQ(cli({"session", "show", "bench"}).code, 4);
+
+  const fs::path scene = d / "scene0000_00";
+  for (const char* sub : {"color", "depth", "pose", "intrinsic"})
+    fs::create_directories(scene / sub);
+  for (const char* f : {"intrinsic_color.txt", "intrinsic_depth.txt"}) {
+    std::ofstream(scene / "intrinsic" / f)
+        << "577.6 0 318.9 0\n0 578.7 238.5 0\n0 0 1 0\n0 0 0 1\n";
+  }
+  std::ofstream(scene / "color" / "0.jpg") << "";
+  std::ofstream(scene / "depth" / "0.png") << "";
+  const CliRun no_pose = cli({"replay", scene.string(), "--allow-empty"});
+  EXPECT_EQ(no_pose.code, 5);
+  EXPECT_NE(no_pose.err.find("pose/0.txt"), std::string::npos) << no_pose.err;
+  EXPECT_EQ(cli({"session", "show", "scene0000_00"}).code, 4);
+
+  const CliRun usage = cli({"replay", scene.string(), "--format", "kitti"});
+  EXPECT_EQ(usage.code, 2);
+  EXPECT_NE(usage.err.find("unknown format"), std::string::npos) << usage.err;
+  fs::remove_all(d);
+}
+
 }  // namespace
 }  // namespace semmap
