@@ -69,14 +69,15 @@ const std::vector<Command>& commands() {
         {"keep-going", false}, {"no-progress", false}, {"format", true},       {"instances", true},
         {"boxes", true},       {"box-class", true},    {"allow-empty", false}, {"camera", true},
         {"association", true}, {"every", true},        {"color", true},        {"depth", true},
-        {"camera-info", true}, {"map-frame", true},    {"ground-truth", true}},
+        {"camera-info", true}, {"map-frame", true},    {"ground-truth", true}, {"labels", true}},
        "usage: semmap replay DIR|FILE.bag [--format tum|tum-benchmark|scannet|rosbag]\n"
        "                    [--session ID|NAME | --name NAME] [--spec FILE.json] [--resume]\n"
        "                    [--rate HZ] [--masks DIR] [--limit N] [--every N] [--sigma-m M]\n"
        "                    [--sigma-rad R] [--instances DIR | --boxes DIR] [--allow-empty]\n"
        "                    [--camera FILE.yaml] [--association FILE] [--color TOPIC]\n"
        "                    [--depth TOPIC] [--camera-info TOPIC] [--map-frame FRAME]\n"
-       "                    [--ground-truth FILE] [--keep-going] [--no-progress]\n"
+       "                    [--ground-truth FILE] [--labels scannet|nyu40] [--keep-going]\n"
+       "                    [--no-progress]\n"
        "Posts the frames of a recording into a session, one at a time, in order. The format is\n"
        "detected and named (--format overrides): tum (rgb.txt, depth.txt, TUM3.yaml,\n"
        "truth_cam_poses.txt, masks/; frame i has stamp i / rate, default 30 Hz), tum-benchmark\n"

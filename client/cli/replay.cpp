@@ -129,6 +129,12 @@ Result<dataset::RecordingOptions> recordingOptions(const Args& a, double rate) {
   o.camera_info_topic = a.get("camera-info", o.camera_info_topic);
   o.map_frame = a.get("map-frame");
   o.ground_truth_file = a.get("ground-truth");
+  if (a.has("labels")) {
+    if (a.get("labels") != "scannet" && a.get("labels") != "nyu40") {
+      return makeError(ErrorCode::kInvalidArgument, "--labels is scannet or nyu40");
+    }
+    o.nyu40_labels = a.get("labels") == "nyu40";
+  }
   if (a.has("every")) {
     const auto n = parseNumber(a.get("every"));
     if (!n || *n != std::floor(*n) || *n < 1 || *n > 1e6) {

@@ -89,8 +89,9 @@ std::string cocoName(const std::string& category) {
   return name;
 }
 
-// id -> class name of scannetv2-labels.combined.tsv ("id" and "category" columns).
-Result<std::map<int, std::string>> readLabelTsv(const fs::path& path) {
+// id -> class name of scannetv2-labels.combined.tsv: its "id" and "category" columns, or for
+// NYU40 ids its "nyu40id" and "nyu40class".
+Result<std::map<int, std::string>> readLabelTsv(const fs::path& path, bool nyu40) {
   auto text = readFile(path.string());
   if (!text) return text.error();
   std::istringstream in(*text);
@@ -112,11 +113,14 @@ Result<std::map<int, std::string>> readLabelTsv(const fs::path& path) {
   const auto col = [&](const char* name) {
     return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
   };
-  const std::size_t id_col = col("id");
-  const std::size_t name_col = col("category");
+  const char* id_name = nyu40 ? "nyu40id" : "id";
+  const char* class_name = nyu40 ? "nyu40class" : "category";
+  const std::size_t id_col = col(id_name);
+  const std::size_t name_col = col(class_name);
   if (id_col >= header.size() || name_col >= header.size()) {
-    return makeError(ErrorCode::kInvalidArgument,
-                     path.string() + ": its header has no \"id\" and \"category\" columns");
+    return makeError(ErrorCode::kInvalidArgument, path.string() + ": its header has no \"" +
+                                                      id_name + "\" and \"" + class_name +
+                                                      "\" columns");
   }
   std::map<int, std::string> out;
   for (int n = 2; std::getline(in, line); ++n) {
@@ -337,7 +341,7 @@ Result<std::unique_ptr<Recording>> openScanNet(const std::string& dir,
                        "instance-filt/ needs its label map scannetv2-labels.combined.tsv, in " +
                            dir + " or beside it");
     }
-    auto l = readLabelTsv(tsv);
+    auto l = readLabelTsv(tsv, options.nyu40_labels);
     if (!l) return l.error();
     labels = std::move(*l);
   } else if (!options.allow_empty) {

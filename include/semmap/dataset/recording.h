@@ -53,6 +53,9 @@ struct RecordingOptions {
   std::string association_file;   ///< tum-benchmark: `stamp rgb/.. stamp depth/..` lines
   double max_stamp_gap_s = 0.02;  ///< tum-benchmark, rosbag: colour-depth and pose matching
   std::size_t every = 1;          ///< scannet (and all): keep every N-th frame
+  /// scannet: label-filt/ holds NYU40 ids (the tsv's nyu40id, named by nyu40class) instead of
+  /// ScanNet ids (its id, named by category).
+  bool nyu40_labels = false;
   std::string colour_topic = "/camera/rgb/image_color";       ///< rosbag
   std::string depth_topic = "/camera/depth/image";            ///< rosbag
   std::string camera_info_topic = "/camera/rgb/camera_info";  ///< rosbag

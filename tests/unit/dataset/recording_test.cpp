@@ -396,8 +396,8 @@ class RecordingTest : public ::testing::Test {
         {"suitcase", {50, "luggage"}}};
     std::string tsv = "id\traw_category\tcategory\tcount\tnyu40id\tnyu40class\n";
     for (const auto& [name, label] : labels) {
-      tsv += std::to_string(label.first) + "\t" + label.second + "s\t" + label.second +
-             "\t10\t40\totherprop\n";
+      tsv += std::to_string(label.first) + "\t" + label.second + "s\t" + label.second + "\t10\t" +
+             std::to_string(label.first) + "\totherprop\n";
     }
     writeText(dir / "scannetv2-labels.combined.tsv", tsv);
     std::map<std::uint32_t, int> label_of;
@@ -655,6 +655,16 @@ TEST_F(RecordingTest, ScanNetReplaysIntoTheSameObjectsAsTheDepthGrid) {
   EXPECT_EQ(summary.skipped_no_pose, 1u);
   // Masks resampled from the colour grid and millimetre depth move the objects a little.
   expectSameObjects(*reference, *found, 0.03);
+
+  // NYU40 ids: the tsv's nyu40id and nyu40class columns (otherprop throughout in this one).
+  dataset::RecordingOptions nyu40;
+  nyu40.nyu40_labels = true;
+  auto coarse = dataset::openRecording(dir, nyu40);
+  ASSERT_TRUE(coarse.ok()) << coarse.error().message;
+  auto coarse_first = (*coarse)->next();
+  ASSERT_TRUE(coarse_first.ok() && coarse_first->has_value());
+  ASSERT_FALSE((*coarse_first)->instances.empty());
+  for (const auto& inst : (*coarse_first)->instances) EXPECT_EQ(inst.class_name, "otherprop");
 
   dataset::RecordingOptions every;
   every.every = 2;
