@@ -143,6 +143,13 @@ else()
   set_tests_properties(web.viewer PROPERTIES LABELS "integration;browser" SKIP_RETURN_CODE 77)
 endif()
 
+# Recorded sequences in every layout the dataset readers take, written from the synthetic scene
+# (the bag with rosbag's own API) and replayed through MappingSession.
+semmap_add_test(semmap_dataset_tests LABEL unit
+  SOURCES unit/dataset/recording_test.cpp
+  LIBS semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
+target_link_libraries(semmap_dataset_tests PRIVATE opencv_core opencv_imgcodecs semmap_rosbag)
+
 # The module order holds for includes as CMake holds it for links (cmake/SemmapLayers.cmake).
 add_test(NAME layers.includes
   COMMAND ${SEMMAP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py ${PROJECT_SOURCE_DIR}

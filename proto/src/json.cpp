@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <vector>
 
-#include "semmap/core/class_registry.h"
+#include "semmap/core/names.h"
 
 namespace semmap::proto {
 
@@ -223,17 +223,7 @@ std::string pointParam(const Eigen::Vector3f& p) {
 std::string boxParam(const Aabb& box) { return pointParam(box.min) + "," + pointParam(box.max); }
 
 Result<std::string> checkClassName(const std::string& name, const std::string& where) {
-  const std::string n = normalizeClassName(name);
-  bool valid_utf8 = true;
-  try {
-    (void)json(n).dump();
-  } catch (const json::exception&) {
-    valid_utf8 = false;
-  }
-  if (n.empty() || n.size() > 64 || !valid_utf8) {
-    return bad(where + " must be a class name of 1 to 64 characters of UTF-8");
-  }
-  return n;
+  return checkName(name, NameKind::kClass, where);
 }
 
 }  // namespace semmap::proto

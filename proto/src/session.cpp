@@ -4,6 +4,7 @@
 #include <initializer_list>
 
 #include "semmap/core/class_registry.h"
+#include "semmap/core/names.h"
 
 namespace semmap::proto {
 
@@ -177,10 +178,8 @@ Status readNavigation(const json& n, NavigationSpec& s) {
 }
 
 Status checkSessionName(const std::string& name) {
-  if (name.empty() || name.size() > 128) return bad("session.name must have 1 to 128 characters");
-  for (unsigned char c : name) {
-    if (c < 0x20 || c == 0x7f) return bad("session.name must not hold control characters");
-  }
+  auto checked = checkName(name, NameKind::kSession, "session.name");
+  if (!checked.ok()) return checked.error();
   return {};
 }
 

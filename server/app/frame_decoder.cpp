@@ -12,6 +12,7 @@
 #include "semmap/core/image_size.h"
 #include "semmap/proto/json.h"
 #include "semmap/segmentation/decode.h"
+#include "semmap/segmentation/pcd_header.h"
 
 namespace semmap::server {
 
@@ -46,6 +47,11 @@ Status checkImage(const std::string& bytes, const char* part, const FrameLimits&
 }
 
 Result<OrganizedCloud> readPostedPcd(const std::string& bytes, const FrameLimits& limits) {
+  // The declared size against the limit and the part's length, before anything is written or
+  // allocated for it.
+  if (auto head = checkPcdHeader(bytes, bytes.size(), limits.max_image_pixels); !head.ok()) {
+    return makeError(head.error().code, "the cloud part: " + head.error().message);
+  }
   static std::atomic<unsigned> counter{0};
   const std::string path = limits.temp_dir + "/upload-" + std::to_string(::getpid()) + "-" +
                            std::to_string(counter++) + ".pcd";
@@ -57,7 +63,7 @@ Result<OrganizedCloud> readPostedPcd(const std::string& bytes, const FrameLimits
       return makeError(ErrorCode::kIo, "cannot buffer the posted cloud");
     }
   }
-  auto cloud = readOrganizedPcd(path);
+  auto cloud = readOrganizedPcd(path, limits.max_image_pixels);
   std::remove(path.c_str());
   if (!cloud.ok()) {
     // The message names the temporary file; the client only needs to know the part is bad.

@@ -58,7 +58,8 @@ Result<Aabb> parseBox(const std::string& text, const std::string& name);
 std::string pointParam(const Eigen::Vector3f& p);
 std::string boxParam(const Aabb& box);
 
-/// A class name from a request: normalized, 1 to 64 characters of valid UTF-8.
+/// A class name from a request, by the one name rule (core/names.h): normalized, 1 to 64 code
+/// points of valid UTF-8 without control characters.
 Result<std::string> checkClassName(const std::string& name, const std::string& where);
 
 /// Runs parse(), turning nlohmann's access errors (a missing field, a wrong type) into
