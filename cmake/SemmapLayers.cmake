@@ -46,11 +46,17 @@ function(semmap_check_layers)
       get_target_property(interface ${target} INTERFACE_LINK_LIBRARIES)
       foreach(lib IN LISTS links interface)
         string(REGEX REPLACE "^\\$<LINK_ONLY:(.*)>$" "\\1" lib "${lib}")
-        if(NOT lib MATCHES "^semmap_(.*)$" OR lib MATCHES "^semmap_(options|pcl|octomap)$")
+        if(NOT lib MATCHES "^semmap_(.*)$")
           continue()
         endif()
         string(REGEX REPLACE "^semmap_" "" used "${lib}")
         semmap_layer_of(${used} theirs)
+        # The wrappers of third-party packages (semmap_pcl, semmap_rosbag, ...) and the shared
+        # compile options are interface targets outside the order.
+        get_target_property(type ${lib} TYPE)
+        if(theirs LESS 0 AND type STREQUAL "INTERFACE_LIBRARY")
+          continue()
+        endif()
         if(theirs LESS 0 OR NOT theirs LESS own)
           message(FATAL_ERROR "${target} links ${lib}, which is not below it in the module "
                               "order (cmake/SemmapLayers.cmake)")

@@ -23,11 +23,23 @@ info:
 
     Errors: every error answer is an Error object ({"error": {"code", "message"}}) with a 4xx or
     5xx status. Codes and statuses: invalid_argument and out_of_range 400, unauthorized 401,
-    not_found 404, conflict 409, too_large 413, unsupported 415, io_error and internal 500,
+    not_found 404, conflict 409, too_large 413, unsupported 415, unprocessable 422, io_error and
+    internal 500,
     unavailable 503 (with Retry-After). A path that matches no route gets 404 not_found with
     the message "no route METHOD PATH"; a body larger than the server's limit (--max-body-mb,
-    64 MiB by default) gets 413 too_large; other statuses the HTTP layer produces itself have
-    the code http_error.
+    64 MiB by default) gets 413 too_large; a body sent with a Transfer-Encoding (chunked) or a
+    Content-Encoding (gzip) gets 415 unsupported before any of it is read; a request with two
+    different Content-Length headers, more than 100 header lines, a "." or ".." path segment or
+    a multipart part given twice gets 400 invalid_argument; other statuses the HTTP layer
+    produces itself keep their status and have the code invalid_argument. A store that cannot
+    serve for the moment (a full disk, a database lock held too long) answers 503 unavailable
+    with Retry-After, and the request changed nothing. More event streams than the server's
+    limit (--max-event-streams) get 503 unavailable.
+
+
+    Numbers: single-precision values (object centroids, boxes, confidences, detection scores,
+    cell probabilities) are written in the shortest decimal that reads back as the same float
+    (0.6, not 0.5999999642372131); read them as floats to get the server's value exactly.
 servers:
   - url: http://127.0.0.1:8080
 security:
@@ -921,7 +933,7 @@ components:
             code:
               type: string
               enum: [invalid_argument, out_of_range, unauthorized, not_found, conflict, too_large,
-                     unsupported, unavailable, io_error, internal, http_error]
+                     unprocessable, unsupported, unavailable, io_error, internal, http_error]
             message: {type: string}
     Health:
       type: object

@@ -123,8 +123,8 @@ Result<OrganizedCloud> decodeCloud(const CloudParts& parts,
   return cloud;
 }
 
-Result<InstanceMask> decodeInstances(const json& instances, const std::string& masks, int w,
-                                     int h, const FrameLimits& limits) {
+Result<InstanceMask> decodeInstances(const json& instances, const std::string& masks, int w, int h,
+                                     const FrameLimits& limits) {
   if (!instances.is_array()) return bad("meta.instances must be an array");
   if (instances.size() > limits.max_instances) {
     return makeError(ErrorCode::kTooLarge, std::to_string(instances.size()) +

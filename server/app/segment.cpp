@@ -111,9 +111,12 @@ json segmentationAnswer(const FrameSegmentation& frame) {
   for (const Detection3D& d : frame.detections) {
     json voxels = json::array();
     for (const VoxelKey& k : d.voxels) voxels.push_back({k.x, k.y, k.z});
-    json det = {{"id", d.instance.id},         {"class", d.instance.class_name},
-                {"score", number(d.instance.score)},   {"colour", toHexColour(d.colour)},
-                {"points", d.points_C.size()}, {"voxels", voxels}};
+    json det = {{"id", d.instance.id},
+                {"class", d.instance.class_name},
+                {"score", number(d.instance.score)},
+                {"colour", toHexColour(d.colour)},
+                {"points", d.points_C.size()},
+                {"voxels", voxels}};
     if (d.dropped()) {
       det["dropped"] = d.dropped_reason;
     } else {

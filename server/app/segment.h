@@ -6,8 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "semmap/core/result.h"
 #include "frame_decoder.h"
+#include "semmap/core/result.h"
 #include "semmap/segmentation/segmenter.h"
 
 namespace semmap::server {

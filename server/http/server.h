@@ -19,7 +19,7 @@ struct HttpOptions {
   std::string token;                       ///< bearer token; empty = no authentication
   std::size_t max_body_bytes = 64u << 20;  ///< larger bodies get 413
   bool log_requests = true;                ///< one JSON line per request on stdout
-  int threads = 16;  ///< request threads, besides those of the event streams
+  int threads = 16;                        ///< request threads, besides those of the event streams
   /// Event streams open at once; each holds a thread of its own, added to `threads`, so that
   /// streams never take the threads that answer requests. One more gets 503.
   int max_event_streams = 32;

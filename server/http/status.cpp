@@ -20,6 +20,8 @@ int httpStatus(ErrorCode code) {
       return 409;
     case ErrorCode::kTooLarge:
       return 413;
+    case ErrorCode::kUnprocessable:
+      return 422;
     case ErrorCode::kUnsupported:
       return 415;
     case ErrorCode::kUnavailable:

@@ -233,46 +233,34 @@ Status insertObject(sqlite3* db, const std::string& session, const SemanticObjec
   return s.run("writing objects");
 }
 
+// The poses of `table` (sessions, frames): version 1's robot_pose text into version 2's pose.
+Status migratePoses(sqlite3* db, const std::string& table) {
+  const std::string what = "migrating the poses of " + table;
+  Stmt read(db, ("SELECT rowid, robot_pose FROM " + table + " WHERE robot_pose != ''").c_str());
+  Stmt write(db, ("UPDATE " + table + " SET pose = ? WHERE rowid = ?").c_str());
+  std::vector<std::pair<std::int64_t, std::string>> poses;
+  if (Status s = read.eachRow(what,
+                              [&]() -> Status {
+                                poses.emplace_back(read.integer(0), read.text(1));
+                                return {};
+                              });
+      !s.ok()) {
+    return s;
+  }
+  for (const auto& [row, text] : poses) {
+    auto bytes = v1PoseBytes(text);
+    if (!bytes.ok()) return bytes.error();
+    write.blob(1, *bytes).bind(2, row);
+    if (Status s = write.run(what); !s.ok()) return s;
+  }
+  return {};
+}
+
 // Moves version 1's JSON rows into version 2's own rows, then drops the old columns and tables.
 // Runs inside the migration's transaction.
 Status migrateToV2(sqlite3* db) {
-  {
-    Stmt read(db, "SELECT id, robot_pose FROM sessions WHERE robot_pose != ''");
-    Stmt write(db, "UPDATE sessions SET pose = ? WHERE id = ?");
-    std::vector<std::pair<std::string, std::string>> poses;
-    if (Status s = read.eachRow("migrating poses",
-                                [&]() -> Status {
-                                  poses.emplace_back(read.text(0), read.text(1));
-                                  return {};
-                                });
-        !s.ok()) {
-      return s;
-    }
-    for (const auto& [id, text] : poses) {
-      auto bytes = v1PoseBytes(text);
-      if (!bytes.ok()) return bytes.error();
-      write.blob(1, *bytes).bind(2, id);
-      if (Status s = write.run("migrating poses"); !s.ok()) return s;
-    }
-  }
-  {
-    Stmt read(db, "SELECT session, sequence, robot_pose FROM frames");
-    Stmt write(db, "UPDATE frames SET pose = ? WHERE session = ? AND sequence = ?");
-    std::vector<std::tuple<std::string, std::int64_t, std::string>> poses;
-    if (Status s = read.eachRow("migrating the frame log",
-                                [&]() -> Status {
-                                  poses.emplace_back(read.text(0), read.integer(1), read.text(2));
-                                  return {};
-                                });
-        !s.ok()) {
-      return s;
-    }
-    for (const auto& [session, sequence, text] : poses) {
-      auto bytes = v1PoseBytes(text);
-      if (!bytes.ok()) return bytes.error();
-      write.blob(1, *bytes).bind(2, session).bind(3, sequence);
-      if (Status s = write.run("migrating the frame log"); !s.ok()) return s;
-    }
+  for (const char* table : {"sessions", "frames"}) {
+    if (Status s = migratePoses(db, table); !s.ok()) return s;
   }
   {
     Stmt read(db, "SELECT session, child, edge FROM static_transforms ORDER BY rowid");

@@ -24,6 +24,8 @@ const char* errorCodeName(ErrorCode code) {
       return "unavailable";
     case ErrorCode::kUnauthorized:
       return "unauthorized";
+    case ErrorCode::kUnprocessable:
+      return "unprocessable";
   }
   return "internal";
 }

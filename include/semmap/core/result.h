@@ -21,6 +21,7 @@ enum class ErrorCode {
   kTooLarge,         ///< a body, image or list beyond a configured limit (HTTP 413)
   kUnavailable,      ///< overloaded or stopping; the same request may succeed later (HTTP 503)
   kUnauthorized,     ///< missing or wrong credentials (HTTP 401)
+  kUnprocessable,    ///< well-formed input the request cannot be answered from (HTTP 422)
 };
 
 /// Stable lower-case name of an error code, e.g. "invalid_argument".
