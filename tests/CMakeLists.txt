@@ -157,7 +157,7 @@ add_test(NAME layers.includes
 set_tests_properties(layers.includes PROPERTIES LABELS unit)
 
 # The client stands alone: a project of one's own builds against semmap_client without PCL,
-# OpenCV or OctoMap and talks to a real semmapd; neither it nor the semmap CLI links them.
+# OpenCV or OctoMap, links none of them, and talks to a real semmapd.
 set(semmap_client_flags "")
 if(SEMMAP_SANITIZE)
   set(semmap_client_flags "-fsanitize=address,undefined")

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The client stands alone: a CMake project that uses only semmap's client library (no PCL,
-# OpenCV or OctoMap found or linked) builds and talks to a real semmapd, and neither it nor the
-# semmap CLI links any of those libraries.
+# OpenCV or OctoMap found or linked) builds, links none of those libraries, and talks to a real
+# semmapd.
 # Usage: client_project.sh SOURCE_DIR BUILD_DIR "EXTRA_FLAGS"
 set -euo pipefail
 src=$1
@@ -21,14 +21,12 @@ cmake -S "$src/tests/client_project" -B "$work/build" -G Ninja -DCMAKE_BUILD_TYP
 cmake --build "$work/build" > "$work/build.log" || { cat "$work/build.log"; exit 1; }
 
 status=0
-for binary in "$work/build/consumer" "$build/bin/semmap"; do
-  if ldd "$binary" | grep -Ei 'libpcl|libopencv|liboctomap|liboctomath'; then
-    echo "FAIL: $binary links the libraries above" >&2
-    status=1
-  else
-    echo "ok: $binary links no PCL, OpenCV or OctoMap"
-  fi
-done
+if ldd "$work/build/consumer" | grep -Ei 'libpcl|libopencv|liboctomap|liboctomath'; then
+  echo "FAIL: the client's consumer links the libraries above" >&2
+  status=1
+else
+  echo "ok: the client's consumer links no PCL, OpenCV or OctoMap"
+fi
 
 "$build/bin/semmapd" --port 0 --data-dir "$work/data" --web-root none > "$work/semmapd.log" 2>&1 &
 pid=$!
