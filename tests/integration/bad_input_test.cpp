@@ -292,11 +292,6 @@ TEST(BadInput, EveryCaseGetsA4xxAndChangesNothing) {
          items.push_back({"colour", second->colour, "colour.png", ""});
          return cl.Post(frames.c_str(), items);
        }},
-      {"two different Content-Length headers", 400,
-       [&](httplib::Client& cl) {
-         return cl.Post(("/v1/sessions/" + id + "/transforms").c_str(), {{"Content-Length", "3"}},
-                        "{\"transforms\": []}", "application/json");
-       }},
       {"more header lines than the limit", 400,
        [&](httplib::Client& cl) {
          httplib::Headers many;

@@ -429,6 +429,9 @@ TEST(Client, RetriesWhenTheServerIsBusy) {
   StandIn posts([&](int n) {
     return n < 2 ? busy
                  : httpAnswer(201, R"({"sequence":1,"stamp":0,"detections":[],"objects":0,)"
+                                   R"("fusion":{"observed_cells":0,"decayed_cells":0,)"
+                                   R"("pruned_cells":0,"cells":0},"T_map_sensor":)"
+                                   R"({"translation":[0,0,0],"rotation":[0,0,0,1]},)"
                                    R"("times_ms":{"total":1.5}})");
   });
   Client p = connectTo(posts.port(), fastRetries());

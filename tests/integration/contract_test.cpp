@@ -1188,9 +1188,10 @@ TEST(Contract, TheViewersFilesAreServedWithoutTheToken) {
         mediaType(script->get_header_value("Content-Type")).find("javascript") != std::string::npos,
         true)
         << script->get_header_value("Content-Type");
-    // The data still needs the token, and nothing outside the root is served.
+    // The data still needs the token, and nothing outside the root is served: a path with a dot
+    // segment is refused before anything decides on it.
     EXPECT_EQ(replyOf(bare.Get("/v1/sessions")).status, 401);
-    EXPECT_EQ(replyOf(bare.Get("/assets/../../etc/passwd")).status, 404);
+    EXPECT_EQ(replyOf(bare.Get("/assets/../../etc/passwd")).status, 400);
     EXPECT_EQ(replyOf(bare.Get("/assets/none.js")).status, 404);
   }
   std::filesystem::remove_all(root);

@@ -248,22 +248,24 @@ TEST(Segment2d, SessionsKeepTheirSegmenterAcrossARestart) {
   {
     auto s = server::Service::open(o);
     ASSERT_TRUE(s.ok()) << s.error().message;
-    auto created = (*s)->createSession({{"name", "camera"}, {"segmenter_2d", "paint"}});
+    proto::SessionSpec spec;
+    ASSERT_TRUE(proto::fromJson({{"name", "camera"}, {"segmenter_2d", "paint"}}, spec).ok());
+    auto created = (*s)->createSession(spec);
     ASSERT_TRUE(created.ok()) << created.error().message;
-    id = (*created)["id"];
+    id = created->id;
   }
   {
     auto s = server::Service::open(o);
     ASSERT_TRUE(s.ok()) << s.error().message;
     auto details = (*s)->session(id);
     ASSERT_TRUE(details.ok());
-    EXPECT_EQ((*details)["spec"]["segmenter_2d"], "paint");
+    EXPECT_EQ(details->spec.segmenter_2d, "paint");
     const dataset::FrameMessage bare = paintedFrame(test::syntheticFrames()[0]);
     server::FrameParts parts{bare.meta, bare.colour, bare.depth, "", ""};
     auto answer = (*s)->postFrame(id, parts);
     ASSERT_TRUE(answer.ok()) << answer.error().message;
-    ASSERT_FALSE((*answer)["detections"].empty());
-    EXPECT_EQ((*answer)["detections"][0]["class"], "cup");
+    ASSERT_FALSE(answer->detections.empty());
+    EXPECT_EQ(answer->detections[0].class_name, "cup");
   }
   // A configuration without the session's segmenter cannot serve the session: it says which.
   server::ServiceOptions without;

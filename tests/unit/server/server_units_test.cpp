@@ -834,7 +834,7 @@ TEST_F(StoreTest, DeleteSessionRemovesItsRowsOnly) {
     e.child = "camera_optical_frame";
     e.T_parent_child.translation() = Eigen::Vector3d(0.1, 0.0, 1.2);
     ASSERT_TRUE(store->putStatics(id, {e}).ok());
-    ASSERT_TRUE(store->putGrid(id, "image: grid.pgm\n", "P5 1 1 255\n\x01").ok());
+    ASSERT_TRUE(store->putGrid(id, {"image: grid.pgm\n", "P5 1 1 255\n\x01"}).ok());
   }
   ASSERT_TRUE(store->deleteSession("a").ok());
 
@@ -862,7 +862,7 @@ TEST_F(StoreTest, DeleteSessionRemovesItsRowsOnly) {
   EXPECT_EQ(empty.size(), 0u);
   EXPECT_TRUE(empty.classNames().empty());
   for (const char* table :
-       {"static_transforms", "grids", "classes", "blocks", "objects", "frames", "raw_parts"}) {
+       {"static_edges", "grids", "classes", "blocks", "object_rows", "frames", "raw_parts"}) {
     EXPECT_EQ(
         queryInt(path_, std::string("SELECT count(*) FROM ") + table + " WHERE session = 'a'"), 0)
         << table;
@@ -882,7 +882,7 @@ TEST_F(StoreTest, DeleteSessionRemovesItsRowsOnly) {
   auto b_grid = store->grid("b");
   ASSERT_TRUE(b_grid.ok());
   ASSERT_TRUE(b_grid->has_value());
-  EXPECT_EQ((*b_grid)->second, "P5 1 1 255\n\x01");
+  EXPECT_EQ((*b_grid)->image, "P5 1 1 255\n\x01");
 
   ASSERT_TRUE(store->deleteSession("b").ok());
   rows = store->sessions();
