@@ -10,3 +10,8 @@ target_link_libraries(semmap_bench_fusion PRIVATE semmap_mapping semmap_sim semm
 add_executable(semmap_bench_server server_bench.cpp)
 target_link_libraries(semmap_bench_server PRIVATE semmap_service semmap_dataset semmap_sim
                                                   semmap_options nlohmann_json::nlohmann_json)
+
+# One localize() call (median and p99), beside the 3D segmentation it starts with.
+add_executable(semmap_bench_localize localize_bench.cpp)
+target_link_libraries(semmap_bench_localize PRIVATE semmap_localization semmap_sim semmap_options
+                                                    benchmark::benchmark)

@@ -4,7 +4,8 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 find_package(octomap REQUIRED)
 # VTK 9 (pulled in by PCL's io component) names MPI::MPI_C in its targets without finding MPI.
 find_package(MPI QUIET COMPONENTS C)
-find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree search sample_consensus segmentation)
+find_package(PCL 1.10 REQUIRED COMPONENTS common io kdtree search sample_consensus segmentation
+                               registration features)
 find_package(nlohmann_json 3 REQUIRED)
 # ROS map_server grids come with a YAML file.
 find_package(yaml-cpp REQUIRED)

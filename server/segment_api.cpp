@@ -31,6 +31,8 @@ int httpStatus(ErrorCode code) {
       return 413;
     case ErrorCode::kUnavailable:
       return 503;
+    case ErrorCode::kUnprocessable:
+      return 422;
     case ErrorCode::kIo:
     case ErrorCode::kInternal:
       return 500;

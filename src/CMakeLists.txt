@@ -1,5 +1,5 @@
 # One library per module; each links only the modules before it:
-# core -> geometry -> nav, segmentation -> mapping -> sim, dataset -> eval.
+# core -> geometry -> nav, segmentation -> mapping -> localization, sim, dataset -> eval.
 
 add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp core/image_size.cpp)
 target_include_directories(semmap_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
@@ -51,7 +51,16 @@ target_link_libraries(semmap_dataset
   PUBLIC semmap_segmentation semmap_mapping
   PRIVATE semmap_options nlohmann_json::nlohmann_json)
 
-add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp)
+add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp eval/localize_eval.cpp)
 target_link_libraries(semmap_eval
-  PUBLIC semmap_dataset semmap_mapping
+  PUBLIC semmap_dataset semmap_mapping semmap_localization
   PRIVATE semmap_options nlohmann_json::nlohmann_json)
+
+# Semantic relocalization: where a frame was taken, from the objects it sees (above mapping).
+add_library(semmap_localization
+  localization/hypotheses.cpp
+  localization/refine.cpp
+  localization/localize.cpp)
+target_link_libraries(semmap_localization
+  PUBLIC semmap_mapping
+  PRIVATE semmap_options semmap_pcl)

@@ -65,6 +65,14 @@ semmap_add_test(semmap_mapping_tests LABEL unit
   LIBS semmap_mapping semmap_sim)
 target_link_libraries(semmap_mapping_tests PRIVATE semmap_octomap)
 
+# Semantic relocalization: its steps, and localize() on rendered scenes.
+semmap_add_test(semmap_localization_tests LABEL unit
+  SOURCES
+    unit/localization/hypotheses_test.cpp
+    unit/localization/refine_test.cpp
+    unit/localization/localize_test.cpp
+  LIBS semmap_localization semmap_sim)
+
 semmap_add_test(semmap_service_unit_tests LABEL unit
   SOURCES unit/server/server_units_test.cpp
   LIBS semmap_service nlohmann_json::nlohmann_json)

@@ -22,6 +22,8 @@ const char* errorCodeName(ErrorCode code) {
       return "too_large";
     case ErrorCode::kUnavailable:
       return "unavailable";
+    case ErrorCode::kUnprocessable:
+      return "unprocessable";
   }
   return "internal";
 }

@@ -1,6 +1,7 @@
 // semmap-eval: the paper's experiments on recorded sequences.
 //   semmap-eval exp1 --data DIR [--masks DIR] [--voxel-m 0.02] [--methods a,b] [--json] ...
 //   semmap-eval map --data DIR [--voxel-m 0.05] [--pose-noise-m S] [--json] ...
+//   semmap-eval localize --data DIR [--all-frames] [--six-dof] [--prior-m M --prior-deg D] ...
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "semmap/eval/exp1.h"
+#include "semmap/eval/localize_eval.h"
 #include "semmap/eval/map_eval.h"
 #include "semmap/mapping/map_io.h"
 
@@ -20,6 +22,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: semmap-eval exp1 --data DIR [options]   3D segmentation precision and recall\n"
     "       semmap-eval map --data DIR [options]    fuse a sequence, print its objects\n"
+    "       semmap-eval localize --data DIR [options]  localize frames in the fused map\n"
     "       semmap-eval COMMAND --help\n";
 
 constexpr const char* kExp1Usage =
@@ -74,6 +77,27 @@ constexpr const char* kMapUsage =
     "  --max-frames N        fuse at most N frames\n"
     "  --json                {\"objects\": [...], \"truth\": [...], ...} on stdout\n"
     "  --export FILE         also write the map: FILE.ot, .bt, .ply or .json\n";
+
+constexpr const char* kLocalizeUsage =
+    "usage: semmap-eval localize --data DIR [options]\n"
+    "  --data DIR          recorded sequence in the TUM layout, with ground-truth poses\n"
+    "  --masks DIR         mask folder, default DIR/masks\n"
+    "  --all-frames        map from every frame and localize every frame (default: map from\n"
+    "                      the first half, localize the second half)\n"
+    "  --six-dof           no mounting: the sensor's pose in 6 DoF (default: a ground robot,\n"
+    "                      x, y, yaw of base_footprint, the mounting from each ground-truth pose)\n"
+    "  --prior-m M         give a prior off by up to M metres (uniform; default: no prior)\n"
+    "  --prior-deg D       ... and up to D degrees (uniform in [-D, D])\n"
+    "  --prior-exact       offsets of exactly M and D, in random directions\n"
+    "  --prior-sigma-share S  declared sigma per axis = S times M and D (default 0.5)\n"
+    "  --wrong-m M         an accepted answer farther off is wrong (default 0.1)\n"
+    "  --wrong-deg D       ... or turned more (default 5)\n"
+    "  --k K               hypotheses answered (default 3)\n"
+    "  --accept S          acceptance score (default 0.55)\n"
+    "  --seed S            seed of the prior offsets (default 5)\n"
+    "  --max-frames N      localize at most N frames\n"
+    "  --per-frame         a row per frame\n"
+    "  --json              one JSON object on stdout\n";
 
 int fail(const std::string& message) {
   std::cerr << "semmap-eval: " << message << "\n";
@@ -296,6 +320,78 @@ int runMap(const std::vector<std::string>& args) {
   return 0;
 }
 
+int runLocalize(const std::vector<std::string>& args) {
+  semmap::eval::LocalizeEvalOptions options;
+  std::string data, masks;
+  bool json = false, per_frame = false;
+  bool prior_m = false, prior_deg = false;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](std::string& out) { return nextValue(args, i, out); };
+    auto number = [&](double& out) { return nextNumber(args, i, out); };
+    double x = 0.0;
+    if (a == "--data") {
+      if (!value(data)) return fail("--data needs a folder");
+    } else if (a == "--masks") {
+      if (!value(masks)) return fail("--masks needs a folder");
+    } else if (a == "--all-frames") {
+      options.first_half = false;
+    } else if (a == "--six-dof") {
+      options.planar = false;
+    } else if (a == "--prior-m") {
+      if (!number(options.prior_m) || options.prior_m < 0) return fail("--prior-m needs metres");
+      prior_m = true;
+    } else if (a == "--prior-deg") {
+      if (!number(options.prior_deg) || options.prior_deg < 0) {
+        return fail("--prior-deg needs degrees");
+      }
+      prior_deg = true;
+    } else if (a == "--prior-exact") {
+      options.prior_exact = true;
+    } else if (a == "--prior-sigma-share") {
+      if (!number(options.prior_sigma_share) || options.prior_sigma_share <= 0) {
+        return fail("--prior-sigma-share needs a positive number");
+      }
+    } else if (a == "--wrong-m") {
+      if (!number(options.wrong_m)) return fail("--wrong-m needs metres");
+    } else if (a == "--wrong-deg") {
+      if (!number(options.wrong_deg)) return fail("--wrong-deg needs degrees");
+    } else if (a == "--k") {
+      if (!number(x)) return fail("--k needs a count");
+      options.localize.max_hypotheses = static_cast<int>(x);
+    } else if (a == "--accept") {
+      if (!number(options.localize.accept_score)) return fail("--accept needs a score");
+    } else if (a == "--seed") {
+      if (!number(x) || x < 0) return fail("--seed needs a number");
+      options.seed = static_cast<std::uint64_t>(x);
+    } else if (a == "--max-frames") {
+      if (!number(x) || x < 0) return fail("--max-frames needs a count");
+      options.max_frames = static_cast<std::size_t>(x);
+    } else if (a == "--per-frame") {
+      per_frame = true;
+    } else if (a == "--json") {
+      json = true;
+    } else if (a == "--help" || a == "-h") {
+      std::cout << kLocalizeUsage;
+      return 0;
+    } else {
+      return fail("unknown option \"" + a + "\"\n" + kLocalizeUsage);
+    }
+  }
+  if (data.empty()) return fail("--data is required\n" + std::string(kLocalizeUsage));
+  if (prior_m != prior_deg) return fail("--prior-m and --prior-deg go together");
+  options.with_prior = prior_m;
+  if (semmap::Status s = semmap::validate(options.localize); !s.ok())
+    return fail(s.error().message);
+  auto seq = semmap::dataset::openSequence(data, masks);
+  if (!seq) return fail(seq.error().message);
+  auto report = semmap::eval::runLocalizeEval(*seq, options);
+  if (!report) return fail(report.error().message);
+  std::cout << (json ? semmap::eval::toJson(*report) + "\n"
+                     : semmap::eval::toTable(*report, per_frame));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -306,5 +402,6 @@ int main(int argc, char** argv) {
   }
   if (args[0] == "exp1") return runExp1(args);
   if (args[0] == "map") return runMap(args);
+  if (args[0] == "localize") return runLocalize(args);
   return fail("unknown command \"" + args[0] + "\"\n" + kUsage);
 }

@@ -20,6 +20,7 @@ enum class ErrorCode {
   kConflict,         ///< the request contradicts the current state, e.g. a taken name (409)
   kTooLarge,         ///< a body, image or list beyond a configured limit (HTTP 413)
   kUnavailable,      ///< overloaded or stopping; the same request may succeed later (HTTP 503)
+  kUnprocessable,    ///< well-formed input the request cannot be answered from (HTTP 422)
 };
 
 /// Stable lower-case name of an error code, e.g. "invalid_argument".
