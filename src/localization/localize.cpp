@@ -78,6 +78,9 @@ Status validate(const LocalizeOptions& o) {
   if (!(o.ambiguity_ratio > 0.0 && o.ambiguity_ratio <= 1.0)) {
     return makeError(ErrorCode::kOutOfRange, "ambiguity_ratio must be in (0, 1]");
   }
+  if (!(o.max_sigma_m > 0.0) || !(o.max_sigma_deg > 0.0)) {
+    return makeError(ErrorCode::kOutOfRange, "max_sigma_m and max_sigma_deg must be positive");
+  }
   if (!(o.prior_sigmas > 0.0)) {
     return makeError(ErrorCode::kOutOfRange, "prior_sigmas must be positive");
   }

@@ -31,10 +31,14 @@ Cloud::Ptr toCloud(const std::vector<Eigen::Vector3f>& points, const Eigen::Isom
 
 // One ICP pass from T_map_P; returns the pose after it and whether ICP converged.
 std::pair<Eigen::Isometry3d, bool> icpPass(const std::vector<Eigen::Vector3f>& points_P,
-                                           const Cloud::Ptr& target,
+                                           const std::vector<Eigen::Vector3f>& cells_map,
                                            const Eigen::Isometry3d& T_map_P, PoseDof dof,
                                            double max_distance_m, int iterations, bool gicp) {
-  Cloud::Ptr source = toCloud(points_P, T_map_P.cast<float>());
+  // Both clouds about P's origin, so that ICP's rotations turn about it: dropping a planar
+  // pass's roll and pitch then leaves its translation meaningful.
+  const Eigen::Isometry3d T_O_map(Eigen::Translation3d(-T_map_P.translation()));
+  Cloud::Ptr source = toCloud(points_P, (T_O_map * T_map_P).cast<float>());
+  Cloud::Ptr target = toCloud(cells_map, T_O_map.cast<float>());
   std::unique_ptr<pcl::IterativeClosestPoint<Point, Point>> icp;
   if (dof == PoseDof::kPlanar && !gicp) {
     icp = std::make_unique<pcl::IterativeClosestPoint<Point, Point>>();
@@ -58,7 +62,7 @@ std::pair<Eigen::Isometry3d, bool> icpPass(const std::vector<Eigen::Vector3f>& p
                    .normalized()
                    .toRotationMatrix();
   D.translation() = delta.topRightCorner<3, 1>();
-  Eigen::Isometry3d T = D * T_map_P;
+  Eigen::Isometry3d T = T_O_map.inverse() * D * T_O_map * T_map_P;
   if (dof == PoseDof::kPlanar) {
     // Keep the result exactly planar: P's heading on the floor, its position on z = 0, with
     // z, roll and pitch as they were.
@@ -104,7 +108,7 @@ Result<Refinement> refinePose(const std::vector<Eigen::Vector3f>& points_P,
   Eigen::Isometry3d T = T_map_P_initial;
   bool converged = false;
   if (dof == PoseDof::kPlanar && options.planar_gicp_start) {
-    T = icpPass(points_P, target, T, dof, options.coarse_distance_m, options.iterations, true)
+    T = icpPass(points_P, cells_map, T, dof, options.coarse_distance_m, options.iterations, true)
             .first;
   }
   for (int pass = 0; pass < options.passes; ++pass) {
@@ -112,7 +116,7 @@ Result<Refinement> refinePose(const std::vector<Eigen::Vector3f>& points_P,
     const double distance_m = options.coarse_distance_m *
                               std::pow(options.fine_distance_m / options.coarse_distance_m, f);
     std::tie(T, converged) =
-        icpPass(points_P, target, T, dof, distance_m, options.iterations, false);
+        icpPass(points_P, cells_map, T, dof, distance_m, options.iterations, false);
   }
   out.T_map_P = T;
   out.converged = converged;

@@ -58,6 +58,10 @@ struct LocalizeOptions {
   /// With a prior, hypotheses whose Mahalanobis distance to it exceeds this many sigmas are
   /// dropped, and correspondences are gated by the same bound.
   double prior_sigmas = 4.0;
+  /// The best is accepted only when its covariance's largest translation sigma (m) and
+  /// rotation sigma (deg) stay within these: one flat face seen alone lets the pose slide.
+  double max_sigma_m = 0.05;
+  double max_sigma_deg = 2.0;
 };
 
 /// Ok when every field is in its range; the message names the field.
