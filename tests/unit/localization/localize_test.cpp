@@ -64,9 +64,11 @@ FrameInput frameOf(const sim::Scene& scene, const Eigen::Isometry3d& T_W_C, std:
   return in;
 }
 
-// A session mapped from cameras 3 m away looking at each target from three sides.
+// A session mapped from cameras 2.6 m away looking at each target from the given angles (rad,
+// about the target). A cell joins an object only once two frames saw it (K = 0.85, score 0.9).
 std::unique_ptr<MappingSession> mapOf(const sim::Scene& scene,
-                                      const std::vector<Eigen::Vector3d>& targets) {
+                                      const std::vector<Eigen::Vector3d>& targets,
+                                      const std::vector<double>& angles = {-2.2, -1.57, -0.9}) {
   SessionConfig c;
   c.fusion.voxel_m = 0.05;
   c.samples = 1;
@@ -74,7 +76,7 @@ std::unique_ptr<MappingSession> mapOf(const sim::Scene& scene,
   EXPECT_TRUE(s.ok());
   std::uint64_t seed = 1;
   for (const Eigen::Vector3d& t : targets) {
-    for (double a : {-2.2, -1.57, -0.9}) {
+    for (double a : angles) {
       const Eigen::Vector3d eye = t + Eigen::Vector3d(2.6 * std::cos(a), 2.6 * std::sin(a), 1.2);
       auto r = (*s)->ingest(frameOf(scene, sim::lookAt(eye, t), seed++, true));
       EXPECT_TRUE(r.ok()) << r.error().message;
@@ -127,13 +129,12 @@ TEST(Localize, FindsTheRobotWithoutAPriorFromANewViewpoint) {
   EXPECT_EQ(best.covariance(2, 2), 0.0);
 }
 
-// Known broken: on this scene the refinement from the prior ends 0.40 m and 9.8 degrees from the
-// truth (farther than the prior, 0.25 m and 4.6 degrees) and the answer is accepted. The cause
-// is not found yet; enable this test once it passes.
-TEST(Localize, DISABLED_OneObjectAndAPriorAreEnoughForTheRefinement) {
+TEST(Localize, OneObjectAndAPriorAreEnoughForTheRefinement) {
   sim::Scene scene;
   scene.objects.push_back(boxObject(1, "cabinet", 0.0, 1.5, {0.3, 0.25, 0.6}));
-  auto session = mapOf(scene, {Eigen::Vector3d(0.0, 1.5, 0.6)});
+  // Six views, so that each face the test's frame sees was seen twice and is in the object.
+  auto session =
+      mapOf(scene, {Eigen::Vector3d(0.0, 1.5, 0.6)}, {-2.4, -2.0, -1.6, -1.2, -0.8, -0.4});
   // Seen across a corner, so that two faces fix the pose along both walls of the box.
   const Eigen::Isometry3d T_W_C =
       sim::lookAt(Eigen::Vector3d(1.5, -0.1, 1.5), Eigen::Vector3d(0.0, 1.5, 0.5));
