@@ -26,3 +26,8 @@ add_executable(semmap_bench_import import_bench.cpp)
 target_include_directories(semmap_bench_import PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(semmap_bench_import PRIVATE semmap_mapping semmap_options
                                                   benchmark::benchmark)
+
+# One localize() call (median and p99), beside the 3D segmentation it starts with.
+add_executable(semmap_bench_localize localize_bench.cpp)
+target_link_libraries(semmap_bench_localize PRIVATE semmap_localization semmap_sim semmap_options
+                                                    benchmark::benchmark)

@@ -1,7 +1,8 @@
 # The module order, lowest first: a module links and includes only the modules of the layers
 # before its own (and itself). Modules of one layer do not use each other.
 #
-#   core -> geometry -> nav, segmentation -> mapping -> sim, dataset, language -> eval
+#   core -> geometry -> nav, segmentation -> mapping -> sim, dataset, language, localization
+#        -> eval
 #        -> proto (links geometry only: the leaf the client stands on)
 #        -> store -> app, client -> http -> service
 set(SEMMAP_LAYERS
@@ -9,7 +10,7 @@ set(SEMMAP_LAYERS
   "geometry"
   "nav segmentation"
   "mapping"
-  "sim dataset language"
+  "sim dataset language localization"
   "eval"
   "proto"
   "store"

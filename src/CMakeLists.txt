@@ -1,5 +1,5 @@
 # One library per module; each links only the modules before it:
-# core -> geometry -> nav, segmentation -> mapping -> sim, dataset, language -> eval.
+# core -> geometry -> nav, segmentation -> mapping -> localization, sim, dataset, language -> eval.
 
 add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp core/image_size.cpp
   core/names.cpp)
@@ -55,9 +55,9 @@ target_link_libraries(semmap_dataset
   PUBLIC semmap_segmentation semmap_mapping
   PRIVATE semmap_options nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs semmap_rosbag)
 
-add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp)
+add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp eval/localize_eval.cpp)
 target_link_libraries(semmap_eval
-  PUBLIC semmap_dataset semmap_mapping
+  PUBLIC semmap_dataset semmap_mapping semmap_localization
   PRIVATE semmap_options nlohmann_json::nlohmann_json)
 
 # Goals in words: regions, the phrase grammar and its answers over a session's objects.
@@ -70,3 +70,12 @@ add_library(semmap_language
   language/answer.cpp
   language/region_goal.cpp)
 target_link_libraries(semmap_language PUBLIC semmap_mapping PRIVATE semmap_options)
+
+# Semantic relocalization: where a frame was taken, from the objects it sees (above mapping).
+add_library(semmap_localization
+  localization/hypotheses.cpp
+  localization/refine.cpp
+  localization/localize.cpp)
+target_link_libraries(semmap_localization
+  PUBLIC semmap_mapping
+  PRIVATE semmap_options semmap_pcl)

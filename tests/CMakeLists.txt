@@ -86,6 +86,14 @@ semmap_add_test(semmap_language_tests LABEL unit
     unit/language/region_goal_test.cpp
   LIBS semmap_language semmap_sim)
 
+# Semantic relocalization: its steps, and localize() on rendered scenes.
+semmap_add_test(semmap_localization_tests LABEL unit
+  SOURCES
+    unit/localization/hypotheses_test.cpp
+    unit/localization/refine_test.cpp
+    unit/localization/localize_test.cpp
+  LIBS semmap_localization semmap_sim)
+
 semmap_add_test(semmap_service_unit_tests LABEL unit
   SOURCES unit/server/server_units_test.cpp
   LIBS semmap_service nlohmann_json::nlohmann_json)
