@@ -4,7 +4,7 @@
 #                           no sqlite
 #   semmap_http   (http/):  the routes, one file per resource, and the one error-to-status
 #                           function; the only place that includes httplib
-add_library(semmap_store store/sqlite_store.cpp)
+add_library(semmap_store store/sqlite_store.cpp store/sqlite_schema.cpp)
 target_include_directories(semmap_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_store
   PUBLIC semmap_mapping
