@@ -515,7 +515,7 @@ Done Client::events(const std::string& id, const std::function<bool(const Event&
   return {};
 }
 
-Reply<json> Client::segment(const SegmentRequest& request) {
+Reply<proto::Segmentation> Client::segment(const SegmentRequest& request) {
   httplib::MultipartFormDataItems items = {
       {"depth", request.depth, "depth", ""},
       {"intrinsics", proto::toJson(request.intrinsics).dump(), "", "application/json"},
@@ -528,15 +528,18 @@ Reply<json> Client::segment(const SegmentRequest& request) {
     items.push_back({"rle_instances", request.instances.dump(), "", "application/json"});
   }
   // Stateless: repeating it changes nothing.
-  return Calls::toJson(send(*impl_, options_, Retry::kIdempotent,
-                            [&](httplib::Client& c) { return c.Post("/v1/segment", {}, items); }),
-                       "POST /v1/segment");
+  return as<proto::Segmentation>(
+      Calls::toJson(send(*impl_, options_, Retry::kIdempotent,
+                         [&](httplib::Client& c) { return c.Post("/v1/segment", {}, items); }),
+                    "POST /v1/segment"),
+      "a segmentation");
 }
 
-Reply<json> Client::demoSegmentation(int frame, const std::string& method) {
+Reply<proto::Segmentation> Client::demoSegmentation(int frame, const std::string& method) {
   Calls calls{*impl_, options_};
-  return calls.getJson("/v1/demo/frames/" + std::to_string(frame) + "/segmentation" +
-                       query({{"method", method}}));
+  return as<proto::Segmentation>(calls.getJson("/v1/demo/frames/" + std::to_string(frame) +
+                                               "/segmentation" + query({{"method", method}})),
+                                 "a segmentation");
 }
 
 }  // namespace semmap::client

@@ -3,7 +3,8 @@
 # geometry: it links core, geometry and nlohmann only, so that the client needs no PCL, OpenCV
 # or OctoMap.
 add_library(semmap_proto
-  src/json.cpp src/error.cpp src/session.cpp src/frame.cpp src/query.cpp src/event.cpp)
+  src/json.cpp src/error.cpp src/session.cpp src/frame.cpp src/query.cpp src/event.cpp
+  src/segment.cpp)
 target_include_directories(semmap_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(semmap_proto
   PUBLIC semmap_geometry nlohmann_json::nlohmann_json

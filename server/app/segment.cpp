@@ -79,7 +79,7 @@ Result<ParsedOptions> parseOptions(const std::string& text) {
 
 }  // namespace
 
-Result<json> segment(const SegmentRequest& req, const FrameLimits& limits) {
+Result<proto::Segmentation> segment(const SegmentRequest& req, const FrameLimits& limits) {
   if (req.depth.empty()) return bad("the \"depth\" part is required");
   if (req.intrinsics.empty()) return bad("the \"intrinsics\" part is required");
   auto K = parseIntrinsicsPart(req.intrinsics);
@@ -106,37 +106,32 @@ Result<json> segment(const SegmentRequest& req, const FrameLimits& limits) {
   return segmentationAnswer(*frame);
 }
 
-json segmentationAnswer(const FrameSegmentation& frame) {
-  json detections = json::array();
+proto::Segmentation segmentationAnswer(const FrameSegmentation& frame) {
+  proto::Segmentation out;
+  out.method = frame.method;
+  out.voxel_m = frame.voxel_m;
+  out.frame_id = "camera optical frame (x right, y down, z forward)";
   for (const Detection3D& d : frame.detections) {
-    json voxels = json::array();
-    for (const VoxelKey& k : d.voxels) voxels.push_back({k.x, k.y, k.z});
-    json det = {{"id", d.instance.id},
-                {"class", d.instance.class_name},
-                {"score", number(d.instance.score)},
-                {"colour", toHexColour(d.colour)},
-                {"points", d.points_C.size()},
-                {"voxels", voxels}};
-    if (d.dropped()) {
-      det["dropped"] = d.dropped_reason;
-    } else {
-      det["centroid"] = toJson(d.centroid_C);
-      det["box"] = {{"min", toJson(d.box_C.min)}, {"max", toJson(d.box_C.max)}};
-    }
-    detections.push_back(det);
+    proto::SegmentDetection w;
+    w.id = d.instance.id;
+    w.class_name = d.instance.class_name;
+    w.score = d.instance.score;
+    w.colour = toHexColour(d.colour);
+    w.points = d.points_C.size();
+    for (const VoxelKey& k : d.voxels) w.voxels.emplace_back(k.x, k.y, k.z);
+    w.dropped = d.dropped() ? d.dropped_reason : std::string();
+    w.centroid_C = d.centroid_C;
+    w.box_C = d.box_C;
+    out.detections.push_back(std::move(w));
   }
-  json body = {{"method", frame.method},
-               {"voxel_m", frame.voxel_m},
-               {"frame_id", "camera optical frame (x right, y down, z forward)"},
-               {"detections", detections}};
   if (frame.support_plane_C) {
     const Plane& p = *frame.support_plane_C;
-    body["support_plane"] = {{"normal", {p.normal.x(), p.normal.y(), p.normal.z()}}, {"d", p.d}};
+    out.support_plane = Eigen::Vector4d(p.normal.x(), p.normal.y(), p.normal.z(), p.d);
   }
-  return body;
+  return out;
 }
 
-Result<json> demoSegmentation(int frame_index, const std::string& method) {
+Result<proto::Segmentation> demoSegmentation(int frame_index, const std::string& method) {
   if (frame_index < 0 || frame_index >= kDemoFrames) {
     return makeError(ErrorCode::kNotFound,
                      "the demo has frames 0 to " + std::to_string(kDemoFrames - 1));

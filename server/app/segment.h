@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include <nlohmann/json.hpp>
+#include "semmap/proto/segment.h"
 
 #include "frame_decoder.h"
 #include "semmap/core/result.h"
@@ -24,16 +24,16 @@ struct SegmentRequest {
 };
 
 /// Segments one frame; the body lists every detection with its box, centroid and voxels.
-Result<nlohmann::json> segment(const SegmentRequest& request, const FrameLimits& limits);
+Result<proto::Segmentation> segment(const SegmentRequest& request, const FrameLimits& limits);
 
-/// The JSON answer for a segmented frame.
-nlohmann::json segmentationAnswer(const FrameSegmentation& frame);
+/// The answer for a segmented frame.
+proto::Segmentation segmentationAnswer(const FrameSegmentation& frame);
 
 /// Frames of the built-in demo: the synthetic scene seen from a camera on an arc.
 inline constexpr int kDemoFrames = 24;
 
 /// Renders demo frame `frame_index`, degrades its masks as a segmenter would, and segments it
 /// with `method`, removing the floor.
-Result<nlohmann::json> demoSegmentation(int frame_index, const std::string& method);
+Result<proto::Segmentation> demoSegmentation(int frame_index, const std::string& method);
 
 }  // namespace semmap::server

@@ -76,11 +76,6 @@ Result<std::optional<Aabb>> optionalBox(const httplib::Request& req) {
   return std::optional<Aabb>(*b);
 }
 
-void sendJson(httplib::Response& res, const Result<proto::json>& r) {
-  if (!r.ok()) return sendError(res, r.error());
-  res.set_content(proto::dumpSafe(*r), "application/json");
-}
-
 void send(httplib::Response& res, const Status& s) {
   if (!s.ok()) return sendError(res, s.error());
   res.status = 204;

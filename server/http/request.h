@@ -16,6 +16,7 @@
 #include "semmap/mapping/map_io.h"
 #include "semmap/mapping/objects.h"
 #include "semmap/proto/json.h"
+#include "semmap/proto/segment.h"
 #include "status.h"
 
 #include <httplib.h>
@@ -74,8 +75,6 @@ void send(httplib::Response& res, const Result<T>& r, int status = 200) {
   res.status = status;
   res.set_content(proto::dumpSafe(proto::toJson(*r)), "application/json");
 }
-/// 200 with a JSON document the app built itself (the segmentation answers), or the error.
-void sendJson(httplib::Response& res, const Result<proto::json>& r);
 /// 204, or the error.
 void send(httplib::Response& res, const Status& s);
 

@@ -67,7 +67,7 @@ std::vector<Route> serviceRoutes(Service* svc) {
                  s.rle_instances = field(req, "rle_instances");
                  s.intrinsics = field(req, "intrinsics");
                  s.options = field(req, "options");
-                 sendJson(res, segment(s, svc->limits()));
+                 send(res, segment(s, svc->limits()));
                }});
   r.push_back({"GET", "/v1/demo/frames/{frame}/segmentation",
                [](const Req& req, Res& res, const Params& p) {
@@ -75,7 +75,7 @@ std::vector<Route> serviceRoutes(Service* svc) {
                  if (!index.ok()) return sendError(res, index.error());
                  const std::string method =
                      req.has_param("method") ? req.get_param_value("method") : "expansion";
-                 sendJson(res, demoSegmentation(static_cast<int>(*index), method));
+                 send(res, demoSegmentation(static_cast<int>(*index), method));
                }});
   return r;
 }

@@ -209,7 +209,7 @@ TEST(Client, EveryCallGivesItsTypedAnswer) {
 
   auto demo = c.demoSegmentation(0, "expansion");
   ASSERT_TRUE(demo.ok()) << demo.error().message;
-  EXPECT_FALSE((*demo)["detections"].empty());
+  EXPECT_FALSE(demo->detections.empty());
 
   // Stateless segmentation of a recorded frame.
   const json meta = json::parse(frames.front().meta);
@@ -223,7 +223,7 @@ TEST(Client, EveryCallGivesItsTypedAnswer) {
   request.instances = meta["instances"];
   auto segmented = c.segment(request);
   ASSERT_TRUE(segmented.ok()) << segmented.error().message;
-  EXPECT_FALSE((*segmented)["detections"].empty());
+  EXPECT_FALSE(segmented->detections.empty());
 
   ASSERT_TRUE(c.deleteSession(copy->id).ok());
   auto gone = c.session(copy->id);

@@ -28,6 +28,7 @@
 #include "semmap/proto/event.h"
 #include "semmap/proto/frame.h"
 #include "semmap/proto/query.h"
+#include "semmap/proto/segment.h"
 #include "semmap/proto/session.h"
 
 namespace semmap::client {
@@ -171,8 +172,8 @@ class Client {
               const std::string& last_event_id = "");
 
   // Stateless segmentation (POST /v1/segment) and the built-in demo frames.
-  Reply<json> segment(const SegmentRequest& request);
-  Reply<json> demoSegmentation(int frame, const std::string& method = "");
+  Reply<proto::Segmentation> segment(const SegmentRequest& request);
+  Reply<proto::Segmentation> demoSegmentation(int frame, const std::string& method = "");
 
   struct Impl;  ///< the connection; defined in client.cpp
 
