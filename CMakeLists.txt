@@ -28,7 +28,8 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SemmapOptions)
 include(SemmapDependencies)
 # The module order, one way (cmake/SemmapLayers.cmake, checked below once every target exists):
-#   core -> geometry -> nav, segmentation -> mapping -> sim, dataset, language, localization
+#   core -> geometry -> recording -> nav, segmentation -> mapping -> sim, dataset, language,
+#   localization
 #   -> eval -> proto
 #   -> store -> app, client -> http -> service
 # proto links geometry only, so that the client, which links proto only, needs no PCL, OpenCV or

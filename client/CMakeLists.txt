@@ -6,4 +6,4 @@ target_link_libraries(semmap_client
   PRIVATE semmap_options PkgConfig::HTTPLIB Threads::Threads)
 
 add_executable(semmap cli/main.cpp cli/commands.cpp cli/replay.cpp)
-target_link_libraries(semmap PRIVATE semmap_client semmap_dataset semmap_options Threads::Threads)
+target_link_libraries(semmap PRIVATE semmap_client semmap_recording semmap_options Threads::Threads)

@@ -1,13 +1,15 @@
 # The module order, lowest first: a module links and includes only the modules of the layers
 # before its own (and itself). Modules of one layer do not use each other.
 #
-#   core -> geometry -> nav, segmentation -> mapping -> sim, dataset, language, localization
+#   core -> geometry -> recording -> nav, segmentation -> mapping
+#        -> sim, dataset, language, localization
 #        -> eval
 #        -> proto (links geometry only: the leaf the client stands on)
 #        -> store -> app, client -> http -> service
 set(SEMMAP_LAYERS
   "core"
   "geometry"
+  "recording"
   "nav segmentation"
   "mapping"
   "sim dataset language localization"

@@ -9,7 +9,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build ccache pkg-config git clang-format
   libeigen3-dev libpcl-dev libopencv-dev liboctomap-dev
-  libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libyaml-cpp-dev
+  libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libyaml-cpp-dev libpng-dev libjpeg-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   curl python3 python3-requests
   chromium

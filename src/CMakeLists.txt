@@ -1,5 +1,6 @@
 # One library per module; each links only the modules before it:
-# core -> geometry -> nav, segmentation -> mapping -> localization, sim, dataset, language -> eval.
+# core -> geometry -> recording -> nav, segmentation -> mapping -> localization, sim, dataset,
+# language -> eval.
 
 add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp core/image_size.cpp
   core/names.cpp)
@@ -9,6 +10,16 @@ target_link_libraries(semmap_core PUBLIC Eigen3::Eigen PRIVATE semmap_options)
 add_library(semmap_geometry
   geometry/camera.cpp geometry/transform.cpp geometry/frame_tree.cpp geometry/pose_noise.cpp)
 target_link_libraries(semmap_geometry PUBLIC semmap_core PRIVATE semmap_options)
+
+# Recorded sequences read as the API's frame parts: files, libpng, libjpeg and rosbag_storage
+# only, so that the CLI that replays them links no PCL, OpenCV or OctoMap.
+add_library(semmap_recording recording/recording.cpp recording/tum_layout.cpp
+  recording/ground_truth.cpp recording/image_io.cpp recording/tum_layout_recording.cpp
+  recording/tum_benchmark_recording.cpp recording/scannet_recording.cpp
+  recording/rosbag_recording.cpp)
+target_link_libraries(semmap_recording
+  PUBLIC semmap_geometry
+  PRIVATE semmap_options nlohmann_json::nlohmann_json PNG::PNG JPEG::JPEG semmap_rosbag)
 
 add_library(semmap_nav nav/occupancy_grid.cpp nav/planner.cpp nav/path_search.cpp)
 target_link_libraries(semmap_nav
@@ -48,12 +59,10 @@ target_link_libraries(semmap_sim
   PUBLIC semmap_segmentation semmap_nav
   PRIVATE semmap_options opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 
-add_library(semmap_dataset dataset/tum_sequence.cpp dataset/ground_truth.cpp dataset/frame_message.cpp
-  dataset/recording.cpp dataset/tum_layout_recording.cpp dataset/tum_benchmark_recording.cpp
-  dataset/scannet_recording.cpp dataset/rosbag_recording.cpp)
+add_library(semmap_dataset dataset/tum_sequence.cpp dataset/frame_message.cpp dataset/replay.cpp)
 target_link_libraries(semmap_dataset
-  PUBLIC semmap_segmentation semmap_mapping
-  PRIVATE semmap_options nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs semmap_rosbag)
+  PUBLIC semmap_recording semmap_segmentation semmap_mapping
+  PRIVATE semmap_options)
 
 add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp eval/localize_eval.cpp)
 target_link_libraries(semmap_eval

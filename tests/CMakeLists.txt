@@ -170,6 +170,10 @@ set(semmap_client_flags "")
 if(SEMMAP_SANITIZE)
   set(semmap_client_flags "-fsanitize=address,undefined")
 endif()
+# The CLI, replay included, links no PCL, OpenCV or OctoMap.
+add_test(NAME cli.links
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_links.sh $<TARGET_FILE:semmap>)
+set_tests_properties(cli.links PROPERTIES LABELS unit TIMEOUT 60)
 add_test(NAME client.standalone
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/client_project.sh ${PROJECT_SOURCE_DIR}
           ${PROJECT_BINARY_DIR} "${semmap_client_flags}")

@@ -11,7 +11,7 @@
 #include <thread>
 
 #include "cli.h"
-#include "semmap/dataset/tum_sequence.h"
+#include "semmap/recording/recording.h"
 
 namespace semmap::cli {
 
@@ -181,7 +181,7 @@ void printDetails(const client::SessionDetails& d) {
   }
 }
 
-Result<std::string> readAll(const std::string& path) { return dataset::readFile(path); }
+Result<std::string> readAll(const std::string& path) { return recording::readFile(path); }
 
 int sessionCreate(Context& ctx, Client& c) {
   if (ctx.args.positional.size() != 2) return fail(kUsage, "usage: semmap session create NAME");

@@ -19,9 +19,7 @@
 #include <set>
 
 #include "cli.h"
-#include "semmap/dataset/frame_message.h"
-#include "semmap/dataset/recording.h"
-#include "semmap/dataset/tum_sequence.h"
+#include "semmap/recording/recording.h"
 
 namespace semmap::cli {
 
@@ -109,10 +107,10 @@ struct Plan {
 };
 
 /// The recording's options from the command line; the message names a bad flag.
-Result<dataset::RecordingOptions> recordingOptions(const Args& a, double rate) {
-  dataset::RecordingOptions o;
+Result<recording::RecordingOptions> recordingOptions(const Args& a, double rate) {
+  recording::RecordingOptions o;
   if (a.has("format")) {
-    auto f = dataset::parseFormat(a.get("format"));
+    auto f = recording::parseFormat(a.get("format"));
     if (!f.ok()) return f.error();
     o.format = *f;
   }
@@ -165,7 +163,7 @@ int replayCommand(Context& ctx) {
     }
     limit = static_cast<std::size_t>(*l);
   }
-  dataset::DeclaredNoise noise;
+  recording::DeclaredNoise noise;
   for (const auto& [flag, out] :
        {std::pair{"sigma-m", &noise.sigma_m}, std::pair{"sigma-rad", &noise.sigma_rad}}) {
     if (!a.has(flag)) continue;
@@ -183,13 +181,13 @@ int replayCommand(Context& ctx) {
   if (!options.ok()) return fail(kUsage, options.error().message);
   std::error_code ec;
   if (!fs::exists(dir, ec)) return fail(kBadInput, dir + " is not a folder or a file");
-  auto rec = dataset::openRecording(dir, *options);
+  auto rec = recording::openRecording(dir, *options);
   if (!rec.ok()) return fail(kBadInput, "recording " + dir + ": " + rec.error().message);
-  const dataset::RecordingInfo& info = (*rec)->info();
+  const recording::RecordingInfo& info = (*rec)->info();
   const std::size_t count = std::min(limit, info.frames);
   if (count == 0) return fail(kBadInput, "recording " + dir + " has no frames");
   if (!ctx.json) {
-    std::cerr << "semmap: " << dir << ": " << dataset::formatName(info.format) << " recording"
+    std::cerr << "semmap: " << dir << ": " << recording::formatName(info.format) << " recording"
               << (options->format ? "" : " (detected)") << ", " << info.frames << " frames";
     if (info.skipped_no_pose > 0) std::cerr << ", " << info.skipped_no_pose << " without a pose";
     if (info.skipped_no_depth > 0) {
@@ -233,7 +231,7 @@ int replayCommand(Context& ctx) {
     if (id.empty()) {
       json spec = json::object();
       if (a.has("spec")) {
-        auto text = dataset::readFile(a.get("spec"));
+        auto text = recording::readFile(a.get("spec"));
         if (!text.ok()) return fail(kBadInput, text.error().message);
         spec = json::parse(*text, nullptr, false);
         if (!spec.is_object()) return fail(kBadInput, a.get("spec") + " is not a JSON object");
@@ -272,7 +270,7 @@ int replayCommand(Context& ctx) {
     if (it == position_of.end() || std::abs(it->first - s) > 1e-6) {
       return fail(kFailed, "session " + id + " holds a frame with stamp " + fixed(s, 6) +
                                ", which is no frame of " + dir +
-                               (info.format == dataset::RecordingFormat::kTum
+                               (info.format == recording::RecordingFormat::kTum
                                     ? " at --rate " + fixed(rate, 3)
                                     : std::string()));
     }
@@ -291,8 +289,8 @@ int replayCommand(Context& ctx) {
   Progress progress(plan.post.size(), !a.has("no-progress") && ::isatty(2) == 1 && !ctx.json);
   // Frames are read in order, one at a time: those the session holds are passed over.
   std::size_t cursor = 0;
-  dataset::Recording& recording = **rec;
-  auto load = [&](std::size_t i) -> Result<dataset::FrameMessage> {
+  recording::Recording& recording = **rec;
+  auto load = [&](std::size_t i) -> Result<recording::FrameMessage> {
     for (; cursor < i; ++cursor) {
       auto skipped = recording.skip();
       if (!skipped.ok()) return skipped.error();
@@ -301,14 +299,14 @@ int replayCommand(Context& ctx) {
     if (!frame.ok()) return frame.error();
     ++cursor;
     if (!*frame) return makeError(ErrorCode::kOutOfRange, "the recording ended early");
-    return dataset::frameMessage(**frame, noise);
+    return recording::frameMessage(**frame, noise);
   };
   const auto start = std::chrono::steady_clock::now();
   std::size_t posted = 0;
   std::size_t failed = 0;
   std::size_t repeats = 0;  // refused as repeats (409): already in the session
   std::uint32_t objects = 0;
-  std::future<Result<dataset::FrameMessage>> next;
+  std::future<Result<recording::FrameMessage>> next;
   if (!plan.post.empty()) next = std::async(std::launch::async, load, plan.post[0]);
   for (std::size_t k = 0; k < plan.post.size() && !g_interrupted.load(); ++k) {
     const std::size_t i = plan.post[k];

@@ -131,50 +131,9 @@ Result<InstanceMask> decodeInstances(const json& instances, const std::string& m
                                                " instances, more than the server's limit of " +
                                                std::to_string(limits.max_instances));
   }
-  bool rle = false;
-  for (const json& i : instances) rle = rle || (i.is_object() && i.contains("rle"));
-  InstanceMask out;
-  if (rle) {
-    if (!masks.empty()) {
-      return bad("give masks either as the \"masks\" part or as RLE in meta, not both");
-    }
-    auto mask = decodeRleInstances(instances.dump(), w, h);
-    if (!mask.ok()) return bad("meta.instances: " + mask.error().message);
-    out = std::move(*mask);
-  } else {
-    auto list = parseInstanceList(instances.dump());
-    if (!list.ok()) return bad("meta.instances: " + list.error().message);
-    if (masks.empty()) {
-      for (const InstanceInfo& i : *list) {
-        if (!i.box) {
-          return bad("instance " + std::to_string(i.id) +
-                     " needs a mask (the \"masks\" part or RLE) or a \"box\"");
-        }
-      }
-      out = InstanceMask{w, h, std::vector<std::uint32_t>(static_cast<std::size_t>(w) * h, 0),
-                         std::move(*list)};
-    } else {
-      auto mask = decodeInstanceMask(masks, std::move(*list), w, h);
-      if (!mask.ok()) return bad("masks: " + mask.error().message);
-      out = std::move(*mask);
-      // A box-only instance has no mask: its id in the masks part would be a second one.
-      std::vector<bool> boxed(65536, false);
-      for (const InstanceInfo& i : out.instances) boxed[i.id] = i.box.has_value();
-      for (std::uint32_t id : out.ids) {
-        if (id != 0 && boxed[id]) {
-          return bad("instance " + std::to_string(id) +
-                     " has a \"box\" and pixels in the masks part: give a mask or a box, not both");
-        }
-      }
-    }
-  }
-  for (const InstanceInfo& i : out.instances) {
-    if (i.box && (i.box->u_max < 0 || i.box->v_max < 0 || i.box->u_min >= w || i.box->v_min >= h)) {
-      return bad("the box of instance " + std::to_string(i.id) + " lies outside the " +
-                 std::to_string(w) + "x" + std::to_string(h) + " image");
-    }
-  }
-  return out;
+  auto mask = decodeFrameInstances(instances.dump(), masks, w, h);
+  if (!mask.ok()) return bad(mask.error().message);
+  return mask;
 }
 
 Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& limits) {

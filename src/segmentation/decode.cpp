@@ -565,4 +565,57 @@ Result<InstanceMask> decodeRleInstances(std::string_view text, int expected_widt
   return out;
 }
 
+Result<InstanceMask> decodeFrameInstances(std::string_view list_json, std::string_view masks, int w,
+                                          int h) {
+  auto bad = [](const std::string& message) {
+    return makeError(ErrorCode::kInvalidArgument, message);
+  };
+  const nlohmann::json list = nlohmann::json::parse(list_json, nullptr, false);
+  if (!list.is_array()) return bad("the instances must be a JSON array");
+  bool rle = false;
+  for (const nlohmann::json& i : list) rle = rle || (i.is_object() && i.contains("rle"));
+  InstanceMask out;
+  if (rle) {
+    if (!masks.empty()) {
+      return bad("give masks either as the \"masks\" part or as RLE in meta, not both");
+    }
+    auto mask = decodeRleInstances(list_json, w, h);
+    if (!mask.ok()) return bad("instances: " + mask.error().message);
+    out = std::move(*mask);
+  } else {
+    auto infos = parseInstanceList(list_json);
+    if (!infos.ok()) return bad("instances: " + infos.error().message);
+    if (masks.empty()) {
+      for (const InstanceInfo& i : *infos) {
+        if (!i.box) {
+          return bad("instance " + std::to_string(i.id) +
+                     " needs a mask (the \"masks\" part or RLE) or a \"box\"");
+        }
+      }
+      out = InstanceMask{w, h, std::vector<std::uint32_t>(static_cast<std::size_t>(w) * h, 0),
+                         std::move(*infos)};
+    } else {
+      auto mask = decodeInstanceMask(masks, std::move(*infos), w, h);
+      if (!mask.ok()) return bad("masks: " + mask.error().message);
+      out = std::move(*mask);
+      // A box-only instance has no mask: its id in the masks part would be a second one.
+      std::vector<bool> boxed(65536, false);
+      for (const InstanceInfo& i : out.instances) boxed[i.id] = i.box.has_value();
+      for (std::uint32_t id : out.ids) {
+        if (id != 0 && boxed[id]) {
+          return bad("instance " + std::to_string(id) +
+                     " has a \"box\" and pixels in the masks part: give a mask or a box, not both");
+        }
+      }
+    }
+  }
+  for (const InstanceInfo& i : out.instances) {
+    if (i.box && (i.box->u_max < 0 || i.box->v_max < 0 || i.box->u_min >= w || i.box->v_min >= h)) {
+      return bad("the box of instance " + std::to_string(i.id) + " lies outside the " +
+                 std::to_string(w) + "x" + std::to_string(h) + " image");
+    }
+  }
+  return out;
+}
+
 }  // namespace semmap

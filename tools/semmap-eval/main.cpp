@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "semmap/dataset/recording.h"
+#include "semmap/dataset/replay.h"
 #include "semmap/eval/exp1.h"
 #include "semmap/eval/localize_eval.h"
 #include "semmap/eval/map_eval.h"
@@ -129,21 +129,67 @@ bool nextNumber(const std::vector<std::string>& args, std::size_t& i, double& ou
   return nextValue(args, i, v) && parseDouble(v, out);
 }
 
+// The options every command takes: the data, its masks, how many frames, and the output.
+struct CommonOptions {
+  std::string data, masks;
+  std::size_t max_frames = 0;  ///< 0: all
+  bool json = false;
+  bool per_frame = false;  ///< only where the command has a per-frame output
+};
+
+enum class Parsed { kTaken, kOther, kBad, kHelp };
+
+// Takes args[i] (and its value) when it is one of the common options; with kBad, `error` says
+// why. --per-frame is one of them only where `per_frame` allows it.
+Parsed parseCommon(const std::vector<std::string>& args, std::size_t& i, bool per_frame,
+                   CommonOptions& c, std::string& error) {
+  const std::string& a = args[i];
+  double x = 0.0;
+  if (a == "--data" || a == "--masks") {
+    if (!nextValue(args, i, a == "--data" ? c.data : c.masks)) {
+      error = a + " needs a folder";
+      return Parsed::kBad;
+    }
+  } else if (a == "--max-frames") {
+    if (!nextNumber(args, i, x) || x < 0) {
+      error = "--max-frames needs a count";
+      return Parsed::kBad;
+    }
+    c.max_frames = static_cast<std::size_t>(x);
+  } else if (a == "--json") {
+    c.json = true;
+  } else if (a == "--per-frame" && per_frame) {
+    c.per_frame = true;
+  } else if (a == "--help" || a == "-h") {
+    return Parsed::kHelp;
+  } else {
+    return Parsed::kOther;
+  }
+  return Parsed::kTaken;
+}
+
 int runExp1(const std::vector<std::string>& args) {
   semmap::eval::Exp1Options options;
-  std::string data, masks;
-  bool json = false, per_frame = false;
+  CommonOptions common;
+  std::string error;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](std::string& out) { return nextValue(args, i, out); };
+    switch (parseCommon(args, i, true, common, error)) {
+      case Parsed::kTaken:
+        continue;
+      case Parsed::kBad:
+        return fail(error);
+      case Parsed::kHelp:
+        std::cout << kExp1Usage;
+        return 0;
+      case Parsed::kOther:
+        break;
+    }
     auto number = [&](double& out) { return nextNumber(args, i, out); };
     double x = 0.0;
     std::string v;
-    if (a == "--data") {
-      if (!value(data)) return fail("--data needs a folder");
-    } else if (a == "--masks") {
-      if (!value(masks)) return fail("--masks needs a folder");
-    } else if (a == "--boxes") {
+    if (a == "--boxes") {
       if (!value(options.boxes_dir)) return fail("--boxes needs a folder");
     } else if (a == "--voxel-m") {
       if (!number(options.voxel_m)) return fail("--voxel-m needs a number");
@@ -193,27 +239,18 @@ int runExp1(const std::vector<std::string>& args) {
     } else if (a == "--contact-voxels") {
       if (!number(x)) return fail("--contact-voxels needs a number");
       options.segmenter.expansion.contact_voxels = static_cast<int>(x);
-    } else if (a == "--max-frames") {
-      if (!number(x) || x < 0) return fail("--max-frames needs a count");
-      options.max_frames = static_cast<std::size_t>(x);
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--per-frame") {
-      per_frame = true;
-    } else if (a == "--help" || a == "-h") {
-      std::cout << kExp1Usage;
-      return 0;
     } else {
       return fail("unknown option \"" + a + "\"\n" + kExp1Usage);
     }
   }
-  if (data.empty()) return fail("--data is required\n" + std::string(kExp1Usage));
-  auto seq = semmap::dataset::openSequence(data, masks);
+  if (common.data.empty()) return fail("--data is required\n" + std::string(kExp1Usage));
+  options.max_frames = common.max_frames;
+  auto seq = semmap::dataset::openSequence(common.data, common.masks);
   if (!seq) return fail(seq.error().message);
   auto report = semmap::eval::runExp1(*seq, options);
   if (!report) return fail(report.error().message);
-  if (json) {
-    std::cout << semmap::eval::toJson(*report, per_frame) << "\n";
+  if (common.json) {
+    std::cout << semmap::eval::toJson(*report, common.per_frame) << "\n";
   } else {
     std::cout << semmap::eval::toTable(*report);
   }
@@ -223,17 +260,17 @@ int runExp1(const std::vector<std::string>& args) {
 // The map of a recording in another layout than the cabinet's: every frame fused in order, the
 // times measured per frame as runMapEval measures them; no ground truth to compare with.
 semmap::Result<semmap::eval::MapEvalReport> mapOfRecording(
-    const std::string& path, semmap::dataset::RecordingOptions recording,
+    const std::string& path, semmap::recording::RecordingOptions recording,
     const semmap::eval::MapEvalOptions& options) {
   recording.allow_empty = recording.allow_empty || !recording.instances_dir.empty();
-  auto rec = semmap::dataset::openRecording(path, recording);
+  auto rec = semmap::recording::openRecording(path, recording);
   if (!rec) return rec.error();
-  const semmap::dataset::RecordingInfo& info = (*rec)->info();
+  const semmap::recording::RecordingInfo& info = (*rec)->info();
   semmap::SessionConfig config = options.session;
   config.frames = info.frame_names;
   auto session = semmap::MappingSession::create(config);
   if (!session) return session.error();
-  semmap::dataset::DeclaredNoise noise;
+  semmap::recording::DeclaredNoise noise;
   if (options.declared_covariance) {
     noise.sigma_m = std::sqrt((*options.declared_covariance)(0, 0));
     noise.sigma_rad = std::sqrt((*options.declared_covariance)(3, 3));
@@ -269,21 +306,29 @@ semmap::Result<semmap::eval::MapEvalReport> mapOfRecording(
 
 int runMap(const std::vector<std::string>& args) {
   semmap::eval::MapEvalOptions options;
-  std::string data, masks, export_path;
-  semmap::dataset::RecordingOptions recording;
-  bool json = false;
+  CommonOptions common;
+  std::string error;
+  std::string export_path;
+  semmap::recording::RecordingOptions recording;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](std::string& out) { return nextValue(args, i, out); };
+    switch (parseCommon(args, i, false, common, error)) {
+      case Parsed::kTaken:
+        continue;
+      case Parsed::kBad:
+        return fail(error);
+      case Parsed::kHelp:
+        std::cout << kMapUsage;
+        return 0;
+      case Parsed::kOther:
+        break;
+    }
     auto number = [&](double& out) { return nextNumber(args, i, out); };
     double x = 0.0;
     std::string v;
     semmap::SessionConfig& c = options.session;
-    if (a == "--data") {
-      if (!value(data)) return fail("--data needs a folder");
-    } else if (a == "--masks") {
-      if (!value(masks)) return fail("--masks needs a folder");
-    } else if (a == "--voxel-m") {
+    if (a == "--voxel-m") {
       if (!number(c.fusion.voxel_m)) return fail("--voxel-m needs a number");
     } else if (a == "--segment-voxel-m") {
       if (!number(c.segmenter.voxel_m)) return fail("--segment-voxel-m needs a number");
@@ -329,12 +374,9 @@ int runMap(const std::vector<std::string>& args) {
       options.noise_seed = static_cast<std::uint64_t>(x);
     } else if (a == "--min-agreement") {
       if (!number(options.min_pose_agreement)) return fail("--min-agreement needs a number");
-    } else if (a == "--max-frames") {
-      if (!number(x) || x < 0) return fail("--max-frames needs a count");
-      options.max_frames = static_cast<std::size_t>(x);
     } else if (a == "--format") {
       if (!value(v)) return fail("--format needs a name");
-      auto f = semmap::dataset::parseFormat(v);
+      auto f = semmap::recording::parseFormat(v);
       if (!f) return fail(f.error().message);
       recording.format = *f;
     } else if (a == "--instances") {
@@ -342,35 +384,31 @@ int runMap(const std::vector<std::string>& args) {
     } else if (a == "--every") {
       if (!number(x) || x < 1 || x != std::floor(x)) return fail("--every needs a count >= 1");
       recording.every = static_cast<std::size_t>(x);
-    } else if (a == "--json") {
-      json = true;
     } else if (a == "--export") {
       if (!value(export_path)) return fail("--export needs a file name");
-    } else if (a == "--help" || a == "-h") {
-      std::cout << kMapUsage;
-      return 0;
     } else {
       return fail("unknown option \"" + a + "\"\n" + kMapUsage);
     }
   }
-  if (data.empty()) return fail("--data is required\n" + std::string(kMapUsage));
+  if (common.data.empty()) return fail("--data is required\n" + std::string(kMapUsage));
+  options.max_frames = common.max_frames;
   if (options.pose_noise_m < 0 || options.pose_noise_rad < 0) {
     return fail("pose noise must not be negative");
   }
   semmap::Result<semmap::eval::MapEvalReport> report = semmap::eval::MapEvalReport{};
   auto format = recording.format
-                    ? semmap::Result<semmap::dataset::RecordingFormat>(*recording.format)
-                    : semmap::dataset::detectFormat(data);
+                    ? semmap::Result<semmap::recording::RecordingFormat>(*recording.format)
+                    : semmap::recording::detectFormat(common.data);
   if (!format) return fail(format.error().message);
-  if (*format == semmap::dataset::RecordingFormat::kTum) {
-    auto seq = semmap::dataset::openSequence(data, masks);
+  if (*format == semmap::recording::RecordingFormat::kTum) {
+    auto seq = semmap::dataset::openSequence(common.data, common.masks);
     if (!seq) return fail(seq.error().message);
     report = semmap::eval::runMapEval(*seq, options);
   } else {
     if (options.pose_noise_m > 0 || options.pose_noise_rad > 0) {
       return fail("--pose-noise-m/-rad are read for the TUM layout only");
     }
-    report = mapOfRecording(data, recording, options);
+    report = mapOfRecording(common.data, recording, options);
   }
   if (!report) return fail(report.error().message);
   if (!export_path.empty()) {
@@ -392,25 +430,32 @@ int runMap(const std::vector<std::string>& args) {
     if (!(file << out.bytes)) return fail("cannot write " + export_path);
     std::cerr << "semmap-eval: wrote " << out.cells << " cells to " << export_path << "\n";
   }
-  std::cout << (json ? semmap::eval::toJson(*report) + "\n" : semmap::eval::toTable(*report));
+  std::cout << (common.json ? semmap::eval::toJson(*report) + "\n"
+                            : semmap::eval::toTable(*report));
   return 0;
 }
 
 int runLocalize(const std::vector<std::string>& args) {
   semmap::eval::LocalizeEvalOptions options;
-  std::string data, masks;
-  bool json = false, per_frame = false;
+  CommonOptions common;
+  std::string error;
   bool prior_m = false, prior_deg = false;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
-    auto value = [&](std::string& out) { return nextValue(args, i, out); };
+    switch (parseCommon(args, i, true, common, error)) {
+      case Parsed::kTaken:
+        continue;
+      case Parsed::kBad:
+        return fail(error);
+      case Parsed::kHelp:
+        std::cout << kLocalizeUsage;
+        return 0;
+      case Parsed::kOther:
+        break;
+    }
     auto number = [&](double& out) { return nextNumber(args, i, out); };
     double x = 0.0;
-    if (a == "--data") {
-      if (!value(data)) return fail("--data needs a folder");
-    } else if (a == "--masks") {
-      if (!value(masks)) return fail("--masks needs a folder");
-    } else if (a == "--all-frames") {
+    if (a == "--all-frames") {
       options.first_half = false;
     } else if (a == "--six-dof") {
       options.planar = false;
@@ -440,31 +485,22 @@ int runLocalize(const std::vector<std::string>& args) {
     } else if (a == "--seed") {
       if (!number(x) || x < 0) return fail("--seed needs a number");
       options.seed = static_cast<std::uint64_t>(x);
-    } else if (a == "--max-frames") {
-      if (!number(x) || x < 0) return fail("--max-frames needs a count");
-      options.max_frames = static_cast<std::size_t>(x);
-    } else if (a == "--per-frame") {
-      per_frame = true;
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--help" || a == "-h") {
-      std::cout << kLocalizeUsage;
-      return 0;
     } else {
       return fail("unknown option \"" + a + "\"\n" + kLocalizeUsage);
     }
   }
-  if (data.empty()) return fail("--data is required\n" + std::string(kLocalizeUsage));
+  if (common.data.empty()) return fail("--data is required\n" + std::string(kLocalizeUsage));
+  options.max_frames = common.max_frames;
   if (prior_m != prior_deg) return fail("--prior-m and --prior-deg go together");
   options.with_prior = prior_m;
   if (semmap::Status s = semmap::validate(options.localize); !s.ok())
     return fail(s.error().message);
-  auto seq = semmap::dataset::openSequence(data, masks);
+  auto seq = semmap::dataset::openSequence(common.data, common.masks);
   if (!seq) return fail(seq.error().message);
   auto report = semmap::eval::runLocalizeEval(*seq, options);
   if (!report) return fail(report.error().message);
-  std::cout << (json ? semmap::eval::toJson(*report) + "\n"
-                     : semmap::eval::toTable(*report, per_frame));
+  std::cout << (common.json ? semmap::eval::toJson(*report) + "\n"
+                            : semmap::eval::toTable(*report, common.per_frame));
   return 0;
 }
 

@@ -79,4 +79,11 @@ Result<std::string> encodeCocoRle(const std::vector<std::uint8_t>& mask, int wid
 Result<InstanceMask> decodeRleInstances(std::string_view json, int expected_width,
                                         int expected_height);
 
+/// A frame's instances as POST .../frames takes them: the "instances" list (`list_json`, a JSON
+/// array) with the "masks" part (`masks`, an id PNG, or empty). Members with a COCO "rle" paint
+/// their own pixels (and exclude a masks part); box-only members need no mask and must have no
+/// pixels in one; every other member needs the masks part. Boxes must meet the image.
+Result<InstanceMask> decodeFrameInstances(std::string_view list_json, std::string_view masks,
+                                          int width, int height);
+
 }  // namespace semmap

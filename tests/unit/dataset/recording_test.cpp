@@ -1,7 +1,7 @@
 // Recordings of the synthetic demo scene written in each layout the readers take (file names
 // and encodings as the datasets publish them; the bag through rosbag's own C++ API), replayed
 // through MappingSession and compared with the same scene in the cabinet folder's layout.
-#include "semmap/dataset/recording.h"
+#include "semmap/dataset/replay.h"
 
 #include <cmath>
 #include <cstdio>
@@ -115,9 +115,10 @@ struct Found {
   Eigen::Vector3f centroid;
 };
 
-Result<std::vector<Found>> mapOf(const std::string& path, const dataset::RecordingOptions& options,
+Result<std::vector<Found>> mapOf(const std::string& path,
+                                 const recording::RecordingOptions& options,
                                  dataset::ReplaySummary* summary = nullptr) {
-  auto rec = dataset::openRecording(path, options);
+  auto rec = recording::openRecording(path, options);
   if (!rec) return rec.error();
   SessionConfig config;
   config.frames = (*rec)->info().frame_names;
@@ -434,8 +435,8 @@ class RecordingTest : public ::testing::Test {
     }
   }
 
-  static dataset::RecordingOptions withInstances() {
-    dataset::RecordingOptions o;
+  static recording::RecordingOptions withInstances() {
+    recording::RecordingOptions o;
     o.instances_dir = (*root_ / "instances").string();
     return o;
   }
@@ -478,27 +479,27 @@ TEST_F(RecordingTest, DetectsEachFormat) {
   for (const char* f : {"TUM3.yaml", "rgb.txt"}) writeText(tum / f, "");
   for (const char* f : {"rgb.txt", "depth.txt"}) writeText(bench / f, "");
   writeText(*root_ / "detect.bag", "#ROSBAG V2.0\n");
-  const std::pair<fs::path, dataset::RecordingFormat> cases[] = {
-      {tum, dataset::RecordingFormat::kTum},
-      {bench, dataset::RecordingFormat::kTumBenchmark},
-      {*root_ / "detect.bag", dataset::RecordingFormat::kRosbag},
-      {scannet, dataset::RecordingFormat::kScanNet}};
+  const std::pair<fs::path, recording::RecordingFormat> cases[] = {
+      {tum, recording::RecordingFormat::kTum},
+      {bench, recording::RecordingFormat::kTumBenchmark},
+      {*root_ / "detect.bag", recording::RecordingFormat::kRosbag},
+      {scannet, recording::RecordingFormat::kScanNet}};
   for (const auto& [path, format] : cases) {
-    auto f = dataset::detectFormat(path.string());
+    auto f = recording::detectFormat(path.string());
     ASSERT_TRUE(f.ok()) << path << ": " << f.error().message;
-    EXPECT_EQ(dataset::formatName(*f), dataset::formatName(format));
+    EXPECT_EQ(recording::formatName(*f), recording::formatName(format));
   }
-  EXPECT_FALSE(dataset::detectFormat((scannet / "pose").string()).ok());
-  EXPECT_FALSE(dataset::parseFormat("kitti").ok());
-  EXPECT_EQ(*dataset::parseFormat("tum-benchmark"), dataset::RecordingFormat::kTumBenchmark);
+  EXPECT_FALSE(recording::detectFormat((scannet / "pose").string()).ok());
+  EXPECT_FALSE(recording::parseFormat("kitti").ok());
+  EXPECT_EQ(*recording::parseFormat("tum-benchmark"), recording::RecordingFormat::kTumBenchmark);
 }
 
 TEST_F(RecordingTest, TumBenchmarkReplaysIntoTheSameObjects) {
   const std::string dir = benchmarkDir();
-  auto rec = dataset::openRecording(dir, withInstances());
+  auto rec = recording::openRecording(dir, withInstances());
   ASSERT_TRUE(rec.ok()) << rec.error().message;
   const auto& info = (*rec)->info();
-  EXPECT_EQ(info.format, dataset::RecordingFormat::kTumBenchmark);
+  EXPECT_EQ(info.format, recording::RecordingFormat::kTumBenchmark);
   ASSERT_EQ(info.frames, static_cast<std::size_t>(kFrames));
   for (int k = 0; k < kFrames; ++k)
     EXPECT_DOUBLE_EQ(info.stamps_s[k], std::stod(stampName(colour_stamps_[k])));
@@ -535,10 +536,10 @@ TEST_F(RecordingTest, TumBenchmarkTakesAnAssociationFileACameraFileBoxesAndRle) 
   writeText(*root_ / "camera.yaml",
             "%YAML:1.0\nCamera.fx: 500.0\nCamera.fy: 501.0\nCamera.cx: 320.0\nCamera.cy: "
             "240.0\nDepthMapFactor: 5000.0\n");
-  dataset::RecordingOptions o = withInstances();
+  recording::RecordingOptions o = withInstances();
   o.association_file = (*root_ / "associations.txt").string();
   o.camera_yaml = (*root_ / "camera.yaml").string();
-  auto rec = dataset::openRecording(dir.string(), o);
+  auto rec = recording::openRecording(dir.string(), o);
   ASSERT_TRUE(rec.ok()) << rec.error().message;
   EXPECT_EQ((*rec)->info().frames, static_cast<std::size_t>(kFrames));
   auto frame = (*rec)->next();
@@ -552,17 +553,20 @@ TEST_F(RecordingTest, TumBenchmarkTakesAnAssociationFileACameraFileBoxesAndRle) 
   const fs::path boxes = *root_ / "boxes";
   fs::create_directories(boxes);
   writeText(boxes / "0000_yolo.txt", "10 20 30 40 0.5\n");
-  dataset::RecordingOptions b;
+  recording::RecordingOptions b;
   b.boxes_dir = boxes.string();
-  auto boxed = dataset::openRecording(dir.string(), b);
+  auto boxed = recording::openRecording(dir.string(), b);
   ASSERT_TRUE(boxed.ok()) << boxed.error().message;
   auto first = (*boxed)->next();
   ASSERT_TRUE(first.ok() && first->has_value());
-  ASSERT_EQ((*first)->instances.size(), 1u);
-  ASSERT_TRUE((*first)->instances[0].box.has_value());
-  EXPECT_EQ((*first)->instances[0].box->u_max, 39);
-  EXPECT_EQ((*first)->instances[0].box->v_max, 59);
-  auto message = dataset::frameMessage(**first);
+  auto boxed_input = dataset::frameInput(**first);
+  ASSERT_TRUE(boxed_input.ok()) << boxed_input.error().message;
+  const auto& boxed_instances = boxed_input->mask.instances;
+  ASSERT_EQ(boxed_instances.size(), 1u);
+  ASSERT_TRUE(boxed_instances[0].box.has_value());
+  EXPECT_EQ(boxed_instances[0].box->u_max, 39);
+  EXPECT_EQ(boxed_instances[0].box->v_max, 59);
+  auto message = recording::frameMessage(**first);
   ASSERT_TRUE(message.ok());
   EXPECT_EQ(json::parse(message->meta)["instances"][0]["box"], json({10, 20, 30, 40}));
   EXPECT_TRUE(message->masks.empty());
@@ -578,9 +582,9 @@ TEST_F(RecordingTest, TumBenchmarkTakesAnAssociationFileACameraFileBoxesAndRle) 
   ASSERT_TRUE(counts.ok());
   writeText(rle / (stampName(colour_stamps_[0]) + ".json"),
             json::array({{{"id", 3}, {"class", "cup"}, {"rle", json::parse(*counts)}}}).dump());
-  dataset::RecordingOptions r;
+  recording::RecordingOptions r;
   r.instances_dir = rle.string();
-  auto painted = dataset::openRecording(dir.string(), r);
+  auto painted = recording::openRecording(dir.string(), r);
   ASSERT_TRUE(painted.ok()) << painted.error().message;
   auto with_rle = (*painted)->next();
   ASSERT_TRUE(with_rle.ok() && with_rle->has_value());
@@ -594,7 +598,7 @@ TEST_F(RecordingTest, TumBenchmarkTakesAnAssociationFileACameraFileBoxesAndRle) 
 
 TEST_F(RecordingTest, RosbagReplaysIntoTheSameObjectsWithTheBagsFrameNames) {
   const std::string bag = bagPath();
-  auto rec = dataset::openRecording(bag, withInstances());
+  auto rec = recording::openRecording(bag, withInstances());
   ASSERT_TRUE(rec.ok()) << rec.error().message;
   EXPECT_EQ((*rec)->info().frames, static_cast<std::size_t>(kFrames));
   EXPECT_EQ((*rec)->info().frame_names.map, "world");
@@ -619,7 +623,7 @@ TEST_F(RecordingTest, RosbagReplaysIntoTheSameObjectsWithTheBagsFrameNames) {
   ASSERT_TRUE(raw.ok()) << raw.error().message;
   expectSameObjects(reference(), *raw, 0.01);
 
-  dataset::RecordingOptions compressed = withInstances();
+  recording::RecordingOptions compressed = withInstances();
   compressed.colour_topic = "/camera/rgb/image_color/compressed";
   compressed.depth_topic = "/camera/depth/image_raw";
   auto png = mapOf(bag, compressed);
@@ -629,10 +633,10 @@ TEST_F(RecordingTest, RosbagReplaysIntoTheSameObjectsWithTheBagsFrameNames) {
 
 TEST_F(RecordingTest, ScanNetReplaysIntoTheSameObjectsAsTheDepthGrid) {
   const std::string dir = scanNetDir();
-  auto rec = dataset::openRecording(dir);
+  auto rec = recording::openRecording(dir);
   ASSERT_TRUE(rec.ok()) << rec.error().message;
   const auto& info = (*rec)->info();
-  EXPECT_EQ(info.format, dataset::RecordingFormat::kScanNet);
+  EXPECT_EQ(info.format, recording::RecordingFormat::kScanNet);
   EXPECT_EQ(info.frames, static_cast<std::size_t>(kFrames));
   EXPECT_EQ(info.skipped_no_pose, 1u);  // the -inf pose
   auto first = (*rec)->next();
@@ -643,7 +647,7 @@ TEST_F(RecordingTest, ScanNetReplaysIntoTheSameObjectsAsTheDepthGrid) {
   ASSERT_TRUE(input.ok()) << input.error().message;
   EXPECT_EQ(input->mask.width, 640);
   std::set<std::string> classes;
-  for (const auto& inst : (*first)->instances) classes.insert(inst.class_name);
+  for (const auto& inst : input->mask.instances) classes.insert(inst.class_name);
   EXPECT_TRUE(classes.count("oven") && classes.count("tv")) << "stove and television, as COCO";
 
   auto reference = mapOf((*root_ / "tum-depth-grid").string(), {});
@@ -657,18 +661,20 @@ TEST_F(RecordingTest, ScanNetReplaysIntoTheSameObjectsAsTheDepthGrid) {
   expectSameObjects(*reference, *found, 0.03);
 
   // NYU40 ids: the tsv's nyu40id and nyu40class columns (otherprop throughout in this one).
-  dataset::RecordingOptions nyu40;
+  recording::RecordingOptions nyu40;
   nyu40.nyu40_labels = true;
-  auto coarse = dataset::openRecording(dir, nyu40);
+  auto coarse = recording::openRecording(dir, nyu40);
   ASSERT_TRUE(coarse.ok()) << coarse.error().message;
   auto coarse_first = (*coarse)->next();
   ASSERT_TRUE(coarse_first.ok() && coarse_first->has_value());
-  ASSERT_FALSE((*coarse_first)->instances.empty());
-  for (const auto& inst : (*coarse_first)->instances) EXPECT_EQ(inst.class_name, "otherprop");
+  auto coarse_input = dataset::frameInput(**coarse_first);
+  ASSERT_TRUE(coarse_input.ok()) << coarse_input.error().message;
+  ASSERT_FALSE(coarse_input->mask.instances.empty());
+  for (const auto& inst : coarse_input->mask.instances) EXPECT_EQ(inst.class_name, "otherprop");
 
-  dataset::RecordingOptions every;
+  recording::RecordingOptions every;
   every.every = 2;
-  auto half = dataset::openRecording(dir, every);
+  auto half = recording::openRecording(dir, every);
   ASSERT_TRUE(half.ok());
   EXPECT_EQ((*half)->info().frames, static_cast<std::size_t>(kFrames / 2));
 }
@@ -690,7 +696,7 @@ TEST_F(RecordingTest, RefusalsSayWhatIsWrongAndIngestNothing) {
     b.write("/camera/rgb/camera_info", ros::Time(kStart_s), sensor_msgs::CameraInfo());
     b.close();
   }
-  dataset::RecordingOptions allow;
+  recording::RecordingOptions allow;
   allow.allow_empty = true;
   auto r = dataset::replayRecording(bag, allow, **session);
   ASSERT_FALSE(r.ok());

@@ -9,18 +9,37 @@
 #include <map>
 #include <sstream>
 
-#include <opencv2/imgcodecs.hpp>
+#include <nlohmann/json.hpp>
 
 #include "recording_impl.h"
 #include "semmap/core/class_registry.h"
 #include "semmap/core/image_size.h"
-#include "semmap/dataset/tum_sequence.h"
 
-namespace semmap::dataset::detail {
+namespace semmap::recording::detail {
 
 namespace {
 
 namespace fs = std::filesystem;
+using nlohmann::json;
+
+Result<Image8> readColour(const fs::path& path) {
+  auto bytes = readFile(path.string());
+  if (!bytes) return bytes.error();
+  auto image = decodeColour(*bytes);
+  if (!image) return makeError(image.error().code, path.string() + ": " + image.error().message);
+  return image;
+}
+
+Result<Image16> readGrey(const fs::path& path) {
+  auto bytes = readFile(path.string());
+  if (!bytes) return bytes.error();
+  auto image = decodeGrey(*bytes);
+  if (!image) {
+    return makeError(image.error().code, "cannot decode " + path.string() +
+                                             " as a one-channel PNG: " + image.error().message);
+  }
+  return image;
+}
 
 // A 4x4 matrix of a ScanNet text file, row by row.
 Result<Eigen::Matrix4d> readMatrix4(const fs::path& path) {
@@ -163,24 +182,21 @@ struct ScanNetFrame {
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
 };
 
-class ScanNetRecording : public Recording {
+class ScanNetRecording : public ListedRecording {
  public:
   ScanNetRecording(std::vector<ScanNetFrame> frames, PinholeIntrinsics K_colour,
                    PinholeIntrinsics K_depth, std::map<int, std::string> labels, RecordingInfo info)
-      : frames_(std::move(frames)),
+      : ListedRecording(std::move(info)),
+        frames_(std::move(frames)),
         K_colour_(K_colour),
         K_depth_(K_depth),
-        labels_(std::move(labels)),
-        info_(std::move(info)) {}
+        labels_(std::move(labels)) {}
 
-  const RecordingInfo& info() const override { return info_; }
-
-  Result<std::optional<RecordedFrame>> next() override {
-    if (next_ >= frames_.size()) return std::optional<RecordedFrame>();
-    const ScanNetFrame& f = frames_[next_];
+ protected:
+  Result<RecordedFrame> read(std::size_t position) override {
+    const ScanNetFrame& f = frames_[position];
     RecordedFrame out;
-    out.position = next_;
-    out.stamp_s = info_.stamps_s[next_];
+    out.stamp_s = info_.stamps_s[position];
     out.source = f.colour.string();
     out.intrinsics = K_depth_;
     out.depth_scale = 1000.0;
@@ -197,16 +213,17 @@ class ScanNetRecording : public Recording {
                            std::to_string(K_depth_.height) + " PNG as the first depth image");
     }
     // Colour onto the depth grid.
-    const cv::Mat colour = cv::imread(f.colour.string(), cv::IMREAD_COLOR);
-    if (colour.empty()) {
-      return makeError(ErrorCode::kInvalidArgument, "cannot decode " + f.colour.string());
-    }
-    const auto lookup = lookupFor(colour.cols, colour.rows, lookup_colour_, colour_size_);
-    cv::Mat resampled(K_depth_.height, K_depth_.width, CV_8UC3, cv::Scalar(0, 0, 0));
-    for (int k = 0; k < static_cast<int>(lookup.size()); ++k) {
+    auto colour = readColour(f.colour);
+    if (!colour) return colour.error();
+    const auto lookup = lookupFor(colour->width, colour->height, lookup_colour_, colour_size_);
+    Image8 resampled;
+    resampled.width = K_depth_.width;
+    resampled.height = K_depth_.height;
+    resampled.data.assign(lookup.size() * 3, 0);
+    for (std::size_t k = 0; k < lookup.size(); ++k) {
       if (lookup[k] < 0) continue;
-      resampled.at<cv::Vec3b>(k / K_depth_.width, k % K_depth_.width) =
-          colour.at<cv::Vec3b>(lookup[k] / colour.cols, lookup[k] % colour.cols);
+      const auto from = colour->data.begin() + static_cast<std::ptrdiff_t>(lookup[k]) * 3;
+      std::copy(from, from + 3, resampled.data.begin() + static_cast<std::ptrdiff_t>(k) * 3);
     }
     auto png = encodePng(resampled);
     if (!png) return png.error();
@@ -214,14 +231,7 @@ class ScanNetRecording : public Recording {
     if (!f.instances.empty()) {
       if (Status s = attachMasks(f, out); !s.ok()) return s.error();
     }
-    ++next_;
-    return std::optional<RecordedFrame>(std::move(out));
-  }
-
-  Result<bool> skip() override {
-    if (next_ >= frames_.size()) return false;
-    ++next_;
-    return true;
+    return out;
   }
 
  private:
@@ -248,34 +258,30 @@ class ScanNetRecording : public Recording {
   }
 
   Status attachMasks(const ScanNetFrame& f, RecordedFrame& out) {
-    const cv::Mat inst = cv::imread(f.instances.string(), cv::IMREAD_UNCHANGED);
-    const cv::Mat label = cv::imread(f.labels.string(), cv::IMREAD_UNCHANGED);
-    if (inst.empty() || inst.channels() != 1) {
-      return makeError(ErrorCode::kInvalidArgument,
-                       "cannot decode " + f.instances.string() + " as a one-channel PNG");
-    }
-    if (label.empty() || label.channels() != 1 || label.size() != inst.size()) {
+    auto inst = readGrey(f.instances);
+    if (!inst) return inst.error();
+    auto label = readGrey(f.labels);
+    if (!label) return label.error();
+    if (label->width != inst->width || label->height != inst->height) {
       return makeError(
           ErrorCode::kInvalidArgument,
           f.labels.string() + " is not a one-channel PNG the size of " + f.instances.string());
     }
-    cv::Mat inst16, label16;
-    inst.convertTo(inst16, CV_16U);
-    label.convertTo(label16, CV_16U);
-    const auto lookup = lookupFor(inst.cols, inst.rows, lookup_mask_, mask_size_);
-    cv::Mat ids(K_depth_.height, K_depth_.width, CV_16UC1, cv::Scalar(0));
+    const auto lookup = lookupFor(inst->width, inst->height, lookup_mask_, mask_size_);
+    Image16 ids;
+    ids.width = K_depth_.width;
+    ids.height = K_depth_.height;
+    ids.data.assign(lookup.size(), 0);
     // Each instance's class: the label most of its pixels carry.
     std::map<int, std::map<int, std::size_t>> votes;
-    for (int k = 0; k < static_cast<int>(lookup.size()); ++k) {
+    for (std::size_t k = 0; k < lookup.size(); ++k) {
       if (lookup[k] < 0) continue;
-      const int r = lookup[k] / inst.cols;
-      const int c = lookup[k] % inst.cols;
-      const int id = inst16.at<std::uint16_t>(r, c);
+      const std::uint16_t id = inst->data[static_cast<std::size_t>(lookup[k])];
       if (id == 0) continue;
-      ids.at<std::uint16_t>(k / K_depth_.width, k % K_depth_.width) =
-          static_cast<std::uint16_t>(id);
-      ++votes[id][label16.at<std::uint16_t>(r, c)];
+      ids.data[k] = id;
+      ++votes[id][label->data[static_cast<std::size_t>(lookup[k])]];
     }
+    json instances = json::array();
     for (const auto& [id, count] : votes) {
       const auto best =
           std::max_element(count.begin(), count.end(),
@@ -286,10 +292,11 @@ class ScanNetRecording : public Recording {
                          f.labels.string() + ": label " + std::to_string(best->first) +
                              " of instance " + std::to_string(id) + " is not in the label tsv");
       }
-      out.instances.push_back(InstanceInfo{static_cast<std::uint32_t>(id), name->second, 1.0f});
+      instances.push_back({{"id", id}, {"class", name->second}, {"score", 1.0}});
     }
     auto png = encodePng(ids);
     if (!png) return png.error();
+    out.instances_json = instances.dump();
     out.masks = std::move(*png);
     return Status();
   }
@@ -298,8 +305,6 @@ class ScanNetRecording : public Recording {
   PinholeIntrinsics K_colour_;
   PinholeIntrinsics K_depth_;
   std::map<int, std::string> labels_;
-  RecordingInfo info_;
-  std::size_t next_ = 0;
   std::vector<int> lookup_colour_, lookup_mask_;
   std::pair<int, int> colour_size_{0, 0}, mask_size_{0, 0};
 };
@@ -408,16 +413,13 @@ Result<std::unique_ptr<Recording>> openScanNet(const std::string& dir,
   }
   K_depth->width = static_cast<int>(w);
   K_depth->height = static_cast<int>(h);
-  const cv::Mat first_colour = cv::imread(frames.front().colour.string(), cv::IMREAD_COLOR);
-  if (first_colour.empty()) {
-    return makeError(ErrorCode::kInvalidArgument,
-                     "cannot decode " + frames.front().colour.string());
-  }
-  K_colour->width = first_colour.cols;
-  K_colour->height = first_colour.rows;
+  auto first_colour = readColour(frames.front().colour);
+  if (!first_colour) return first_colour.error();
+  K_colour->width = first_colour->width;
+  K_colour->height = first_colour->height;
   info.frames = frames.size();
   return std::unique_ptr<Recording>(new ScanNetRecording(std::move(frames), *K_colour, *K_depth,
                                                          std::move(labels), std::move(info)));
 }
 
-}  // namespace semmap::dataset::detail
+}  // namespace semmap::recording::detail

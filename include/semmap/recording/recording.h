@@ -4,6 +4,9 @@
 // exported scenes and ROS 1 bags. openRecording() checks the whole recording first (its
 // indexes, never every image) and reports the first problem with its file or topic and stamp;
 // next() then reads one frame at a time as the parts POST /v1/sessions/{id}/frames takes.
+// This module reads files and image codecs only (libpng, libjpeg, rosbag_storage), so that a
+// client replaying recordings links no PCL, OpenCV or OctoMap; the library-level replay into a
+// MappingSession is dataset/replay.h.
 
 #include <cstddef>
 #include <memory>
@@ -12,13 +15,11 @@
 #include <vector>
 
 #include "semmap/core/result.h"
-#include "semmap/dataset/frame_message.h"
 #include "semmap/geometry/camera.h"
 #include "semmap/geometry/frame_tree.h"
-#include "semmap/mapping/session.h"
-#include "semmap/segmentation/frame.h"
+#include "semmap/geometry/pose_noise.h"
 
-namespace semmap::dataset {
+namespace semmap::recording {
 
 /// The layouts a recording can have.
 enum class RecordingFormat {
@@ -85,7 +86,10 @@ struct RecordedFrame {
   PinholeIntrinsics intrinsics;       ///< of the depth grid, which the colour and masks share
   double depth_scale = 5000.0;        ///< depth PNG units per metre
   std::vector<FrameEdge> transforms;  ///< dynamic edges from the map to the sensor
-  std::vector<InstanceInfo> instances;
+  /// The frame's instances as the API's "instances" list takes them, a JSON array of objects
+  /// with id, class and score, and a "box" ([x, y, w, h] pixels) or a COCO "rle" where the
+  /// recording has one; passed on as recorded, and parsed where the frame is decoded.
+  std::string instances_json = "[]";
   std::string colour;  ///< PNG or JPEG bytes
   std::string depth;   ///< 16-bit PNG bytes
   std::string masks;   ///< instance-id PNG bytes; empty without a mask
@@ -107,24 +111,27 @@ class Recording {
 Result<std::unique_ptr<Recording>> openRecording(const std::string& path,
                                                  const RecordingOptions& options = {});
 
+/// A frame as the parts of POST /v1/sessions/{id}/frames (see proto/openapi.yaml).
+struct FrameMessage {
+  std::string meta;  ///< JSON
+  std::string colour;
+  std::string depth;
+  std::string masks;  ///< empty when the frame has no mask
+};
+
+/// Pose uncertainty declared with every frame: a diagonal covariance.
+struct DeclaredNoise {
+  double sigma_m = 0.0;
+  double sigma_rad = 0.0;
+};
+
+/// The covariance `noise` declares: sigma_m^2 on the translation, sigma_rad^2 on the rotation.
+Covariance6d declaredCovariance(const DeclaredNoise& noise);
+
 /// The frame's parts for POST /v1/sessions/{id}/frames, its pose declared with `noise`.
 Result<FrameMessage> frameMessage(const RecordedFrame& frame, const DeclaredNoise& noise = {});
 
-/// The frame decoded as MappingSession::ingest takes it (sensor-frame cloud, mask, edges).
-Result<FrameInput> frameInput(const RecordedFrame& frame, const DeclaredNoise& noise = {});
+/// Reads the whole of a file.
+Result<std::string> readFile(const std::string& path);
 
-/// What replayRecording() did.
-struct ReplaySummary {
-  RecordingFormat format = RecordingFormat::kTum;
-  std::size_t ingested = 0;
-  std::size_t skipped_no_pose = 0;
-  std::size_t skipped_no_depth = 0;
-  std::size_t skipped_every = 0;
-};
-
-/// Opens the recording at `path`, checks it, and ingests every frame into `session` in order
-/// (the library-level `semmap replay`); the session's frame names must be info().frame_names.
-Result<ReplaySummary> replayRecording(const std::string& path, const RecordingOptions& options,
-                                      MappingSession& session, const DeclaredNoise& noise = {});
-
-}  // namespace semmap::dataset
+}  // namespace semmap::recording

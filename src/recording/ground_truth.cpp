@@ -1,8 +1,8 @@
 #include <cmath>
 
-#include "semmap/dataset/tum_sequence.h"
+#include "semmap/recording/tum_layout.h"
 
-namespace semmap::dataset {
+namespace semmap::recording {
 
 bool GtBox::contains(const Eigen::Vector3d& p_W, double margin_m) const {
   const Eigen::Vector3d d = p_W - centre_W;
@@ -15,4 +15,4 @@ bool GtBox::contains(const Eigen::Vector3d& p_W, double margin_m) const {
          std::fabs(q.z()) <= half_extents_m.z() + margin_m;
 }
 
-}  // namespace semmap::dataset
+}  // namespace semmap::recording

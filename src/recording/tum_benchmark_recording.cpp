@@ -8,9 +8,9 @@
 #include <sstream>
 
 #include "recording_impl.h"
-#include "semmap/dataset/tum_sequence.h"
+#include "semmap/recording/tum_layout.h"
 
-namespace semmap::dataset::detail {
+namespace semmap::recording::detail {
 
 namespace {
 
@@ -131,46 +131,28 @@ struct BenchmarkFrame {
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
 };
 
-class TumBenchmarkRecording : public Recording {
+class TumBenchmarkRecording : public ListedRecording {
  public:
   TumBenchmarkRecording(std::vector<BenchmarkFrame> frames, PinholeIntrinsics K, double depth_scale,
                         RecordingOptions options, RecordingInfo info)
-      : frames_(std::move(frames)),
+      : ListedRecording(std::move(info)),
+        frames_(std::move(frames)),
         K_(K),
         depth_scale_(depth_scale),
-        options_(std::move(options)),
-        info_(std::move(info)) {}
+        options_(std::move(options)) {}
 
-  const RecordingInfo& info() const override { return info_; }
-
-  Result<std::optional<RecordedFrame>> next() override {
-    if (next_ >= frames_.size()) return std::optional<RecordedFrame>();
-    const BenchmarkFrame& f = frames_[next_];
-    RecordedFrame out;
-    out.position = next_;
-    out.stamp_s = f.stamp_s;
-    out.source = f.colour_path;
-    auto colour = readFile(f.colour_path);
-    if (!colour) return colour.error();
-    auto depth = readFile(f.depth_path);
-    if (!depth) return depth.error();
-    out.colour = std::move(*colour);
-    out.depth = std::move(*depth);
-    out.intrinsics = K_;
-    out.depth_scale = depth_scale_;
-    out.transforms = cameraPoseEdges(f.T_world_camera, info_.frame_names);
-    if (Status s = attachInstances(options_, f.stem, f.position, K_.width, K_.height, out);
-        !s.ok()) {
+ protected:
+  Result<RecordedFrame> read(std::size_t position) override {
+    const BenchmarkFrame& f = frames_[position];
+    auto out = frameOfFiles(f.colour_path, f.stamp_s, f.colour_path, f.depth_path);
+    if (!out) return out.error();
+    out->intrinsics = K_;
+    out->depth_scale = depth_scale_;
+    out->transforms = cameraPoseEdges(f.T_world_camera, info_.frame_names);
+    if (Status s = attachInstances(options_, f.stem, f.position, *out); !s.ok()) {
       return s.error();
     }
-    ++next_;
-    return std::optional<RecordedFrame>(std::move(out));
-  }
-
-  Result<bool> skip() override {
-    if (next_ >= frames_.size()) return false;
-    ++next_;
-    return true;
+    return out;
   }
 
  private:
@@ -178,8 +160,6 @@ class TumBenchmarkRecording : public Recording {
   PinholeIntrinsics K_;
   double depth_scale_;
   RecordingOptions options_;
-  RecordingInfo info_;
-  std::size_t next_ = 0;
 };
 
 }  // namespace
@@ -312,4 +292,4 @@ Result<std::unique_ptr<Recording>> openTumBenchmark(const std::string& dir,
       new TumBenchmarkRecording(std::move(frames), K, depth_scale, options, std::move(info)));
 }
 
-}  // namespace semmap::dataset::detail
+}  // namespace semmap::recording::detail

@@ -1,4 +1,4 @@
-#include "semmap/dataset/recording.h"
+#include "semmap/recording/recording.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,14 +7,12 @@
 #include <sstream>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "recording_impl.h"
-#include "semmap/dataset/tum_sequence.h"
 #include "semmap/geometry/transform.h"
-#include "semmap/segmentation/decode.h"
+#include "semmap/recording/tum_layout.h"
 
-namespace semmap::dataset {
+namespace semmap::recording {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -106,6 +104,8 @@ json edgeJson(const FrameEdge& e) {
           {"rotation", {q.x(), q.y(), q.z(), q.w()}}};
 }
 
+}  // namespace
+
 Covariance6d declaredCovariance(const DeclaredNoise& noise) {
   Covariance6d cov = Covariance6d::Zero();
   for (int r = 0; r < 6; ++r) {
@@ -115,22 +115,14 @@ Covariance6d declaredCovariance(const DeclaredNoise& noise) {
   return cov;
 }
 
-}  // namespace
-
 Result<FrameMessage> frameMessage(const RecordedFrame& frame, const DeclaredNoise& noise) {
   FrameMessage m;
   m.colour = frame.colour;
   m.depth = frame.depth;
   m.masks = frame.masks;
-  json instances = json::array();
-  for (const InstanceInfo& inst : frame.instances) {
-    json j = {{"id", inst.id}, {"class", inst.class_name}, {"score", inst.score}};
-    if (inst.box) {
-      // The pixels whose centres lie in [x, x + w) x [y, y + h): the box's own pixels.
-      j["box"] = {inst.box->u_min, inst.box->v_min, inst.box->u_max - inst.box->u_min + 1,
-                  inst.box->v_max - inst.box->v_min + 1};
-    }
-    instances.push_back(std::move(j));
+  json instances = json::parse(frame.instances_json, nullptr, false);
+  if (!instances.is_array()) {
+    return makeError(ErrorCode::kInvalidArgument, frame.source + ": the instances are not a list");
   }
   json transforms = json::array();
   for (const FrameEdge& e : frame.transforms) transforms.push_back(edgeJson(e));
@@ -156,71 +148,20 @@ Result<FrameMessage> frameMessage(const RecordedFrame& frame, const DeclaredNois
   return m;
 }
 
-Result<FrameInput> frameInput(const RecordedFrame& frame, const DeclaredNoise& noise) {
-  auto colour = decodeColourImage(frame.colour);
-  if (!colour) return makeError(colour.error().code, frame.source + ": " + colour.error().message);
-  auto depth = decodeDepthImage(frame.depth, frame.depth_scale);
-  if (!depth) return makeError(depth.error().code, frame.source + ": " + depth.error().message);
-  const PinholeIntrinsics& K = frame.intrinsics;
-  auto cloud = makeOrganizedCloud(*depth, &*colour, K);
-  if (!cloud) return makeError(cloud.error().code, frame.source + ": " + cloud.error().message);
-  FrameInput in;
-  in.stamp = frame.stamp_s;
-  in.cloud = std::move(*cloud);
-  in.intrinsics = K;
-  in.transforms = frame.transforms;
-  for (FrameEdge& e : in.transforms) e.is_static = false;
-  in.covariance = declaredCovariance(noise);
-  if (frame.masks.empty()) {
-    in.mask =
-        InstanceMask{K.width, K.height,
-                     std::vector<std::uint32_t>(static_cast<std::size_t>(K.width) * K.height, 0),
-                     frame.instances};
-  } else {
-    auto mask = decodeInstanceMask(frame.masks, frame.instances, K.width, K.height);
-    if (!mask) return makeError(mask.error().code, frame.source + ": " + mask.error().message);
-    in.mask = std::move(*mask);
-  }
-  return in;
-}
-
-Result<ReplaySummary> replayRecording(const std::string& path, const RecordingOptions& options,
-                                      MappingSession& session, const DeclaredNoise& noise) {
-  auto rec = openRecording(path, options);
-  if (!rec) return rec.error();
-  const RecordingInfo& info = (*rec)->info();
-  ReplaySummary summary;
-  summary.format = info.format;
-  summary.skipped_no_pose = info.skipped_no_pose;
-  summary.skipped_no_depth = info.skipped_no_depth;
-  summary.skipped_every = info.skipped_every;
-  for (;;) {
-    auto frame = (*rec)->next();
-    if (!frame) return frame.error();
-    if (!*frame) break;
-    auto input = frameInput(**frame, noise);
-    if (!input) return input.error();
-    auto result = session.ingest(*input);
-    if (!result) {
-      return makeError(result.error().code, (*frame)->source + ": " + result.error().message);
-    }
-    ++summary.ingested;
-  }
-  return summary;
-}
-
 namespace detail {
 
-Result<std::string> encodePng(const cv::Mat& image) {
-  std::vector<std::uint8_t> bytes;
-  try {
-    if (!cv::imencode(".png", image, bytes)) {
-      return makeError(ErrorCode::kInternal, "cannot encode a PNG");
-    }
-  } catch (const cv::Exception& e) {
-    return makeError(ErrorCode::kInternal, std::string("cannot encode a PNG: ") + e.what());
-  }
-  return std::string(bytes.begin(), bytes.end());
+Result<RecordedFrame> frameOfFiles(const std::string& source, double stamp_s,
+                                   const std::string& colour_path, const std::string& depth_path) {
+  RecordedFrame out;
+  out.stamp_s = stamp_s;
+  out.source = source;
+  auto colour = readFile(colour_path);
+  if (!colour) return colour.error();
+  auto depth = readFile(depth_path);
+  if (!depth) return depth.error();
+  out.colour = std::move(*colour);
+  out.depth = std::move(*depth);
+  return out;
 }
 
 std::vector<FrameEdge> cameraPoseEdges(const Eigen::Isometry3d& T_world_camera,
@@ -252,47 +193,48 @@ Status checkMaskSource(const RecordingOptions& options, const std::string& forma
 }
 
 Status attachInstances(const RecordingOptions& options, const std::string& stem,
-                       std::size_t position, int width, int height, RecordedFrame& frame) {
-  frame.instances.clear();
+                       std::size_t position, RecordedFrame& frame) {
+  frame.instances_json = "[]";
   frame.masks.clear();
   if (!options.boxes_dir.empty()) {
     auto boxes = readFrameBoxes(options.boxes_dir, static_cast<int>(position));
     if (!boxes) return boxes.error();
-    frame.instances = boxInstances(*boxes, options.box_class, 1, width, height).instances;
+    // Box-only instances as the API takes them: the pixels whose centres lie in the box.
+    json list = json::array();
+    for (std::size_t k = 0; k < boxes->size(); ++k) {
+      const BoxDetection& b = (*boxes)[k];
+      list.push_back({{"id", k + 1},
+                      {"class", options.box_class},
+                      {"score", b.score},
+                      {"box", {b.x, b.y, b.width, b.height}}});
+    }
+    frame.instances_json = list.dump();
     return Status();
   }
   if (options.instances_dir.empty()) return Status();
   const fs::path dir(options.instances_dir);
   const fs::path png = dir / (stem + ".png");
-  const fs::path list = dir / (stem + ".json");
+  const fs::path list_file = dir / (stem + ".json");
   std::error_code ec;
-  if (!fs::exists(list, ec)) return Status();  // no instance in this frame
-  auto text = readFile(list.string());
+  if (!fs::exists(list_file, ec)) return Status();  // no instance in this frame
+  auto text = readFile(list_file.string());
   if (!text) return text.error();
+  // An id PNG with its instance list, or COCO RLE per instance in the list alone: passed on
+  // as the API's instances either way.
+  const json j = json::parse(*text, nullptr, false);
+  const json* list = &j;
+  if (j.is_object() && j.contains("instances")) list = &j["instances"];
+  if (!list->is_array()) {
+    return makeError(
+        ErrorCode::kInvalidArgument,
+        list_file.string() + ": expected a list of instances (or {\"instances\": [...]})");
+  }
+  frame.instances_json = list->dump();
   if (fs::exists(png, ec)) {
-    auto inst = parseInstanceList(*text);
-    if (!inst) return makeError(inst.error().code, list.string() + ": " + inst.error().message);
     auto bytes = readFile(png.string());
     if (!bytes) return bytes.error();
-    frame.instances = std::move(*inst);
     frame.masks = std::move(*bytes);
-    return Status();
   }
-  // COCO RLE per instance: painted into an id image, as the API's id PNG.
-  auto mask = decodeRleInstances(*text, width, height);
-  if (!mask) return makeError(mask.error().code, list.string() + ": " + mask.error().message);
-  cv::Mat ids(height, width, CV_16UC1);
-  for (int v = 0; v < height; ++v) {
-    for (int u = 0; u < width; ++u) {
-      ids.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>(
-          mask->ids[static_cast<std::size_t>(v) * static_cast<std::size_t>(width) +
-                    static_cast<std::size_t>(u)]);
-    }
-  }
-  auto bytes = encodePng(ids);
-  if (!bytes) return bytes.error();
-  frame.instances = std::move(mask->instances);
-  frame.masks = std::move(*bytes);
   return Status();
 }
 
@@ -358,4 +300,4 @@ std::optional<Eigen::Isometry3d> poseAt(const std::vector<StampedPose>& trajecto
 
 }  // namespace detail
 
-}  // namespace semmap::dataset
+}  // namespace semmap::recording

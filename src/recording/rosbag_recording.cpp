@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <set>
 
@@ -17,11 +18,11 @@
 #include <tf2/buffer_core.h>
 #include <tf2/exceptions.h>
 #include <tf2_msgs/TFMessage.h>
-#include <opencv2/imgcodecs.hpp>
 
 #include "recording_impl.h"
+#include "semmap/geometry/transform.h"
 
-namespace semmap::dataset::detail {
+namespace semmap::recording::detail {
 
 namespace {
 
@@ -49,8 +50,12 @@ Eigen::Isometry3d toIsometry(const geometry_msgs::Transform& t) {
 struct ImageMessage {
   std::string frame_id;
   ros::Time stamp;
-  cv::Mat image;           ///< BGR/grey 8-bit, 16UC1 or 32FC1; empty for compressed
-  std::string compressed;  ///< JPEG or PNG bytes
+  int width = 0;              ///< of a raw image
+  int height = 0;             ///< of a raw image
+  Image8 colour;              ///< rgb8, bgr8 (as RGB) or mono8
+  Image16 depth;              ///< 16UC1 or mono16
+  std::vector<float> metres;  ///< 32FC1, row by row
+  std::string compressed;     ///< JPEG or PNG bytes
 };
 
 Result<ImageMessage> readImage(const rosbag::MessageInstance& m) {
@@ -81,20 +86,15 @@ Result<ImageMessage> readImage(const rosbag::MessageInstance& m) {
   out.stamp = img->header.stamp;
   const int w = static_cast<int>(img->width);
   const int h = static_cast<int>(img->height);
-  int type = 0;
   std::size_t bytes_per_pixel = 0;
   const std::string& e = img->encoding;
   if (e == "rgb8" || e == "bgr8") {
-    type = CV_8UC3;
     bytes_per_pixel = 3;
   } else if (e == "mono8") {
-    type = CV_8UC1;
     bytes_per_pixel = 1;
   } else if (e == "16UC1" || e == "mono16") {
-    type = CV_16UC1;
     bytes_per_pixel = 2;
   } else if (e == "32FC1") {
-    type = CV_32FC1;
     bytes_per_pixel = 4;
   } else {
     return makeError(
@@ -108,18 +108,50 @@ Result<ImageMessage> readImage(const rosbag::MessageInstance& m) {
   if (img->is_bigendian && bytes_per_pixel > 1) {
     return makeError(ErrorCode::kUnsupported, where + ": big-endian images are not read");
   }
-  cv::Mat view(h, w, type, const_cast<std::uint8_t*>(img->data.data()), img->step);
-  if (e == "rgb8") {
-    cv::Mat bgr(h, w, CV_8UC3);
+  out.width = w;
+  out.height = h;
+  const std::size_t n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+  auto row = [&](int v) { return img->data.data() + static_cast<std::size_t>(v) * img->step; };
+  if (bytes_per_pixel == 2) {
+    out.depth = Image16{w, h, std::vector<std::uint16_t>(n)};
     for (int v = 0; v < h; ++v) {
-      for (int u = 0; u < w; ++u) {
-        const cv::Vec3b p = view.at<cv::Vec3b>(v, u);
-        bgr.at<cv::Vec3b>(v, u) = cv::Vec3b(p[2], p[1], p[0]);
+      std::memcpy(out.depth.data.data() + static_cast<std::size_t>(v) * w, row(v),
+                  static_cast<std::size_t>(w) * 2);
+    }
+  } else if (bytes_per_pixel == 4) {
+    out.metres.resize(n);
+    for (int v = 0; v < h; ++v) {
+      std::memcpy(out.metres.data() + static_cast<std::size_t>(v) * w, row(v),
+                  static_cast<std::size_t>(w) * 4);
+    }
+  } else {
+    const int channels = static_cast<int>(bytes_per_pixel);
+    out.colour = Image8{w, h, channels, std::vector<std::uint8_t>(n * bytes_per_pixel)};
+    for (int v = 0; v < h; ++v) {
+      std::uint8_t* to = out.colour.data.data() + static_cast<std::size_t>(v) * w * channels;
+      std::memcpy(to, row(v), static_cast<std::size_t>(w) * channels);
+      if (e == "bgr8") {
+        for (int u = 0; u < w; ++u) std::swap(to[3 * u], to[3 * u + 2]);
       }
     }
-    out.image = bgr;
-  } else {
-    out.image = view.clone();
+  }
+  return out;
+}
+
+// Nearest-neighbour resampling of an 8-bit image onto a width x height grid.
+Image8 resample(const Image8& image, int width, int height) {
+  if (image.width == width && image.height == height) return image;
+  Image8 out{width, height, image.channels,
+             std::vector<std::uint8_t>(static_cast<std::size_t>(width) * height * image.channels)};
+  for (int v = 0; v < height; ++v) {
+    const int vi = std::min(image.height - 1, (2 * v + 1) * image.height / (2 * height));
+    for (int u = 0; u < width; ++u) {
+      const int ui = std::min(image.width - 1, (2 * u + 1) * image.width / (2 * width));
+      const auto from = image.data.begin() +
+                        (static_cast<std::ptrdiff_t>(vi) * image.width + ui) * image.channels;
+      std::copy(from, from + image.channels,
+                out.data.begin() + (static_cast<std::ptrdiff_t>(v) * width + u) * image.channels);
+    }
   }
   return out;
 }
@@ -130,13 +162,14 @@ struct BagFrame {
   std::size_t position = 0;
 };
 
-class RosbagRecording : public Recording {
+class RosbagRecording : public ListedRecording {
  public:
   RosbagRecording(std::unique_ptr<rosbag::Bag> bag, std::unique_ptr<tf2::BufferCore> tf,
                   std::map<std::string, std::string> parents, std::vector<StampedPose> trajectory,
                   std::vector<BagFrame> frames, PinholeIntrinsics K, std::string map_frame,
                   std::string camera_frame, RecordingOptions options, RecordingInfo info)
-      : bag_(std::move(bag)),
+      : ListedRecording(std::move(info)),
+        bag_(std::move(bag)),
         tf_(std::move(tf)),
         parents_(std::move(parents)),
         trajectory_(std::move(trajectory)),
@@ -144,28 +177,7 @@ class RosbagRecording : public Recording {
         K_(K),
         map_frame_(std::move(map_frame)),
         camera_frame_(std::move(camera_frame)),
-        options_(std::move(options)),
-        info_(std::move(info)) {}
-
-  const RecordingInfo& info() const override { return info_; }
-
-  Result<std::optional<RecordedFrame>> next() override {
-    if (next_ >= frames_.size()) return std::optional<RecordedFrame>();
-    try {
-      auto frame = read(frames_[next_]);
-      if (!frame) return frame.error();
-      ++next_;
-      return std::optional<RecordedFrame>(std::move(*frame));
-    } catch (const std::exception& e) {
-      return makeError(ErrorCode::kIo, info_.path + ": " + e.what());
-    }
-  }
-
-  Result<bool> skip() override {
-    if (next_ >= frames_.size()) return false;
-    ++next_;
-    return true;
-  }
+        options_(std::move(options)) {}
 
   /// Sets the frames the first pass found.
   void setFrames(std::vector<BagFrame> frames, RecordingInfo info) {
@@ -218,6 +230,15 @@ class RosbagRecording : public Recording {
     return chain;
   }
 
+ protected:
+  Result<RecordedFrame> read(std::size_t position) override {
+    try {
+      return readBagFrame(frames_[position], info_.stamps_s[position]);
+    } catch (const std::exception& e) {
+      return makeError(ErrorCode::kIo, info_.path + ": " + e.what());
+    }
+  }
+
  private:
   Result<ImageMessage> messageAt(const std::string& topic, const ros::Time& t) {
     rosbag::View view(*bag_, rosbag::TopicQuery(topic), t, t);
@@ -225,93 +246,69 @@ class RosbagRecording : public Recording {
     return makeError(ErrorCode::kNotFound, topic + " has no message at " + stampText(t));
   }
 
-  Result<RecordedFrame> read(const BagFrame& f) {
+  Result<RecordedFrame> readBagFrame(const BagFrame& f, double stamp_s) {
     auto colour = messageAt(options_.colour_topic, f.colour_time);
     if (!colour) return colour.error();
     auto depth = messageAt(options_.depth_topic, f.depth_time);
     if (!depth) return depth.error();
     const std::string where = options_.depth_topic + " at " + stampText(f.depth_time);
     RecordedFrame out;
-    out.position = next_;
     // The stamp the first pass listed (the bag's record time of the colour image), so that
     // --resume finds the frames of a log among info().stamps_s; tf is looked up at the
     // image's own header stamp.
-    out.stamp_s = info_.stamps_s[next_];
+    out.stamp_s = stamp_s;
     out.source = options_.colour_topic + " at " + stampText(colour->stamp);
     out.intrinsics = K_;
 
     // Depth: a 16-bit PNG, millimetres for 16UC1, 1/5000 m for 32FC1 metres.
-    cv::Mat depth_image = depth->image;
+    Image16 units = std::move(depth->depth);
+    out.depth_scale = 1000.0;
     if (!depth->compressed.empty()) {
-      depth_image = cv::imdecode(
-          std::vector<std::uint8_t>(depth->compressed.begin(), depth->compressed.end()),
-          cv::IMREAD_UNCHANGED);
-      if (depth_image.type() != CV_16UC1) {
+      auto decoded = decodeGrey(depth->compressed);
+      if (!decoded || decoded->bits != 16) {
         return makeError(ErrorCode::kInvalidArgument, where + ": not a 16-bit PNG");
       }
-    }
-    if (depth_image.cols != K_.width || depth_image.rows != K_.height) {
-      return makeError(ErrorCode::kInvalidArgument,
-                       where + ": " + std::to_string(depth_image.cols) + "x" +
-                           std::to_string(depth_image.rows) + ", but the camera info says " +
-                           std::to_string(K_.width) + "x" + std::to_string(K_.height));
-    }
-    if (depth_image.type() == CV_32FC1) {
+      units = std::move(*decoded);
+    } else if (!depth->metres.empty()) {
       out.depth_scale = 5000.0;
-      cv::Mat units(depth_image.rows, depth_image.cols, CV_16UC1);
-      for (int v = 0; v < depth_image.rows; ++v) {
-        for (int u = 0; u < depth_image.cols; ++u) {
-          const float z = depth_image.at<float>(v, u);
-          const double d = std::isfinite(z) && z > 0.0f ? std::round(z * 5000.0) : 0.0;
-          units.at<std::uint16_t>(v, u) = d < 65536.0 ? static_cast<std::uint16_t>(d) : 0;
-        }
+      units =
+          Image16{depth->width, depth->height, std::vector<std::uint16_t>(depth->metres.size())};
+      for (std::size_t k = 0; k < depth->metres.size(); ++k) {
+        const float z = depth->metres[k];
+        const double d = std::isfinite(z) && z > 0.0f ? std::round(z * 5000.0) : 0.0;
+        units.data[k] = d < 65536.0 ? static_cast<std::uint16_t>(d) : 0;
       }
-      depth_image = units;
-    } else if (depth_image.type() == CV_16UC1) {
-      out.depth_scale = 1000.0;
-    } else {
+    } else if (units.data.empty()) {
       return makeError(ErrorCode::kInvalidArgument, where + ": not a depth image (16UC1 or 32FC1)");
     }
-    auto depth_png = encodePng(depth_image);
+    if (units.width != K_.width || units.height != K_.height) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       where + ": " + std::to_string(units.width) + "x" +
+                           std::to_string(units.height) + ", but the camera info says " +
+                           std::to_string(K_.width) + "x" + std::to_string(K_.height));
+    }
+    auto depth_png = encodePng(units);
     if (!depth_png) return depth_png.error();
     out.depth = std::move(*depth_png);
 
     // Colour on the depth grid: as sent when the sizes agree, else by nearest neighbour.
-    cv::Mat colour_image = colour->image;
+    Image8 colour_image = std::move(colour->colour);
     if (!colour->compressed.empty()) {
-      colour_image = cv::imdecode(
-          std::vector<std::uint8_t>(colour->compressed.begin(), colour->compressed.end()),
-          cv::IMREAD_COLOR);
-      if (colour_image.empty()) {
+      auto decoded = decodeColour(colour->compressed);
+      if (!decoded) {
         return makeError(ErrorCode::kInvalidArgument,
                          out.source + ": cannot decode the compressed image");
       }
-      if (colour_image.cols == K_.width && colour_image.rows == K_.height) {
+      if (decoded->width == K_.width && decoded->height == K_.height) {
         out.colour = std::move(colour->compressed);
       }
+      colour_image = std::move(*decoded);
     }
     if (out.colour.empty()) {
-      if (colour_image.type() != CV_8UC3 && colour_image.type() != CV_8UC1) {
+      if (colour_image.data.empty()) {
         return makeError(ErrorCode::kInvalidArgument, out.source + ": not a colour image");
       }
-      cv::Mat grid = colour_image;
-      if (colour_image.cols != K_.width || colour_image.rows != K_.height) {
-        grid = cv::Mat(K_.height, K_.width, colour_image.type());
-        for (int v = 0; v < K_.height; ++v) {
-          const int vi =
-              std::min(colour_image.rows - 1, (2 * v + 1) * colour_image.rows / (2 * K_.height));
-          for (int u = 0; u < K_.width; ++u) {
-            const int ui =
-                std::min(colour_image.cols - 1, (2 * u + 1) * colour_image.cols / (2 * K_.width));
-            if (colour_image.type() == CV_8UC3) {
-              grid.at<cv::Vec3b>(v, u) = colour_image.at<cv::Vec3b>(vi, ui);
-            } else {
-              grid.at<std::uint8_t>(v, u) = colour_image.at<std::uint8_t>(vi, ui);
-            }
-          }
-        }
-      }
-      auto png = encodePng(grid);
+      auto png = encodePng(resample(colour_image, K_.width, K_.height));
       if (!png) return png.error();
       out.colour = std::move(*png);
     }
@@ -323,9 +320,7 @@ class RosbagRecording : public Recording {
     auto edges = edgesAt(camera_frame_, colour->stamp);
     if (!edges) return makeError(edges.error().code, out.source + ": " + edges.error().message);
     out.transforms = std::move(*edges);
-    if (Status s = attachInstances(options_, stampText(colour->stamp), f.position, K_.width,
-                                   K_.height, out);
-        !s.ok()) {
+    if (Status s = attachInstances(options_, stampText(colour->stamp), f.position, out); !s.ok()) {
       return s.error();
     }
     return out;
@@ -340,8 +335,6 @@ class RosbagRecording : public Recording {
   std::string map_frame_;
   std::string camera_frame_;
   RecordingOptions options_;
-  RecordingInfo info_;
-  std::size_t next_ = 0;
 };
 
 Result<std::unique_ptr<Recording>> openBag(const std::string& file,
@@ -522,4 +515,4 @@ Result<std::unique_ptr<Recording>> openRosbag(const std::string& file,
   }
 }
 
-}  // namespace semmap::dataset::detail
+}  // namespace semmap::recording::detail

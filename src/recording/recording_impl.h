@@ -1,16 +1,17 @@
 #pragma once
-// What the recording readers share, inside src/dataset: the openers of each format and the
-// helpers that turn images into frame parts. OpenCV stays here.
+// What the recording readers share, inside src/recording: the openers of each format and the
+// helpers that turn their files into frame parts.
 
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include <opencv2/core.hpp>
+#include "image_io.h"
+#include "semmap/recording/recording.h"
 
-#include "semmap/dataset/recording.h"
-
-namespace semmap::dataset::detail {
+namespace semmap::recording::detail {
 
 /// The openers, one per format; each checks the whole recording before it returns.
 Result<std::unique_ptr<Recording>> openTumLayout(const std::string& dir,
@@ -22,18 +23,53 @@ Result<std::unique_ptr<Recording>> openScanNet(const std::string& dir,
 Result<std::unique_ptr<Recording>> openRosbag(const std::string& file,
                                               const RecordingOptions& options);
 
-/// PNG bytes of an 8-bit (grey, BGR) or 16-bit image; fails when OpenCV cannot encode it.
-Result<std::string> encodePng(const cv::Mat& image);
+/// A recording whose first pass listed its frames (info().frames of them): next() reads them
+/// one at a time through read(), in order, and skip() passes over one.
+class ListedRecording : public Recording {
+ public:
+  explicit ListedRecording(RecordingInfo info) : info_(std::move(info)) {}
+
+  const RecordingInfo& info() const override { return info_; }
+
+  Result<std::optional<RecordedFrame>> next() override {
+    if (next_ >= info_.frames) return std::optional<RecordedFrame>();
+    auto frame = read(next_);
+    if (!frame) return frame.error();
+    frame->position = next_;
+    ++next_;
+    return std::optional<RecordedFrame>(std::move(*frame));
+  }
+
+  Result<bool> skip() override {
+    if (next_ >= info_.frames) return false;
+    ++next_;
+    return true;
+  }
+
+ protected:
+  /// The listed frame at `position` (0 to info().frames - 1).
+  virtual Result<RecordedFrame> read(std::size_t position) = 0;
+
+  RecordingInfo info_;
+
+ private:
+  std::size_t next_ = 0;
+};
+
+/// A frame of `source` at `stamp_s` with the colour and depth images of the two files, as they
+/// are on disk.
+Result<RecordedFrame> frameOfFiles(const std::string& source, double stamp_s,
+                                   const std::string& colour_path, const std::string& depth_path);
 
 /// The two dynamic edges map -> base_footprint -> sensor of a camera pose (splitCameraPose).
 std::vector<FrameEdge> cameraPoseEdges(const Eigen::Isometry3d& T_world_camera,
                                        const FrameNames& names);
 
 /// A frame's instances from RecordingOptions::instances_dir (by the stamp string `stem`) or
-/// boxes_dir (by `position`); sets frame.instances and frame.masks for an image of
-/// width x height. No file for the frame gives no instance.
+/// boxes_dir (by `position`); sets frame.instances_json and frame.masks. No file for the frame
+/// gives no instance.
 Status attachInstances(const RecordingOptions& options, const std::string& stem,
-                       std::size_t position, int width, int height, RecordedFrame& frame);
+                       std::size_t position, RecordedFrame& frame);
 
 /// Ok when the options give the frames instances or allow frames without any.
 Status checkMaskSource(const RecordingOptions& options, const std::string& format);
@@ -55,4 +91,4 @@ Result<std::vector<StampedPose>> readTrajectory(const std::string& path);
 std::optional<Eigen::Isometry3d> poseAt(const std::vector<StampedPose>& trajectory, double stamp_s,
                                         double max_gap_s);
 
-}  // namespace semmap::dataset::detail
+}  // namespace semmap::recording::detail
