@@ -25,6 +25,7 @@ if(SEMMAP_CCACHE)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(SemmapOptions)
 include(SemmapDependencies)
 # The module order, one way (cmake/SemmapLayers.cmake, checked below once every target exists):
@@ -53,3 +54,5 @@ if(SEMMAP_BUILD_BENCHMARKS)
 endif()
 
 semmap_check_layers()
+# cmake --install: the server, the tools and the client's package (cmake/SemmapInstall.cmake).
+include(SemmapInstall)

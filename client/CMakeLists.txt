@@ -1,6 +1,7 @@
 # The client library (typed calls for every route of the API) and the `semmap` CLI.
 add_library(semmap_client client.cpp)
-target_include_directories(semmap_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(semmap_client PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(semmap_client
   PUBLIC semmap_proto nlohmann_json::nlohmann_json
   PRIVATE semmap_options PkgConfig::HTTPLIB Threads::Threads)

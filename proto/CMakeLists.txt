@@ -5,7 +5,8 @@
 add_library(semmap_proto
   src/json.cpp src/error.cpp src/session.cpp src/frame.cpp src/query.cpp src/event.cpp
   src/segment.cpp)
-target_include_directories(semmap_proto PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(semmap_proto PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(semmap_proto
   PUBLIC semmap_geometry nlohmann_json::nlohmann_json
   PRIVATE semmap_options)

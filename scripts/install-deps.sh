@@ -3,7 +3,9 @@
 # need (chromium: the headless browser of the viewer's tests; python3-onnx and python3-numpy:
 # the small ONNX models of the 2D segmentation tests; curl and python3-requests: the client
 # examples; librosbag-dev, libsensor-msgs-dev, libtf2-dev and the ROS 2 headers that Debian's
-# rosbag/bag.h includes: ROS 1 bags). Safe to run again: apt-get skips what is already installed.
+# rosbag/bag.h includes: ROS 1 bags; python3-pytest: the Python client's tests; dpkg-dev and
+# file: CPack's Debian packages and their dpkg-shlibdeps dependencies; systemd: systemd-analyze
+# verify of the service unit). Safe to run again: apt-get skips what is already installed.
 set -euo pipefail
 
 packages=(
@@ -13,7 +15,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   curl python3 python3-requests
   chromium
-  python3-onnx python3-numpy
+  python3-onnx python3-numpy python3-pytest
+  dpkg-dev file systemd
   librosbag-dev libsensor-msgs-dev libtf2-dev libtf2-msgs-dev libgeometry-msgs-dev
   librcpputils-dev librcutils-dev libament-index-cpp-dev
 )

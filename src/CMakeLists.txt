@@ -3,7 +3,8 @@
 
 add_library(semmap_core core/result.cpp core/types.cpp core/class_registry.cpp core/image_size.cpp
   core/names.cpp)
-target_include_directories(semmap_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_include_directories(semmap_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(semmap_core PUBLIC Eigen3::Eigen PRIVATE semmap_options)
 
 add_library(semmap_geometry

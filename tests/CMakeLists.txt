@@ -164,14 +164,11 @@ add_test(NAME layers.includes
           "${SEMMAP_LAYERS}")
 set_tests_properties(layers.includes PROPERTIES LABELS unit)
 
-# The client stands alone: a project of one's own builds against semmap_client without PCL,
-# OpenCV or OctoMap, links none of them, and talks to a real semmapd.
-set(semmap_client_flags "")
-if(SEMMAP_SANITIZE)
-  set(semmap_client_flags "-fsanitize=address,undefined")
-endif()
+# The client stands alone, installed: cmake --install into a temporary prefix; a project of
+# one's own builds against find_package(semmap) and pkg-config semmap-client without PCL, OpenCV
+# or OctoMap, links none of them, and talks to the installed semmapd.
 add_test(NAME client.standalone
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/client_project.sh ${PROJECT_SOURCE_DIR}
-          ${PROJECT_BINARY_DIR} "${semmap_client_flags}")
+          ${PROJECT_BINARY_DIR})
 set_tests_properties(client.standalone PROPERTIES LABELS integration TIMEOUT 300
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")

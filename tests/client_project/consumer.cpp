@@ -6,8 +6,8 @@
 #include "semmap/client/client.h"
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: consumer http://host:port\n");
+  if (argc != 2 && argc != 3) {
+    std::fprintf(stderr, "usage: consumer http://host:port [SESSION_NAME]\n");
     return 2;
   }
   semmap::client::Options options;
@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   semmap::proto::SessionSpec spec;
-  spec.name = "consumer";
+  spec.name = argc == 3 ? argv[2] : "consumer";
   spec.voxel_m = 0.04;
   auto created = client->createSession(spec);
   if (!created.ok()) {
