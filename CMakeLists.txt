@@ -56,3 +56,5 @@ endif()
 semmap_check_layers()
 # cmake --install: the server, the tools and the client's package (cmake/SemmapInstall.cmake).
 include(SemmapInstall)
+# cpack -G DEB: semmap-server, semmap-tools, libsemmap-client-dev (cmake/SemmapPackaging.cmake).
+include(SemmapPackaging)

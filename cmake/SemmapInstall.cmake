@@ -1,6 +1,8 @@
 # What `cmake --install` puts where, in three components that the Debian packages follow
 # (cmake/SemmapPackaging.cmake):
-#   server: semmapd and the viewer (share/semmap/web, where semmapd looks by default)
+#   server: semmapd, the viewer (share/semmap/web, where semmapd looks by default), the systemd
+#           unit (lib/systemd/system/semmapd.service) and its configuration
+#           (/etc/semmap/semmapd.json for the /usr prefix, <prefix>/etc/semmap/ otherwise)
 #   tools:  the semmap CLI and semmap-eval
 #   client: the client's headers and static libraries with what they stand on (proto, geometry,
 #           core: no PCL, OpenCV or OctoMap), the CMake package semmap::client and
@@ -12,6 +14,10 @@ if(SEMMAP_WEB_DIR)
   install(DIRECTORY ${SEMMAP_WEB_DIR}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/semmap/web
           COMPONENT server)
 endif()
+install(CODE "set(SEMMAP_SOURCE_DIR \"${PROJECT_SOURCE_DIR}\")
+  set(SEMMAP_BINARY_DIR \"${PROJECT_BINARY_DIR}\")
+  set(SEMMAP_INSTALL_BINDIR \"${CMAKE_INSTALL_BINDIR}\")" COMPONENT server)
+install(SCRIPT ${CMAKE_CURRENT_LIST_DIR}/install/install_unit.cmake COMPONENT server)
 install(TARGETS semmap semmap-eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
 
 # The client. Its consumers link semmap::client; the other targets come with it. semmap_options

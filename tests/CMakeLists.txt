@@ -172,3 +172,10 @@ add_test(NAME client.standalone
           ${PROJECT_BINARY_DIR})
 set_tests_properties(client.standalone PROPERTIES LABELS integration TIMEOUT 300
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+
+# The Debian packages (cpack -G DEB): contents, dpkg-shlibdeps dependencies, the unpacked
+# server package's semmapd serving its viewer, and systemd-analyze verify of the unit.
+add_test(NAME packaging.deb
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(packaging.deb PROPERTIES LABELS integration TIMEOUT 900
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
