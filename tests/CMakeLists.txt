@@ -173,6 +173,15 @@ add_test(NAME client.standalone
 set_tests_properties(client.standalone PROPERTIES LABELS integration TIMEOUT 300
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 
+# The Python client (client/python/) with Debian's python3-pytest against real semmapd
+# processes: every route, frames from arrays and files, errors, retries, the event stream across
+# a restart, replay() of the recorded cabinet and the example scripts.
+add_test(NAME client.python
+  COMMAND ${SEMMAP_PYTHON3} -m pytest -q -p no:cacheprovider -rs
+          ${PROJECT_SOURCE_DIR}/client/python/tests)
+set_tests_properties(client.python PROPERTIES LABELS integration TIMEOUT 900
+  ENVIRONMENT "SEMMAPD=$<TARGET_FILE:semmapd>;SEMMAP_TEST_DATA_DIR=${SEMMAP_TEST_DATA_DIR};PYTHONDONTWRITEBYTECODE=1")
+
 # The Debian packages (cpack -G DEB): contents, dpkg-shlibdeps dependencies, the unpacked
 # server package's semmapd serving its viewer, and systemd-analyze verify of the unit.
 add_test(NAME packaging.deb
