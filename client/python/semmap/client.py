@@ -17,6 +17,7 @@ from .types import (Box, ClassInfo, Event, FrameAnswer, FrameEdge, FrameLogEntry
 
 Point = Sequence[float]
 _IDEMPOTENT, _UNSENT_ONLY = "idempotent", "unsent-only"
+_IDLE_S = 4.0
 
 
 def _point(p: Point) -> str:
@@ -71,6 +72,7 @@ class Client:
         self.backoff_initial_s = backoff_initial_s
         self.backoff_max_s = backoff_max_s
         self._http = requests.Session()
+        self._last_used = 0.0
         self._http.trust_env = False  # a proxy of the environment must not see a local server
         if token:
             self._http.headers["Authorization"] = "Bearer " + token
@@ -84,17 +86,27 @@ class Client:
     def __exit__(self, *exc: Any) -> None:
         self.close()
 
+    def _fresh_connection(self) -> None:
+        # semmapd closes connections idle for 5 s: one idle for 4 s is dropped before the next
+        # request rather than raced (a POST on a connection the server has just closed would
+        # fail with its fate unknown), as the C++ client does.
+        if self._last_used and time.monotonic() - self._last_used > _IDLE_S:
+            self._http.close()
+
     # The one place requests are sent.
     def _send(self, method: str, path: str, retry: str = _IDEMPOTENT,
               **kwargs: Any) -> requests.Response:
         url = self.server + path
+        self._fresh_connection()
         backoff = self.backoff_initial_s
         for attempt in range(1, self.max_attempts + 1):
             wait = backoff
             try:
                 r = self._http.request(method, url,
                                        timeout=(self.connect_timeout_s, self.timeout_s), **kwargs)
+                self._last_used = time.monotonic()
             except requests.exceptions.RequestException as e:
+                self._last_used = 0.0
                 error: ApiError = TransportError("%s %s: %s" % (method, path, e))
                 retriable = retry == _IDEMPOTENT or _never_sent(e)
             else:

@@ -4,6 +4,7 @@ import json
 import math
 import os
 import re
+import time
 
 import numpy as np
 import pytest
@@ -268,3 +269,11 @@ def test_every_operation_of_the_api_has_a_call():
     for method in OPERATIONS.values():
         assert callable(getattr(semmap.Client, method)), method
         assert getattr(semmap.Client, method).__doc__, method
+
+
+def test_a_frame_posted_after_the_server_closed_the_idle_connection_goes_through(client, name):
+    s = client.create_session(name, **scene.SPEC)
+    post_board(client, s, 0.0, depth=scene.depth_m(), instances=[])
+    time.sleep(5.5)  # semmapd closes a keep-alive connection idle for 5 s
+    assert post_board(client, s, 1.0, depth=scene.depth_m(), instances=[]).sequence == 2
+    assert client.session(s).frames == 2
