@@ -15,6 +15,8 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # Sessions, maps and the frame log are kept in SQLite.
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 find_package(Threads REQUIRED)
+# The client writes a robot's arrays as PNG frames (client/images.cpp).
+find_package(PNG REQUIRED)
 
 # OctoMap 1.9 exports variables, not targets; wrap them so that targets link it like the rest.
 if(NOT TARGET semmap_octomap)

@@ -4,7 +4,8 @@
 #   semmap-tools          the semmap CLI and semmap-eval
 #   libsemmap-client-dev  the client's headers, static libraries, CMake package and .pc file
 # Runtime dependencies come from dpkg-shlibdeps. The -dev package holds static libraries only,
-# so what its users compile and link against (Eigen, nlohmann-json, cpp-httplib) is named.
+# so what its users compile and link against (Eigen, nlohmann-json, cpp-httplib, libpng) is
+# named.
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME semmap)
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
@@ -41,7 +42,7 @@ set(CPACK_COMPONENT_TOOLS_DESCRIPTION
 set(CPACK_DEBIAN_CLIENT_PACKAGE_NAME libsemmap-client-dev)
 set(CPACK_DEBIAN_CLIENT_PACKAGE_SECTION libdevel)
 set(CPACK_DEBIAN_CLIENT_PACKAGE_DEPENDS
-  "libeigen3-dev (>= 3.3), nlohmann-json3-dev (>= 3), libcpp-httplib-dev")
+  "libeigen3-dev (>= 3.3), nlohmann-json3-dev (>= 3), libcpp-httplib-dev, libpng-dev")
 set(CPACK_COMPONENT_CLIENT_DESCRIPTION
   "C++ client library of semmapd (development files)\n"
   "Typed calls for every route of semmapd's API, with retries that never post a frame twice.\n"

@@ -3,15 +3,15 @@
 # need (chromium: the headless browser of the viewer's tests; python3-onnx and python3-numpy:
 # the small ONNX models of the 2D segmentation tests; curl and python3-requests: the client
 # examples; librosbag-dev, libsensor-msgs-dev, libtf2-dev and the ROS 2 headers that Debian's
-# rosbag/bag.h includes: ROS 1 bags; python3-pytest: the Python client's tests; dpkg-dev and
-# file: CPack's Debian packages and their dpkg-shlibdeps dependencies; systemd: systemd-analyze
-# verify of the service unit). Safe to run again: apt-get skips what is already installed.
+# rosbag/bag.h includes: ROS 1 bags; libpng-dev: the client's PNG frames from arrays;
+# python3-pytest: the Python client's tests; dpkg-dev and file: CPack's Debian packages and
+# their dpkg-shlibdeps dependencies; systemd: systemd-analyze verify of the service unit). Safe to run again: apt-get skips what is already installed.
 set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build ccache pkg-config git clang-format
   libeigen3-dev libpcl-dev libopencv-dev liboctomap-dev
-  libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libyaml-cpp-dev
+  libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libyaml-cpp-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   curl python3 python3-requests
   chromium

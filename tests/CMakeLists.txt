@@ -32,6 +32,12 @@ semmap_add_test(semmap_unit_tests LABEL unit
   LIBS semmap_eval semmap_sim)
 target_link_libraries(semmap_unit_tests PRIVATE opencv_core opencv_imgcodecs semmap_octomap)
 
+# The client's PNG writer for frames from arrays, read back by OpenCV.
+semmap_add_test(semmap_client_image_tests LABEL unit
+  SOURCES unit/client/images_test.cpp
+  LIBS semmap_client)
+target_link_libraries(semmap_client_image_tests PRIVATE opencv_core opencv_imgcodecs)
+
 # The 2D segmentation: ONNX models written during the test run by tests/models/.
 semmap_add_test(semmap_image_segmentation_tests LABEL unit
   SOURCES unit/segmentation/image_segmenter_test.cpp
