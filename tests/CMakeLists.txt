@@ -189,8 +189,9 @@ set_tests_properties(client.python PROPERTIES LABELS integration TIMEOUT 900
   ENVIRONMENT "SEMMAPD=$<TARGET_FILE:semmapd>;SEMMAP_TEST_DATA_DIR=${SEMMAP_TEST_DATA_DIR};PYTHONDONTWRITEBYTECODE=1")
 
 # The Debian packages (cpack -G DEB): contents, dpkg-shlibdeps dependencies, the unpacked
-# server package's semmapd serving its viewer, and systemd-analyze verify of the unit.
+# server package's semmapd serving its viewer, a project built against the unpacked client
+# package, and systemd-analyze verify of the unit.
 add_test(NAME packaging.deb
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging.sh ${PROJECT_BINARY_DIR})
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 set_tests_properties(packaging.deb PROPERTIES LABELS integration TIMEOUT 900
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")

@@ -5,10 +5,13 @@
 # cmake/SemmapPackaging.cmake. The server package unpacked with dpkg -x into a temporary root
 # runs: its semmapd, started with that root's configuration file and a state folder beside it,
 # serves the packaged viewer without being told where it is, and /healthz, and stops on SIGTERM.
-# The unit passes `systemd-analyze verify` (with no warning) where systemd-analyze exists.
-# Usage: packaging.sh BUILD_DIR
+# The client package unpacked likewise builds tests/client_project/ through find_package and
+# pkg-config, and both programs pass against that semmapd. The unit passes
+# `systemd-analyze verify` (with no warning) where systemd-analyze exists.
+# Usage: packaging.sh SOURCE_DIR BUILD_DIR
 set -euo pipefail
-build=$1
+src=$1
+build=$2
 work=$(mktemp -d)
 pid=""
 cleanup() {
@@ -106,6 +109,21 @@ cmp -s "$work/index.html" "$root/usr/share/semmap/web/index.html" \
   || fail "GET / is not the packaged viewer's index.html"
 curl --noproxy '*' -fsS "${url}healthz" | grep -q '"ok"' || fail "GET /healthz failed"
 [ -f "$work/state/semmap.db" ] || fail "semmapd keeps no database in the state folder"
+
+# A project of one's own against the unpacked client package (its CMake package and .pc file
+# find their files from where they lie).
+dev=$work/dev
+dpkg -x "$(deb libsemmap-client-dev)" "$dev"
+PKG_CONFIG_PATH=$dev/usr/lib/pkgconfig cmake -S "$src/tests/client_project" -B "$work/consumer" \
+  -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_PREFIX_PATH="$dev/usr" > "$work/consumer.log" 2>&1 \
+  && cmake --build "$work/consumer" >> "$work/consumer.log" 2>&1 \
+  || { cat "$work/consumer.log"; fail "the client package does not build tests/client_project"; }
+for exe in consumer consumer_pc; do
+  if [ -x "$work/consumer/$exe" ]; then
+    "$work/consumer/$exe" "${url%/}" "deb-$exe" || fail "$exe (client package) against semmapd"
+  fi
+done
+
 kill -TERM "$pid"
 wait "$pid" || fail "semmapd did not stop cleanly on SIGTERM"
 pid=""
