@@ -11,10 +11,14 @@ else()
   set(SEMMAP_ETC_DIR "${prefix}/etc")
 endif()
 set(SEMMAP_BIN_DIR "${prefix}/${SEMMAP_INSTALL_BINDIR}")
-set(staged "${SEMMAP_BINARY_DIR}/install/unit")
+# One staging folder per destination, so that installs into several prefixes at once (the tests
+# do) do not write each other's unit.
+string(MD5 destination "$ENV{DESTDIR}${prefix}")
+set(staged "${SEMMAP_BINARY_DIR}/install/unit-${destination}")
 configure_file("${SEMMAP_SOURCE_DIR}/packaging/semmapd.service.in" "${staged}/semmapd.service"
   @ONLY)
 file(INSTALL "${staged}/semmapd.service" DESTINATION "${prefix}/lib/systemd/system")
+file(REMOVE_RECURSE "${staged}")
 if(EXISTS "$ENV{DESTDIR}${SEMMAP_ETC_DIR}/semmap/semmapd.json")
   message(STATUS "Keeping: $ENV{DESTDIR}${SEMMAP_ETC_DIR}/semmap/semmapd.json")
 else()
