@@ -437,7 +437,8 @@ class Client:
 
     # Events
     def events(self, session: Union[str, SessionSummary], last_event_id: Optional[str] = None, *,
-               reconnect: bool = True, idle_timeout_s: float = 30.0,
+               reconnect: bool = True, max_reconnects: Optional[int] = None,
+               idle_timeout_s: float = 30.0,
                on_connect: Optional[Callable[[], None]] = None) -> Iterator[Event]:
         """GET .../events: the session's events as a generator (frame, map, objects, grid,
         reset, resync, deleted; see proto/openapi.yaml for each one's data).
@@ -446,13 +447,16 @@ class Client:
         the stream across broken connections and server restarts: it connects again, sending
         the id of the last event it yielded as Last-Event-ID (a "resync" event comes first when
         events were missed), and gives up with a :class:`TransportError` after
-        ``max_attempts`` failed connections in a row. It ends after a "deleted" event, or when
+        ``max_reconnects`` failed connections in a row (default the client's max_attempts;
+        they are spaced by the server's "retry:" hint, doubling up to backoff_max_s, so give
+        more to outlast a server restart). It ends after a "deleted" event, or when
         the stream ends and ``reconnect`` is off. ``idle_timeout_s``: a silent connection (the
         server pings every 10 s) counts as broken after this long. ``on_connect`` is called
         each time the stream is open, before its first event. Close the generator (or break
         out of the loop) to stop listening.
         """
         path = self._path(session, "/events")
+        limit = self.max_attempts if max_reconnects is None else max(1, int(max_reconnects))
         failures = 0
         retry_s = self.backoff_initial_s
         while True:
@@ -472,7 +476,7 @@ class Client:
                 r = None
             if r is None:
                 failures += 1
-                if not reconnect or failures >= self.max_attempts:
+                if not reconnect or failures >= limit:
                     raise error
                 time.sleep(min(retry_s * 2 ** (failures - 1), self.backoff_max_s))
                 continue

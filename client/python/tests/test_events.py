@@ -12,10 +12,9 @@ def test_events_follow_frames_and_resume_after_a_restart(own_server):
     own_server.start()
     c = semmap.Client(own_server.url, timeout_s=60)
     s = c.create_session("events", **scene.SPEC)
-    listener = semmap.Client(own_server.url, max_attempts=200, backoff_initial_s=0.05,
-                             backoff_max_s=0.25)
+    listener = semmap.Client(own_server.url, backoff_initial_s=0.05, backoff_max_s=0.25)
     got, connected = queue.Queue(), queue.Queue()
-    stream = listener.events(s.id, on_connect=lambda: connected.put(True))
+    stream = listener.events(s.id, max_reconnects=400, on_connect=lambda: connected.put(True))
 
     def listen():
         try:
