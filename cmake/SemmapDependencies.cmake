@@ -15,7 +15,8 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # Sessions, maps and the frame log are kept in SQLite.
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 find_package(Threads REQUIRED)
-# The recording readers' image codecs (the CLI's replay links these, not OpenCV).
+# libpng: the recording readers' codecs (with libjpeg; the CLI's replay links these, not
+# OpenCV) and the client's PNG frames from a robot's arrays (client/images.cpp).
 find_package(PNG REQUIRED)
 find_package(JPEG REQUIRED)
 

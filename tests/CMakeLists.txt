@@ -32,6 +32,12 @@ semmap_add_test(semmap_unit_tests LABEL unit
   LIBS semmap_eval semmap_sim)
 target_link_libraries(semmap_unit_tests PRIVATE opencv_core opencv_imgcodecs semmap_octomap)
 
+# The client's PNG writer for frames from arrays, read back by OpenCV.
+semmap_add_test(semmap_client_image_tests LABEL unit
+  SOURCES unit/client/images_test.cpp
+  LIBS semmap_client)
+target_link_libraries(semmap_client_image_tests PRIVATE opencv_core opencv_imgcodecs)
+
 # The 2D segmentation: ONNX models written during the test run by tests/models/.
 semmap_add_test(semmap_image_segmentation_tests LABEL unit
   SOURCES unit/segmentation/image_segmenter_test.cpp
@@ -164,18 +170,33 @@ add_test(NAME layers.includes
           "${SEMMAP_LAYERS}")
 set_tests_properties(layers.includes PROPERTIES LABELS unit)
 
-# The client stands alone: a project of one's own builds against semmap_client without PCL,
-# OpenCV or OctoMap, links none of them, and talks to a real semmapd.
-set(semmap_client_flags "")
-if(SEMMAP_SANITIZE)
-  set(semmap_client_flags "-fsanitize=address,undefined")
-endif()
 # The CLI, replay included, links no PCL, OpenCV or OctoMap.
 add_test(NAME cli.links
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_links.sh $<TARGET_FILE:semmap>)
 set_tests_properties(cli.links PROPERTIES LABELS unit TIMEOUT 60)
+
+# The client stands alone, installed: cmake --install into a temporary prefix; a project of
+# one's own builds against find_package(semmap) and pkg-config semmap-client without PCL, OpenCV
+# or OctoMap, links none of them, and talks to the installed semmapd.
 add_test(NAME client.standalone
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/client_project.sh ${PROJECT_SOURCE_DIR}
-          ${PROJECT_BINARY_DIR} "${semmap_client_flags}")
+          ${PROJECT_BINARY_DIR})
 set_tests_properties(client.standalone PROPERTIES LABELS integration TIMEOUT 300
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+
+# The Python client (client/python/) with Debian's python3-pytest against real semmapd
+# processes: every route, frames from arrays and files, errors, retries, the event stream across
+# a restart, replay() of the recorded cabinet and the example scripts.
+add_test(NAME client.python
+  COMMAND ${SEMMAP_PYTHON3} -m pytest -q -p no:cacheprovider -rs
+          ${PROJECT_SOURCE_DIR}/client/python/tests)
+set_tests_properties(client.python PROPERTIES LABELS integration TIMEOUT 900
+  ENVIRONMENT "SEMMAPD=$<TARGET_FILE:semmapd>;SEMMAP_TEST_DATA_DIR=${SEMMAP_TEST_DATA_DIR};PYTHONDONTWRITEBYTECODE=1")
+
+# The Debian packages (cpack -G DEB): contents, dpkg-shlibdeps dependencies, the unpacked
+# server package's semmapd serving its viewer, a project built against the unpacked client
+# package, and systemd-analyze verify of the unit.
+add_test(NAME packaging.deb
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/packaging.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(packaging.deb PROPERTIES LABELS integration TIMEOUT 900
   ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
