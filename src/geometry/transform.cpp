@@ -50,4 +50,16 @@ std::pair<Eigen::Isometry3d, Eigen::Isometry3d> splitCameraPose(
   return {T_world_base, T_world_base.inverse() * T_world_camera};
 }
 
+Aabb transformedBox(const Aabb& box, const Eigen::Isometry3f& T_target_source) {
+  Aabb out;
+  if (box.empty()) return out;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Eigen::Vector3f p((corner & 1) ? box.max.x() : box.min.x(),
+                            (corner & 2) ? box.max.y() : box.min.y(),
+                            (corner & 4) ? box.max.z() : box.min.z());
+    out.extend(T_target_source * p);
+  }
+  return out;
+}
+
 }  // namespace semmap

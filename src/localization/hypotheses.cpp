@@ -7,20 +7,10 @@
 
 #include <Eigen/Geometry>
 
+#include "semmap/geometry/transform.h"
+
 namespace semmap {
 namespace {
-
-Aabb transformedBox(const Aabb& box, const Eigen::Isometry3f& T) {
-  Aabb out;
-  if (box.empty()) return out;
-  for (int corner = 0; corner < 8; ++corner) {
-    const Eigen::Vector3f p((corner & 1) ? box.max.x() : box.min.x(),
-                            (corner & 2) ? box.max.y() : box.min.y(),
-                            (corner & 4) ? box.max.z() : box.min.z());
-    out.extend(T * p);
-  }
-  return out;
-}
 
 float diagonal(const Aabb& box) { return box.empty() ? 0.0f : (box.max - box.min).norm(); }
 

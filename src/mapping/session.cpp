@@ -5,24 +5,14 @@
 #include <random>
 #include <utility>
 
+#include "semmap/geometry/transform.h"
+
 namespace semmap {
 namespace {
 
 double msSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
       .count();
-}
-
-Aabb transformedBox(const Aabb& box, const Eigen::Isometry3f& T) {
-  Aabb out;
-  if (box.empty()) return out;
-  for (int corner = 0; corner < 8; ++corner) {
-    const Eigen::Vector3f p((corner & 1) ? box.max.x() : box.min.x(),
-                            (corner & 2) ? box.max.y() : box.min.y(),
-                            (corner & 4) ? box.max.z() : box.min.z());
-    out.extend(T * p);
-  }
-  return out;
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "semmap/core/result.h"
+#include "semmap/core/types.h"
 
 namespace semmap {
 
@@ -38,5 +39,9 @@ Plane floorPlaneInCamera(const Eigen::Isometry3d& T_world_camera);
 /// the rest from base_footprint to the sensor. Returns {T_map_base, T_base_sensor}.
 std::pair<Eigen::Isometry3d, Eigen::Isometry3d> splitCameraPose(
     const Eigen::Isometry3d& T_world_camera);
+
+/// The axis-aligned box around `box` moved by T_target_source (its eight corners), in
+/// `target`; an empty box stays empty.
+Aabb transformedBox(const Aabb& box, const Eigen::Isometry3f& T_target_source);
 
 }  // namespace semmap
