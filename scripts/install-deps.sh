@@ -3,13 +3,15 @@
 # need (chromium: the headless browser of the viewer's tests; python3-onnx and python3-numpy:
 # the small ONNX models of the 2D segmentation tests; curl and python3-requests: the client
 # examples; librosbag-dev, libsensor-msgs-dev, libtf2-dev and the ROS 2 headers that Debian's
-# rosbag/bag.h includes: ROS 1 bags). Safe to run again: apt-get skips what is already installed.
+# rosbag/bag.h includes: ROS 1 bags; postgresql-15: the server the PostgreSQL store's tests
+# start for themselves). Safe to run again: apt-get skips what is already installed.
 set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build ccache pkg-config git clang-format
   libeigen3-dev libpcl-dev libopencv-dev liboctomap-dev
   libcpp-httplib-dev nlohmann-json3-dev libsqlite3-dev libyaml-cpp-dev
+  libpq-dev postgresql-15
   libgtest-dev libgmock-dev libbenchmark-dev
   curl python3 python3-requests
   chromium

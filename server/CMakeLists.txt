@@ -1,14 +1,17 @@
 # semmapd in three layers, each a library that links only what is below it:
-#   semmap_store  (store/): the SessionStore interface and its SQLite backend
+#   semmap_store  (store/): the SessionStore interface and its backends, SQLite and PostgreSQL
 #   semmap_app    (app/):   sessions, the frame pipeline, queries, events, metrics; no httplib,
 #                           no sqlite
 #   semmap_http   (http/):  the routes, one file per resource, and the one error-to-status
 #                           function; the only place that includes httplib
-add_library(semmap_store store/sqlite_store.cpp store/sqlite_schema.cpp)
+add_library(semmap_store
+  store/open_store.cpp store/sqlite_store.cpp store/sqlite_schema.cpp store/pg_store.cpp
+  store/pg_schema.cpp store/pg_util.cpp)
 target_include_directories(semmap_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_store
   PUBLIC semmap_mapping
-  PRIVATE semmap_proto semmap_options PkgConfig::SQLITE3 nlohmann_json::nlohmann_json)
+  PRIVATE semmap_proto semmap_options PkgConfig::SQLITE3 PkgConfig::LIBPQ
+          nlohmann_json::nlohmann_json)
 
 add_library(semmap_app
   app/event_log.cpp app/frame_decoder.cpp app/frame_pool.cpp app/frames.cpp

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "semmap/core/class_registry.h"
+#include "store/open_store.h"
 
 namespace semmap::server {
 
@@ -60,6 +61,14 @@ const std::vector<Option>& options() {
        [](ServerConfig& c, const std::string& v) -> Status {
          if (v.empty()) return bad("data-dir must not be empty");
          c.service.data_dir = v;
+         return {};
+       }},
+      {"store",
+       "where sessions are kept: sqlite:PATH, or a PostgreSQL connection URI such as "
+       "postgresql://semmap@127.0.0.1:5432/semmap (default sqlite:DATA_DIR/semmap.db)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         if (Status s = checkStoreSpec(v); !s.ok()) return s;
+         c.service.store = v;
          return {};
        }},
       {"sync",

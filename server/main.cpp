@@ -12,6 +12,7 @@
 #include "app/service.h"
 #include "config.h"
 #include "http/server.h"
+#include "store/open_store.h"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
   const auto sessions = (*service)->listSessions().sessions.size();
   log({{"msg", "store opened"},
        {"data_dir", config->service.data_dir},
+       {"store", semmap::server::describeStore(config->service.store, config->service.data_dir)},
        {"sessions", sessions},
        {"ms",
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - opened_at)

@@ -153,9 +153,15 @@ Status Service::fuseStage(FrameJob& job) {
   job.turn->wait();
   if (session.deleted) return notFound("no session with id \"" + session.id + "\"");
   if (session.broken) {
-    return makeError(ErrorCode::kUnavailable, "session " + session.id +
-                                                  " could not be stored; it takes frames again "
-                                                  "after a restart");
+    // The store could not be read when a commit failed (a lost connection, a database
+    // restarting): bring the session back now, if it answers again.
+    reloadAfterFailedCommit(session);
+    if (session.broken) {
+      return makeError(ErrorCode::kUnavailable,
+                       "session " + session.id +
+                           " could not be brought back from the store; it takes frames again "
+                           "once the store answers");
+    }
   }
   // A repeat, e.g. a frame sent again by a client that lost the first answer: taken once.
   if (const auto held = session.stamps.find(input.stamp); held != session.stamps.end()) {
@@ -251,9 +257,9 @@ void Service::reloadAfterFailedCommit(Session& session) {
       restored = true;
     }
   }
-  // Memory that cannot be brought back to the disk's state takes no more changes: a later frame
-  // would store only its own cells on top of this one's.
-  if (!restored) session.broken = true;
+  // Memory that cannot be brought back to the store's state takes no more changes until it can
+  // (fuseStage tries again): a later frame would store only its own cells on top of this one's.
+  session.broken = !restored;
 }
 
 void Service::announceStage(FrameJob& job) {

@@ -9,7 +9,7 @@
 #include "frame_pool.h"
 #include "semmap/nav/occupancy_grid.h"
 #include "session.h"
-#include "store/sqlite_store.h"
+#include "store/open_store.h"
 #include "wire.h"
 
 namespace semmap::server {
@@ -89,7 +89,7 @@ Result<std::unique_ptr<Service>> Service::open(const ServiceOptions& options) {
     }
     service->segmenters_2d_[name] = std::move(*segmenter);
   }
-  auto store = openSqliteStore(options.data_dir + "/semmap.db", options.sync);
+  auto store = openStore(options.store, options.data_dir, options.sync);
   if (!store.ok()) return store.error();
   service->store_ = std::move(*store);
   service->pool_ = std::make_unique<FramePool>(options.frame_workers, options.frame_nice);

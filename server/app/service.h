@@ -38,6 +38,8 @@ class FramePool;
 
 struct ServiceOptions {
   std::string data_dir = "semmap-data";  ///< holds semmap.db
+  /// Where sessions are kept: "sqlite:PATH" or a postgresql:// URI; empty is data_dir/semmap.db.
+  std::string store;
   SyncMode sync = SyncMode::kFull;
   int queue_frames = 16;  ///< frames accepted but not answered, over all sessions
   int frame_workers = 2;  ///< threads that decode and fuse frames (sessions run in parallel)

@@ -1338,7 +1338,7 @@ TEST_F(ConfigTest, HelpAndUsage) {
   for (const char* option :
        {"config", "host", "port", "token", "data-dir", "sync", "max-body-mb", "web-root",
         "max-image-pixels", "max-instances", "queue-frames", "frame-workers", "frame-nice",
-        "threads", "max-event-streams", "dnn-threads", "log-requests"}) {
+        "threads", "max-event-streams", "dnn-threads", "log-requests", "store"}) {
     EXPECT_TRUE(contains(u, std::string("--") + option + " ")) << option;
   }
   // Every option the usage names is one parseConfig knows.
@@ -1356,7 +1356,7 @@ TEST_F(ConfigTest, HelpAndUsage) {
       EXPECT_FALSE(contains(r.error().message, "unknown option")) << name;
     }
   }
-  EXPECT_EQ(named, 17);
+  EXPECT_EQ(named, 18);
 }
 
 // ---------------------------------------------------------------------------------------------

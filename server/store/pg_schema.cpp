@@ -1,0 +1,128 @@
+// The PostgreSQL backend's schema: the same tables as SQLite's current version, with its own
+// version table (semmap_schema) and migrations.
+#include <iterator>
+
+#include "pg_store.h"
+#include "pg_util.h"
+
+namespace semmap::server::pg {
+
+namespace {
+
+// Migration i takes the database from version i to i + 1; version 0 is an empty database.
+// static_edges.ord keeps the order in which each child's transform was last set, which is what
+// SQLite's rowid gives.
+constexpr const char* kMigrations[] = {
+    R"sql(
+CREATE TABLE sessions (
+  id TEXT PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE,
+  created DOUBLE PRECISION NOT NULL,
+  spec TEXT NOT NULL,
+  frames BIGINT NOT NULL DEFAULT 0,
+  next_object_id BIGINT NOT NULL DEFAULT 1,
+  pose BYTEA
+);
+CREATE TABLE static_edges (
+  session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  child TEXT NOT NULL,
+  parent TEXT NOT NULL,
+  pose BYTEA NOT NULL,
+  ord BIGSERIAL NOT NULL,
+  PRIMARY KEY (session, child)
+);
+CREATE TABLE grids (
+  session TEXT PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,
+  yaml TEXT NOT NULL,
+  image BYTEA NOT NULL
+);
+CREATE TABLE classes (
+  session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  id BIGINT NOT NULL,
+  name TEXT NOT NULL,
+  PRIMARY KEY (session, id)
+);
+CREATE TABLE blocks (
+  session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  block BIGINT NOT NULL,
+  cells BYTEA NOT NULL,
+  PRIMARY KEY (session, block)
+);
+CREATE TABLE object_rows (
+  session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  id BIGINT NOT NULL,
+  class TEXT NOT NULL,
+  cx DOUBLE PRECISION NOT NULL, cy DOUBLE PRECISION NOT NULL, cz DOUBLE PRECISION NOT NULL,
+  min_x DOUBLE PRECISION NOT NULL, min_y DOUBLE PRECISION NOT NULL,
+  min_z DOUBLE PRECISION NOT NULL,
+  max_x DOUBLE PRECISION NOT NULL, max_y DOUBLE PRECISION NOT NULL,
+  max_z DOUBLE PRECISION NOT NULL,
+  confidence DOUBLE PRECISION NOT NULL,
+  voxels BIGINT NOT NULL,
+  observations BIGINT NOT NULL,
+  first_seen DOUBLE PRECISION NOT NULL,
+  last_seen DOUBLE PRECISION NOT NULL,
+  PRIMARY KEY (session, id)
+);
+CREATE TABLE frames (
+  session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  sequence BIGINT NOT NULL,
+  stamp DOUBLE PRECISION NOT NULL,
+  received DOUBLE PRECISION NOT NULL,
+  meta TEXT NOT NULL,
+  result TEXT NOT NULL,
+  pose BYTEA NOT NULL,
+  PRIMARY KEY (session, sequence)
+);
+CREATE TABLE raw_parts (
+  session TEXT NOT NULL,
+  sequence BIGINT NOT NULL,
+  name TEXT NOT NULL,
+  bytes BYTEA NOT NULL,
+  PRIMARY KEY (session, sequence, name),
+  FOREIGN KEY (session, sequence) REFERENCES frames(session, sequence) ON DELETE CASCADE
+);
+)sql",
+};
+static_assert(std::size(kMigrations) == kPgSchemaVersion);
+
+// Any number, the same in every semmapd: the lock that makes servers starting together migrate
+// one after the other.
+constexpr const char* kMigrationLock = "SELECT pg_advisory_xact_lock(5367390217)";
+
+}  // namespace
+
+Status migrate(Conn& c) {
+  for (;;) {
+    Transaction t(c);
+    if (Status s = t.begun(); !s.ok()) return s;
+    if (Status s = c.run("locking the schema", kMigrationLock); !s.ok()) return s;
+    if (Status s = c.run("creating the version table",
+                         "CREATE TABLE IF NOT EXISTS semmap_schema (version INTEGER NOT NULL)");
+        !s.ok()) {
+      return s;
+    }
+    auto v = c.exec("reading the schema version", "SELECT max(version) FROM semmap_schema");
+    if (!v.ok()) return v.error();
+    const int from = v->null(0, 0) ? 0 : static_cast<int>(v->integer(0, 0));
+    if (from > kPgSchemaVersion) {
+      return makeError(ErrorCode::kUnsupported,
+                       "the database has schema version " + std::to_string(from) +
+                           ", newer than this server's " + std::to_string(kPgSchemaVersion));
+    }
+    if (from == kPgSchemaVersion) return t.commit();
+    Status step = c.run("the migration's SQL", kMigrations[from]);
+    if (step.ok()) {
+      step = statusOf(c.exec("setting the schema version",
+                             "INSERT INTO semmap_schema(version) VALUES($1)",
+                             Params().integer(from + 1)));
+    }
+    if (step.ok()) step = t.commit();
+    if (!step.ok()) {
+      return makeError(ErrorCode::kIo, "migrating the database to version " +
+                                           std::to_string(from + 1) + ": " + step.error().message);
+    }
+  }
+}
+
+}  // namespace semmap::server::pg
