@@ -23,4 +23,6 @@ cmake --build "$build" -j2
 echo "== tests"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# install-deps.sh installed PostgreSQL: its tests run here, they do not skip.
+export SEMMAP_REQUIRE_POSTGRESQL=1
 ctest --test-dir "$build" --output-on-failure -j2 --timeout 900

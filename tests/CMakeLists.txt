@@ -3,13 +3,32 @@ include(GoogleTest)
 # Recorded data for integration tests: SEMMAP_DATA_DIR, else ../shared/data beside the project.
 set(SEMMAP_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Recorded test data")
 
+# PostgreSQL for the tests marked PG: one private server (tests/pg/pg_test_server.sh) started
+# before them and stopped after them, in a folder of the build tree.
+set(SEMMAP_PG_TEST_DIR "${CMAKE_BINARY_DIR}/pg-test-server")
+add_test(NAME postgresql.start
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pg/pg_test_server.sh start ${SEMMAP_PG_TEST_DIR})
+add_test(NAME postgresql.stop
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pg/pg_test_server.sh stop ${SEMMAP_PG_TEST_DIR})
+set_tests_properties(postgresql.start PROPERTIES FIXTURES_SETUP postgresql LABELS unit)
+set_tests_properties(postgresql.stop PROPERTIES FIXTURES_CLEANUP postgresql LABELS unit)
+
 function(semmap_add_test name)
-  cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "PG" "LABEL" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} semmap_options GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE SEMMAP_TEST_DATA_DIR="${SEMMAP_TEST_DATA_DIR}")
-  gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
+  if(ARG_PG)
+    target_link_libraries(${name} PRIVATE PkgConfig::LIBPQ)
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pg)
+    target_compile_definitions(${name} PRIVATE
+      SEMMAP_PG_TEST_SERVER="${CMAKE_CURRENT_SOURCE_DIR}/pg/pg_test_server.sh")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${ARG_LABEL}
+      FIXTURES_REQUIRED postgresql ENVIRONMENT SEMMAP_PG_TEST_DIR=${SEMMAP_PG_TEST_DIR})
+  else()
+    gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
+  endif()
   if(SEMMAP_SANITIZE)
     # The sanitized build's tests are unoptimized: their own code is mostly calls into the
     # libraries (which stay at -O1), and it builds in half the time. A source file's options
@@ -94,7 +113,7 @@ semmap_add_test(semmap_localization_tests LABEL unit
     unit/localization/localize_test.cpp
   LIBS semmap_localization semmap_sim)
 
-semmap_add_test(semmap_service_unit_tests LABEL unit
+semmap_add_test(semmap_service_unit_tests PG LABEL unit
   SOURCES unit/server/server_units_test.cpp
   LIBS semmap_service nlohmann_json::nlohmann_json)
 target_link_libraries(semmap_service_unit_tests PRIVATE PkgConfig::SQLITE3)
@@ -108,7 +127,7 @@ semmap_add_test(semmap_integration_tests LABEL integration
   LIBS semmap_eval semmap_sim nlohmann_json::nlohmann_json)
 
 # The service over HTTP: in this process, and as the real semmapd process.
-semmap_add_test(semmap_server_tests LABEL integration
+semmap_add_test(semmap_server_tests PG LABEL integration
   SOURCES
     integration/server_test.cpp
     integration/server_process_test.cpp

@@ -29,9 +29,11 @@
 #include "app/session_settings.h"
 #include "app/wire.h"
 #include "config.h"
+#include "pg_test_server.h"
 #include "semmap/mapping/block_codec.h"
 #include "semmap/proto/query.h"
 #include "semmap/proto/session.h"
+#include "store/pg_store.h"
 #include "store/sqlite_store.h"
 #include "test_util.h"
 
@@ -415,21 +417,60 @@ json toJson(const SessionSettings& s) { return proto::toJson(specOf(s)); }
 // ---------------------------------------------------------------------------------------------
 // Store
 
-class StoreTest : public ::testing::Test {
+// The store's suite runs on both backends: SQLite in a temporary folder, PostgreSQL in a fresh
+// database of the tests' private server (tests/pg/pg_test_server.h).
+enum class StoreBackend { kSqlite, kPostgres };
+
+void PrintTo(StoreBackend b, std::ostream* out) {
+  *out << (b == StoreBackend::kSqlite ? "SQLite" : "PostgreSQL");
+}
+
+std::string backendName(const ::testing::TestParamInfo<StoreBackend>& info) {
+  return info.param == StoreBackend::kSqlite ? "SQLite" : "PostgreSQL";
+}
+
+class StoreTest : public ::testing::TestWithParam<StoreBackend> {
  protected:
   void SetUp() override {
     dir_ = test::uniqueTempDir("semmap-store-test");
     path_ = (dir_ / "semmap.db").string();
+    if (postgres()) SEMMAP_PG_DATABASE_OR_SKIP(uri_, "store");
   }
   void TearDown() override {
     std::error_code ec;
     std::filesystem::remove_all(dir_, ec);
   }
 
+  bool postgres() const { return GetParam() == StoreBackend::kPostgres; }
+
+  Result<std::unique_ptr<SessionStore>> openBackend(SyncMode sync = SyncMode::kNormal) {
+    return postgres() ? openPgStore(uri_) : openSqliteStore(path_, sync);
+  }
   std::unique_ptr<SessionStore> open() {
-    auto s = openSqliteStore(path_, SyncMode::kNormal);
+    auto s = openBackend();
     EXPECT_TRUE(s.ok()) << s.error().message;
     return s.ok() ? std::move(*s) : nullptr;
+  }
+
+  /// Direct access to the backend's database, for what the store does not expose.
+  std::int64_t queryInt(const std::string& sql) const {
+    return postgres() ? test::PgServer::queryInt(uri_, sql) : ::queryInt(path_, sql);
+  }
+  bool execSql(const std::string& sql) const {
+    return postgres() ? test::PgServer::exec(uri_, sql).empty() : ::execSql(path_, sql);
+  }
+  std::int64_t schemaVersion() const {
+    return postgres() ? queryInt("SELECT max(version) FROM semmap_schema")
+                      : queryInt("PRAGMA user_version");
+  }
+  int currentVersion() const { return postgres() ? kPgSchemaVersion : kSqliteSchemaVersion; }
+  bool hasTable(const std::string& table) const {
+    return queryInt(postgres() ? "SELECT count(*) FROM pg_tables WHERE schemaname = 'public' AND "
+                                 "tablename = '" +
+                                     table + "'"
+                               : "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND "
+                                 "name = '" +
+                                     table + "'") == 1;
   }
 
   static SessionRow row(const std::string& id, const std::string& name, double created) {
@@ -457,7 +498,7 @@ class StoreTest : public ::testing::Test {
 
   std::size_t blockRows(const std::string& session) const {
     return static_cast<std::size_t>(
-        queryInt(path_, "SELECT count(*) FROM blocks WHERE session = '" + session + "'"));
+        queryInt("SELECT count(*) FROM blocks WHERE session = '" + session + "'"));
   }
 
   static std::size_t blocksOf(const SemanticMap& map) {
@@ -475,9 +516,14 @@ class StoreTest : public ::testing::Test {
 
   std::filesystem::path dir_;
   std::string path_;
+  std::string uri_;
 };
 
-TEST_F(StoreTest, OpenCreatesTheSchema) {
+INSTANTIATE_TEST_SUITE_P(Backends, StoreTest,
+                         ::testing::Values(StoreBackend::kSqlite, StoreBackend::kPostgres),
+                         backendName);
+
+TEST_P(StoreTest, OpenCreatesTheSchema) {
   {
     auto store = open();
     ASSERT_NE(store, nullptr);
@@ -488,18 +534,14 @@ TEST_F(StoreTest, OpenCreatesTheSchema) {
     ASSERT_TRUE(rows.ok());
     EXPECT_TRUE(rows->empty());
   }
-  EXPECT_EQ(queryInt(path_, "PRAGMA user_version"), kSqliteSchemaVersion);
+  EXPECT_EQ(schemaVersion(), currentVersion());
   for (const char* table : {"sessions", "static_edges", "grids", "classes", "blocks", "object_rows",
                             "frames", "raw_parts"}) {
-    EXPECT_EQ(queryInt(path_, std::string("SELECT count(*) FROM sqlite_master WHERE type = "
-                                          "'table' AND name = '") +
-                                  table + "'"),
-              1)
-        << table;
+    EXPECT_TRUE(hasTable(table)) << table;
   }
   // Opening again migrates nothing and keeps the version.
   { ASSERT_NE(open(), nullptr); }
-  EXPECT_EQ(queryInt(path_, "PRAGMA user_version"), kSqliteSchemaVersion);
+  EXPECT_EQ(schemaVersion(), currentVersion());
 }
 
 // A database of schema 1 (objects, edges and poses as the API's JSON), written by the service of
@@ -592,21 +634,23 @@ TEST(StoreMigration, ASchema1DatabaseOpensWithTheSameSessions) {
   std::filesystem::remove_all(dir, ec);
 }
 
-TEST_F(StoreTest, NewerSchemaIsRefused) {
+TEST_P(StoreTest, NewerSchemaIsRefused) {
   { ASSERT_NE(open(), nullptr); }
-  const int newer = kSqliteSchemaVersion + 1;
-  ASSERT_TRUE(execSql(path_, "PRAGMA user_version = " + std::to_string(newer)));
-  auto s = openSqliteStore(path_, SyncMode::kFull);
+  const int newer = currentVersion() + 1;
+  ASSERT_TRUE(execSql(postgres() ? "INSERT INTO semmap_schema(version) VALUES(" +
+                                       std::to_string(newer) + ")"
+                                 : "PRAGMA user_version = " + std::to_string(newer)));
+  auto s = openBackend(SyncMode::kFull);
   ASSERT_FALSE(s.ok());
   EXPECT_EQ(s.error().code, ErrorCode::kUnsupported);
   EXPECT_TRUE(contains(s.error().message, "schema version " + std::to_string(newer)))
       << s.error().message;
   EXPECT_TRUE(contains(s.error().message, "newer")) << s.error().message;
   // Nothing was changed by the refusal.
-  EXPECT_EQ(queryInt(path_, "PRAGMA user_version"), newer);
+  EXPECT_EQ(schemaVersion(), newer);
 }
 
-TEST_F(StoreTest, TakenNameIsAConflict) {
+TEST_P(StoreTest, TakenNameIsAConflict) {
   auto store = open();
   ASSERT_NE(store, nullptr);
   ASSERT_TRUE(store->createSession(row("s1", "alpha", 1.0)).ok());
@@ -622,7 +666,7 @@ TEST_F(StoreTest, TakenNameIsAConflict) {
   EXPECT_EQ((*rows)[1].name, "beta");
 }
 
-TEST_F(StoreTest, FramesMapsObjectsAndSessionsPersist) {
+TEST_P(StoreTest, FramesMapsObjectsAndSessionsPersist) {
   FusionOptions opts;
   opts.voxel_m = 0.05;
   auto store = open();
@@ -815,7 +859,7 @@ TEST_F(StoreTest, FramesMapsObjectsAndSessionsPersist) {
   EXPECT_EQ(*check, "ok");
 }
 
-TEST_F(StoreTest, DeleteSessionRemovesItsRowsOnly) {
+TEST_P(StoreTest, DeleteSessionRemovesItsRowsOnly) {
   auto store = open();
   ASSERT_NE(store, nullptr);
   ASSERT_TRUE(store->createSession(row("a", "alpha", 1.0)).ok());
@@ -863,8 +907,7 @@ TEST_F(StoreTest, DeleteSessionRemovesItsRowsOnly) {
   EXPECT_TRUE(empty.classNames().empty());
   for (const char* table :
        {"static_edges", "grids", "classes", "blocks", "object_rows", "frames", "raw_parts"}) {
-    EXPECT_EQ(
-        queryInt(path_, std::string("SELECT count(*) FROM ") + table + " WHERE session = 'a'"), 0)
+    EXPECT_EQ(queryInt(std::string("SELECT count(*) FROM ") + table + " WHERE session = 'a'"), 0)
         << table;
   }
 
@@ -895,29 +938,34 @@ TEST_F(StoreTest, DeleteSessionRemovesItsRowsOnly) {
 }
 
 // store.h: a frame writes "the classes the map gained", not the whole class table each time.
-TEST_F(StoreTest, CommitFrameWritesOnlyTheClassesGained) {
+TEST_P(StoreTest, CommitFrameWritesOnlyTheClassesGained) {
   auto store = open();
   ASSERT_NE(store, nullptr);
   ASSERT_TRUE(store->createSession(row("a", "alpha", 1.0)).ok());
   // Counts every row written to the class table.
-  ASSERT_TRUE(execSql(path_,
-                      "CREATE TABLE class_writes(name TEXT);"
-                      "CREATE TRIGGER count_class_writes AFTER INSERT ON classes "
-                      "BEGIN INSERT INTO class_writes VALUES(NEW.name); END;"));
+  ASSERT_TRUE(execSql(
+      postgres() ? "CREATE TABLE class_writes(name TEXT);"
+                   "CREATE FUNCTION count_class_write() RETURNS trigger LANGUAGE plpgsql AS "
+                   "$$BEGIN INSERT INTO class_writes VALUES(NEW.name); RETURN NEW; END$$;"
+                   "CREATE TRIGGER count_class_writes AFTER INSERT OR UPDATE ON classes "
+                   "FOR EACH ROW EXECUTE FUNCTION count_class_write();"
+                 : "CREATE TABLE class_writes(name TEXT);"
+                   "CREATE TRIGGER count_class_writes AFTER INSERT ON classes "
+                   "BEGIN INSERT INTO class_writes VALUES(NEW.name); END;"));
   SemanticMap map;
   for (const char* c : {"chair", "table", "cup"}) {
     map.setProbability(VoxelKey{0, 0, 0}, map.classId(c), 0.3f);
   }
   ASSERT_TRUE(store->commitFrame("a", frame(1), map, map.takeTouched(), {}, 1).ok());
-  EXPECT_EQ(queryInt(path_, "SELECT count(*) FROM class_writes"), 3);
+  EXPECT_EQ(queryInt("SELECT count(*) FROM class_writes"), 3);
   // No new class: nothing to write.
   map.setProbability(VoxelKey{1, 0, 0}, map.findClass("cup"), 0.4f);
   ASSERT_TRUE(store->commitFrame("a", frame(2), map, map.takeTouched(), {}, 1).ok());
-  EXPECT_EQ(queryInt(path_, "SELECT count(*) FROM class_writes"), 3);
+  EXPECT_EQ(queryInt("SELECT count(*) FROM class_writes"), 3);
   // One new class: one row.
   map.setProbability(VoxelKey{2, 0, 0}, map.classId("lamp"), 0.4f);
   ASSERT_TRUE(store->commitFrame("a", frame(3), map, map.takeTouched(), {}, 1).ok());
-  EXPECT_EQ(queryInt(path_, "SELECT count(*) FROM class_writes"), 4);
+  EXPECT_EQ(queryInt("SELECT count(*) FROM class_writes"), 4);
   SemanticMap loaded;
   ASSERT_TRUE(store->loadMap("a", loaded).ok());
   EXPECT_TRUE(sameMaps(map, loaded));
@@ -1086,7 +1134,7 @@ TEST(Wire, ParseTransform) {
   }
 }
 
-TEST_F(StoreTest, PosesRoundTripBitExactly) {
+TEST_P(StoreTest, PosesRoundTripBitExactly) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = Eigen::AngleAxisd(1.2345678901234567, Eigen::Vector3d(1, 2, 3).normalized())
                    .toRotationMatrix();
