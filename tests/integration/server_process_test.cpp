@@ -1,9 +1,12 @@
 // The real semmapd process over loopback: a recorded sequence posted, queried and exported;
-// the answers unchanged across a restart; every acknowledged frame kept across kill -9.
-#include <sqlite3.h>
-
+// the answers unchanged across a restart; every acknowledged frame kept across kill -9; on
+// either store (SQLite, PostgreSQL), and through a restart of PostgreSQL while frames come in.
+#include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <iostream>
 #include <map>
+#include <mutex>
 #include <random>
 #include <set>
 #include <sstream>
@@ -11,7 +14,9 @@
 
 #include <octomap/ColorOcTree.h>
 
+#include "pg_test_server.h"
 #include "server_fixture.h"
+#include "store/open_store.h"
 
 using namespace semmap;
 using nlohmann::json;
@@ -63,13 +68,65 @@ Answers answers(httplib::Client& c, const std::string& id) {
   return a;
 }
 
+// The store semmapd keeps its sessions in: the default SQLite file of its data directory, or a
+// fresh database of the tests' PostgreSQL server.
+enum class Store { kSqlite, kPostgres };
+
+void PrintTo(Store s, std::ostream* out) {
+  *out << (s == Store::kSqlite ? "SQLite" : "PostgreSQL");
+}
+
+std::string storeName(const ::testing::TestParamInfo<Store>& info) {
+  return info.param == Store::kSqlite ? "SQLite" : "PostgreSQL";
+}
+
+class SemmapdOnStore : public ::testing::TestWithParam<Store> {
+ protected:
+  void SetUp() override {
+    if (GetParam() == Store::kPostgres) SEMMAP_PG_DATABASE_OR_SKIP(uri_, "semmapd");
+  }
+  bool postgres() const { return GetParam() == Store::kPostgres; }
+  /// semmapd's options for the store.
+  std::vector<std::string> storeArgs() const {
+    return postgres() ? std::vector<std::string>{"--store", uri_} : std::vector<std::string>{};
+  }
+  /// The store's own consistency check, with semmapd stopped.
+  std::string integrity(const test::Daemon& daemon) const {
+    auto store = server::openStore(postgres() ? uri_ : "sqlite:" + daemon.dbPath(), "",
+                                   server::SyncMode::kFull);
+    if (!store.ok()) return store.error().message;
+    auto check = (*store)->integrityCheck();
+    return check.ok() ? *check : check.error().message;
+  }
+
+  std::string uri_;
+};
+
+INSTANTIATE_TEST_SUITE_P(Stores, SemmapdOnStore,
+                         ::testing::Values(Store::kSqlite, Store::kPostgres), storeName);
+
+// Every frame of the session's log: sequence -> stamp.
+std::map<std::uint32_t, double> loggedFrames(httplib::Client& c, const std::string& id) {
+  std::map<std::uint32_t, double> logged;
+  for (std::uint32_t after = 0;;) {
+    const json page =
+        getJson(c, "/v1/sessions/" + id + "/frames?after=" + std::to_string(after) + "&limit=500");
+    if (!page.is_object() || page["frames"].empty()) break;
+    for (const auto& f : page["frames"]) {
+      logged[f["sequence"].get<std::uint32_t>()] = f["stamp"].get<double>();
+    }
+    after = page["frames"].back()["sequence"];
+  }
+  return logged;
+}
+
 }  // namespace
 
-TEST(Semmapd, MapsASequenceAndAnswersTheSameAfterARestart) {
+TEST_P(SemmapdOnStore, MapsASequenceAndAnswersTheSameAfterARestart) {
   const auto dir = test::uniqueTempDir("semmapd-restart");
   const auto frames = test::syntheticFrames();
   const std::size_t half = frames.size() / 2;
-  test::Daemon daemon(dir);
+  test::Daemon daemon(dir, storeArgs());
   daemon.start();
   auto c = daemon.newClient();
   const std::string a = createSession(*c, {{"name", "restarted"}});
@@ -130,10 +187,10 @@ TEST(Semmapd, MapsASequenceAndAnswersTheSameAfterARestart) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(Semmapd, KeepsEveryAcknowledgedFrameThroughKill9) {
+TEST_P(SemmapdOnStore, KeepsEveryAcknowledgedFrameThroughKill9) {
   const auto dir = test::uniqueTempDir("semmapd-kill9");
   const auto frames = test::syntheticFrames();
-  test::Daemon daemon(dir);
+  test::Daemon daemon(dir, storeArgs());
   daemon.start();
   auto c = daemon.newClient();
   const std::string id = createSession(*c, {{"name", "killed"}});
@@ -163,28 +220,12 @@ TEST(Semmapd, KeepsEveryAcknowledgedFrameThroughKill9) {
   ASSERT_GT(acknowledged.size(), 2u) << "too few frames before the kill to test anything";
 
   // The database is sound, then the server comes back with every acknowledged frame.
-  {
-    sqlite3* db = nullptr;
-    ASSERT_EQ(sqlite3_open(daemon.dbPath().c_str(), &db), SQLITE_OK);
-    sqlite3_stmt* st = nullptr;
-    ASSERT_EQ(sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &st, nullptr), SQLITE_OK);
-    ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
-    EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(st, 0)), "ok");
-    sqlite3_finalize(st);
-    sqlite3_close(db);
-  }
+  EXPECT_EQ(integrity(daemon), "ok");
   daemon.start();
   c = daemon.newClient();
   const json session = getJson(*c, "/v1/sessions/" + id);
   EXPECT_GE(session["frames"].get<std::uint32_t>(), acknowledged.back());
-  std::set<std::uint32_t> logged;
-  for (std::uint32_t after = 0;;) {
-    const json page =
-        getJson(*c, "/v1/sessions/" + id + "/frames?after=" + std::to_string(after) + "&limit=500");
-    if (page["frames"].empty()) break;
-    for (const auto& f : page["frames"]) logged.insert(f["sequence"].get<std::uint32_t>());
-    after = page["frames"].back()["sequence"];
-  }
+  const std::map<std::uint32_t, double> logged = loggedFrames(*c, id);
   for (std::uint32_t s : acknowledged) EXPECT_TRUE(logged.count(s)) << "frame " << s << " lost";
   EXPECT_EQ(logged.size(), session["frames"].get<std::size_t>());
   EXPECT_GT(session["cells"].get<std::size_t>(), 0u);
@@ -195,6 +236,111 @@ TEST(Semmapd, KeepsEveryAcknowledgedFrameThroughKill9) {
   later.meta = later_meta.dump();
   const json next = postFrame(*c, id, later);
   EXPECT_EQ(next["sequence"], session["frames"].get<std::uint32_t>() + 1);
+  std::filesystem::remove_all(dir);
+}
+
+// PostgreSQL restarted (pg_ctl restart -m fast) while a client posts frames: every frame answered
+// 2xx is in the frame log afterwards, the frames refused meanwhile are 503s with Retry-After (never
+// a 500), the service goes on by itself once PostgreSQL is back, and the map equals that of a
+// session fed the logged frames without a restart. The server is this test's own: a restart of
+// the shared one would break the other tests.
+TEST(SemmapdOnPostgres, FramesDuringARestartOfPostgresAreKeptOrRefusedWith503) {
+  std::string probe;
+  SEMMAP_PG_DATABASE_OR_SKIP(probe, "probe");
+  auto pg = test::PgServer::start();
+  ASSERT_EQ(pg->unusable(), "");
+  const std::string uri = pg->freshDatabase("restarted");
+  const auto dir = test::uniqueTempDir("semmapd-pg-restart");
+  const auto frames = test::syntheticFrames();
+  test::Daemon daemon(dir, {"--store", uri});
+  daemon.start();
+  auto c = daemon.newClient();
+  const std::string id = createSession(*c, {{"name", "through a restart"}});
+
+  // The poster's record: each frame's stamp, and its answer's status (and sequence when 2xx).
+  struct Posted {
+    double stamp;
+    int status;
+    std::uint32_t sequence;
+    bool retry_after;
+  };
+  std::mutex mutex;
+  std::vector<Posted> posted;
+  std::atomic<bool> stop{false};
+  auto acknowledged = [&] {
+    std::lock_guard lock(mutex);
+    return std::count_if(posted.begin(), posted.end(),
+                         [](const Posted& p) { return p.status == 201; });
+  };
+  std::thread poster([&] {
+    auto pc = daemon.client();
+    for (std::size_t n = 0; n < 2000 && !stop; ++n) {
+      dataset::FrameMessage m = frames[n % frames.size()];
+      json meta = json::parse(m.meta);
+      const double stamp = 0.1 * static_cast<double>(n);
+      meta["stamp"] = stamp;
+      m.meta = meta.dump();
+      auto r = pc.Post(("/v1/sessions/" + id + "/frames").c_str(), test::frameForm(m));
+      Posted p{stamp, r ? r->status : -1, 0, r && r->has_header("Retry-After")};
+      if (r && r->status == 201) p.sequence = json::parse(r->body)["sequence"];
+      std::lock_guard lock(mutex);
+      posted.push_back(p);
+    }
+  });
+  auto waitFor = [&](std::ptrdiff_t n) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (acknowledged() < n && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return acknowledged() >= n;
+  };
+  const bool before = waitFor(5);
+  const bool restarted = before && pg->restartFast();
+  const std::ptrdiff_t at_restart = acknowledged();
+  const bool after = restarted && waitFor(at_restart + 5);
+  stop = true;
+  poster.join();
+  ASSERT_TRUE(before) << "no frames before the restart; semmapd's log:\n" << daemon.logText();
+  ASSERT_TRUE(restarted) << "pg_ctl restart failed";
+  ASSERT_TRUE(after) << "semmapd did not go on after PostgreSQL came back; its log:\n"
+                     << daemon.logText();
+
+  std::set<std::uint32_t> acked;
+  std::size_t refused = 0;
+  for (const Posted& p : posted) {
+    EXPECT_TRUE(p.status == 201 || p.status == 503) << "stamp " << p.stamp << ": " << p.status;
+    if (p.status == 201) acked.insert(p.sequence);
+    if (p.status == 503) {
+      ++refused;
+      EXPECT_TRUE(p.retry_after) << "a 503 without Retry-After";
+    }
+  }
+  std::cout << "[          ] " << posted.size() << " frames posted, " << acked.size()
+            << " acknowledged, " << refused << " refused with 503 during the restart\n";
+
+  const std::map<std::uint32_t, double> logged = loggedFrames(*c, id);
+  for (std::uint32_t s : acked) EXPECT_TRUE(logged.count(s)) << "frame " << s << " lost";
+  // A frame whose commit reached the disk just before its connection broke is logged though it
+  // was refused (the client's repeat of it gets 409): the log is what the map was made of.
+  std::set<double> logged_stamps;
+  for (const auto& [sequence, stamp] : logged) logged_stamps.insert(stamp);
+  const std::string straight = createSession(*c, {{"name", "no restart"}});
+  for (const Posted& p : posted) {
+    if (!logged_stamps.count(p.stamp)) continue;
+    dataset::FrameMessage m =
+        frames[static_cast<std::size_t>(std::lround(p.stamp * 10.0)) % frames.size()];
+    json meta = json::parse(m.meta);
+    meta["stamp"] = p.stamp;
+    m.meta = meta.dump();
+    postFrame(*c, straight, m);
+  }
+  const Answers restarted_answers = answers(*c, id);
+  const Answers straight_answers = answers(*c, straight);
+  EXPECT_EQ(restarted_answers.session["frames"], logged.size());
+  EXPECT_EQ(restarted_answers.map_json, straight_answers.map_json);
+  EXPECT_EQ(restarted_answers.objects["objects"], straight_answers.objects["objects"]);
+  EXPECT_EQ(restarted_answers.nearest, straight_answers.nearest);
+  EXPECT_EQ(daemon.stop(SIGTERM), 0);
   std::filesystem::remove_all(dir);
 }
 
