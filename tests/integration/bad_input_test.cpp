@@ -1,7 +1,8 @@
 // Bad input over HTTP: every case gets its 4xx and a JSON error, and the session's map, objects,
-// frame log and counters are exactly what they were before.
+// frame log and counters are exactly what they were before; on either store.
 #include <functional>
 
+#include "pg_test_server.h"
 #include "semmap/nav/occupancy_grid.h"
 #include "server_fixture.h"
 
@@ -33,13 +34,29 @@ struct Case {
   std::function<httplib::Result(httplib::Client&)> send;
 };
 
+enum class Store { kSqlite, kPostgres };
+
+void PrintTo(Store s, std::ostream* out) {
+  *out << (s == Store::kSqlite ? "SQLite" : "PostgreSQL");
+}
+
+class BadInput : public ::testing::TestWithParam<Store> {};
+
+std::string storeName(const ::testing::TestParamInfo<Store>& p) {
+  return p.param == Store::kSqlite ? "SQLite" : "PostgreSQL";
+}
+
+INSTANTIATE_TEST_SUITE_P(Stores, BadInput, ::testing::Values(Store::kSqlite, Store::kPostgres),
+                         storeName);
+
 }  // namespace
 
-TEST(BadInput, EveryCaseGetsA4xxAndChangesNothing) {
+TEST_P(BadInput, EveryCaseGetsA4xxAndChangesNothing) {
   server::HttpOptions http;
   http.token = kToken;
   http.max_body_bytes = 8u << 20;
   server::ServiceOptions service;
+  if (GetParam() == Store::kPostgres) SEMMAP_PG_DATABASE_OR_SKIP(service.store, "bad_input");
   service.limits.max_instances = 16;
   service.limits.max_image_pixels = 320 * 240;
   test::InProcessServer server(http, service);
