@@ -72,12 +72,22 @@ paths:
   /healthz:
     get:
       tags: [service]
-      summary: liveness; needs no token
+      summary: liveness and the store's reachability; needs no token
       operationId: healthz
       security: []
       responses:
         '200':
-          description: the server runs
+          description: the server runs and its store answers
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Health'}
+        '503':
+          description: >
+            the server runs but its store does not answer (e.g. PostgreSQL unreachable); with
+            Retry-After. Frames get 503 meanwhile and the service goes on by itself once the
+            store is back.
+          headers:
+            Retry-After: {$ref: '#/components/headers/RetryAfter'}
           content:
             application/json:
               schema: {$ref: '#/components/schemas/Health'}
@@ -88,9 +98,11 @@ paths:
       description: >
         Prometheus text exposition format 0.0.4 (Content-Type "text/plain; version=0.0.4").
         Counters semmap_frames_total{result}, semmap_http_requests_total{method,status},
-        semmap_errors_total{code}, semmap_queue_rejections_total; histograms
-        semmap_frame_stage_seconds{stage} (decode, segmentation, fusion, objects, store, total)
-        and semmap_http_request_seconds{route}; gauges semmap_sessions, semmap_map_cells,
+        semmap_errors_total{code}, semmap_queue_rejections_total, semmap_store_errors_total{op}
+        (calls the store failed: unreachable, I/O); histograms
+        semmap_frame_stage_seconds{stage} (decode, segmentation, fusion, objects, store, total),
+        semmap_store_commit_seconds{result} (one frame's commit) and
+        semmap_http_request_seconds{route}; gauges semmap_sessions, semmap_map_cells,
         semmap_objects, semmap_frames_in_flight, semmap_frame_queue_limit.
       operationId: metrics
       responses:
@@ -940,7 +952,9 @@ components:
       required: [status]
       additionalProperties: false
       properties:
-        status: {type: string, enum: [ok]}
+        status: {type: string, enum: [ok, unavailable]}
+        store: {type: string, enum: [ok, unreachable]}
+        error: {type: string, description: why the store does not answer}
     Colour:
       type: string
       description: '"#rrggbb", lower-case hexadecimal'

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "frame_pool.h"
+#include "metered_store.h"
 #include "semmap/nav/occupancy_grid.h"
 #include "session.h"
 #include "store/open_store.h"
@@ -91,7 +92,7 @@ Result<std::unique_ptr<Service>> Service::open(const ServiceOptions& options) {
   }
   auto store = openStore(options.store, options.data_dir, options.sync);
   if (!store.ok()) return store.error();
-  service->store_ = std::move(*store);
+  service->store_ = meteredStore(std::move(*store), service->metrics_);
   service->pool_ = std::make_unique<FramePool>(options.frame_workers, options.frame_nice);
   auto rows = service->store_->sessions();
   if (!rows.ok()) return rows.error();
@@ -121,6 +122,7 @@ void Service::describeMetrics() {
     m.add("semmap_segment_2d_instances_total", "segmenter=\"" + labelValue(name) + "\"", 0.0);
   }
   m.add("semmap_frames_total", "result=\"ok\"", 0.0);
+  describeStoreMetrics(m);
   m.add("semmap_queue_rejections_total", "", 0.0);
 }
 

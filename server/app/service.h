@@ -132,6 +132,8 @@ class Service {
   /// Waits until no frame is in flight (at most `timeout`).
   void drain(std::chrono::milliseconds timeout);
 
+  /// Whether the store answers (kUnavailable when it does not).
+  Status storeHealth() { return store_->ping(); }
   /// The store's consistency check.
   Result<std::string> integrityCheck() { return store_->integrityCheck(); }
 

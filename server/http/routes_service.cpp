@@ -36,8 +36,18 @@ std::vector<Route> serviceRoutes(Service* svc) {
   std::vector<Route> r;
   r.push_back({"GET", "/",
                [](const Req&, Res& res, const Params&) { res.set_content(kIndex, "text/html"); }});
-  r.push_back({"GET", "/healthz", [](const Req&, Res& res, const Params&) {
-                 res.set_content(R"({"status":"ok"})", "application/json");
+  // 200 while the store answers; 503 (with Retry-After) saying why when it does not, so that a
+  // balancer sends requests elsewhere meanwhile.
+  r.push_back({"GET", "/healthz", [svc](const Req&, Res& res, const Params&) {
+                 const Status store = svc->storeHealth();
+                 nlohmann::json body = {{"status", store.ok() ? "ok" : "unavailable"},
+                                        {"store", store.ok() ? "ok" : "unreachable"}};
+                 if (!store.ok()) {
+                   body["error"] = store.error().message;
+                   res.status = 503;
+                   res.set_header("Retry-After", "1");
+                 }
+                 res.set_content(proto::dumpSafe(body), "application/json");
                }});
   r.push_back({"GET", "/metrics", [svc](const Req&, Res& res, const Params&) {
                  res.set_content(svc->renderMetrics(), "text/plain; version=0.0.4");

@@ -360,6 +360,12 @@ class PgStore final : public SessionStore {
     return out;
   }
 
+  Status ping() override {
+    auto c = conn();
+    if (!c.ok()) return c.error();
+    return statusOf((*c)->exec("reading the sessions", "SELECT count(*) FROM sessions"));
+  }
+
   Result<std::string> integrityCheck() override {
     auto c = conn();
     if (!c.ok()) return c.error();

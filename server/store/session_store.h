@@ -120,6 +120,8 @@ class SessionStore {
 
   /// The backend's own consistency check: "ok" when sound.
   virtual Result<std::string> integrityCheck() = 0;
+  /// Whether the store answers at all (a cheap round trip); kUnavailable when it does not.
+  virtual Status ping() = 0;
 };
 
 }  // namespace semmap::server

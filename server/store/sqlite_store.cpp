@@ -318,6 +318,13 @@ class SqliteStore final : public SessionStore {
     return out;
   }
 
+  Status ping() override {
+    std::lock_guard lock(mutex_);
+    Stmt s(db_, "SELECT count(*) FROM sessions");
+    if (!s.ok() || s.step() != SQLITE_ROW) return dbError(db_, "reading the sessions");
+    return {};
+  }
+
   Result<std::string> integrityCheck() override {
     std::lock_guard lock(mutex_);
     Stmt s(db_, "PRAGMA integrity_check");

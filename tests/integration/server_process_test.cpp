@@ -344,6 +344,54 @@ TEST(SemmapdOnPostgres, FramesDuringARestartOfPostgresAreKeptOrRefusedWith503) {
   std::filesystem::remove_all(dir);
 }
 
+// PostgreSQL gone: /healthz answers 503 saying the store is unreachable, a frame gets 503 with
+// Retry-After, and /metrics counts the store's errors beside the commits' latency.
+TEST(SemmapdOnPostgres, HealthzAndMetricsTellAnUnreachableStore) {
+  std::string probe;
+  SEMMAP_PG_DATABASE_OR_SKIP(probe, "probe");
+  auto pg = test::PgServer::start();
+  ASSERT_EQ(pg->unusable(), "");
+  const auto dir = test::uniqueTempDir("semmapd-pg-gone");
+  const auto frames = test::syntheticFrames();
+  test::Daemon daemon(dir, {"--store", pg->freshDatabase("gone")});
+  daemon.start();
+  auto c = daemon.newClient();
+  auto health = c->Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  EXPECT_EQ(json::parse(health->body)["store"], "ok");
+  const std::string id = createSession(*c, {{"name", "soon alone"}});
+  postFrame(*c, id, frames[0]);
+
+  pg.reset();  // stops the server
+  health = c->Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 503) << health->body;
+  EXPECT_TRUE(health->has_header("Retry-After"));
+  const json h = json::parse(health->body, nullptr, false);
+  EXPECT_EQ(h["status"], "unavailable") << health->body;
+  EXPECT_EQ(h["store"], "unreachable") << health->body;
+  EXPECT_FALSE(h.value("error", "").empty()) << health->body;
+  auto r = c->Post(("/v1/sessions/" + id + "/frames").c_str(), test::frameForm(frames[1]));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 503) << r->body;
+  EXPECT_TRUE(r->has_header("Retry-After"));
+
+  auto metrics = c->Get("/metrics");
+  ASSERT_TRUE(metrics);
+  ASSERT_EQ(metrics->status, 200);
+  auto value = [&](const std::string& series) {
+    const std::size_t at = metrics->body.find("\n" + series + " ");
+    return at == std::string::npos ? -1.0 : std::stod(metrics->body.substr(at + series.size() + 2));
+  };
+  EXPECT_GE(value("semmap_store_errors_total{op=\"commit_frame\"}"), 1.0) << metrics->body;
+  EXPECT_GE(value("semmap_store_errors_total{op=\"ping\"}"), 1.0) << metrics->body;
+  EXPECT_EQ(value("semmap_store_commit_seconds_count{result=\"ok\"}"), 1.0) << metrics->body;
+  EXPECT_GE(value("semmap_store_commit_seconds_count{result=\"failed\"}"), 1.0) << metrics->body;
+  EXPECT_EQ(daemon.stop(SIGTERM), 0);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Semmapd, StopsGracefullyOnSigterm) {
   const auto dir = test::uniqueTempDir("semmapd-sigterm");
   test::Daemon daemon(dir);
