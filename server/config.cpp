@@ -327,7 +327,11 @@ std::string usage() {
       "\"yolov8-seg\"|\"yolov8\"|"
       "\"semantic\",\n"
       "                 \"classes\": [...], \"input_width\": 640, \"input_height\": 640, ...}}\n"
-      "(see the README); sessions name one in \"segmenter_2d\".\n\noptions:\n";
+      "(see the README); sessions name one in \"segmenter_2d\".\n"
+      "       semmapd copy-store --from STORE --to STORE\n"
+      "copies every session from one store to another (sqlite:PATH, postgresql://...) and\n"
+      "verifies the copy; run again, it copies nothing; a differing session is "
+      "refused.\n\noptions:\n";
   u += "  --config FILE          JSON configuration file\n";
   for (const Option& o : options()) {
     std::string flag = std::string("  --") + o.name + " VALUE";

@@ -12,6 +12,7 @@
 #include "app/service.h"
 #include "config.h"
 #include "http/server.h"
+#include "store/copy_store.h"
 #include "store/open_store.h"
 
 #include <httplib.h>
@@ -21,9 +22,70 @@ namespace {
 
 void log(const nlohmann::json& line) { std::cout << line.dump() << std::endl; }
 
+// semmapd copy-store --from STORE --to STORE: 0 when every session is in the target and equal,
+// 1 when one was refused or the copy failed, 2 on bad arguments.
+int copyStore(const std::vector<std::string>& args) {
+  std::string from;
+  std::string to;
+  for (std::size_t i = 0; i + 1 < args.size(); i += 2) {
+    if (args[i] == "--from") {
+      from = args[i + 1];
+    } else if (args[i] == "--to") {
+      to = args[i + 1];
+    } else {
+      from.clear();
+      break;
+    }
+  }
+  if (args.size() != 4 || from.empty() || to.empty()) {
+    std::cerr << "usage: semmapd copy-store --from STORE --to STORE (sqlite:PATH or "
+                 "postgresql://...)\n";
+    return 2;
+  }
+  for (const std::string& spec : {from, to}) {
+    if (auto st = semmap::server::checkStoreSpec(spec); !st.ok()) {
+      std::cerr << "semmapd copy-store: " << st.error().message << "\n";
+      return 2;
+    }
+  }
+  using semmap::server::describeStore;
+  auto source = semmap::server::openStore(from, "", semmap::server::SyncMode::kFull);
+  if (!source.ok()) {
+    log({{"msg", "cannot open the source"},
+         {"store", describeStore(from, "")},
+         {"error", source.error().message}});
+    return 1;
+  }
+  auto target = semmap::server::openStore(to, "", semmap::server::SyncMode::kFull);
+  if (!target.ok()) {
+    log({{"msg", "cannot open the target"},
+         {"store", describeStore(to, "")},
+         {"error", target.error().message}});
+    return 1;
+  }
+  auto report = semmap::server::copyStore(
+      **source, **target, [](const std::string& what, const semmap::server::SessionRow& row) {
+        log({{"msg", what}, {"session", row.id}, {"name", row.name}, {"frames", row.frames}});
+      });
+  if (!report.ok()) {
+    log({{"msg", "copy refused"}, {"error", report.error().message}});
+    return 1;
+  }
+  log({{"msg", "done"},
+       {"from", describeStore(from, "")},
+       {"to", describeStore(to, "")},
+       {"sessions_copied", report->copied},
+       {"sessions_same", report->same},
+       {"frames_copied", report->frames}});
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "copy-store") {
+    return copyStore(std::vector<std::string>(argv + 2, argv + argc));
+  }
   bool help = false;
   auto config = semmap::server::parseConfig(std::vector<std::string>(argv + 1, argv + argc), help);
   if (!config.ok()) {

@@ -15,7 +15,8 @@ bool isPostgres(const std::string& spec) {
 
 Status checkStoreSpec(const std::string& spec) {
   if (spec.rfind("sqlite:", 0) == 0) {
-    if (spec.size() == 7) return makeError(ErrorCode::kInvalidArgument, "sqlite: needs a path");
+    if (spec.size() == 7)
+      return makeError(ErrorCode::kInvalidArgument, "store sqlite: needs a path (sqlite:PATH)");
     return {};
   }
   if (isPostgres(spec)) return {};

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <mutex>
@@ -389,6 +390,81 @@ TEST(SemmapdOnPostgres, HealthzAndMetricsTellAnUnreachableStore) {
   EXPECT_EQ(value("semmap_store_commit_seconds_count{result=\"ok\"}"), 1.0) << metrics->body;
   EXPECT_GE(value("semmap_store_commit_seconds_count{result=\"failed\"}"), 1.0) << metrics->body;
   EXPECT_EQ(daemon.stop(SIGTERM), 0);
+  std::filesystem::remove_all(dir);
+}
+
+// semmapd copy-store moves every session from SQLite into PostgreSQL and back: the copy answers
+// as the original did, with the same .ot bytes; run again it copies nothing; a session that
+// differs in the target is refused, not overwritten.
+TEST(SemmapdCopyStore, SqliteToPostgresToSqliteGivesTheSameAnswers) {
+  std::string uri;
+  SEMMAP_PG_DATABASE_OR_SKIP(uri, "copy");
+  const auto dir = test::uniqueTempDir("semmapd-copy");
+  const auto frames = test::syntheticFrames();
+  test::Daemon original(dir / "original");
+  original.start();
+  auto c = original.newClient();
+  const std::string a = createSession(*c, {{"name", "copied"}, {"keep_raw_frames", true}});
+  const std::string b = createSession(*c, {{"name", "second"}});
+  for (std::size_t i = 0; i < frames.size(); ++i) postFrame(*c, i % 2 ? a : b, frames[i]);
+  const Answers answers_a = answers(*c, a);
+  const Answers answers_b = answers(*c, b);
+  auto ot = c->Get(("/v1/sessions/" + a + "/map?format=ot").c_str());
+  ASSERT_TRUE(ot && ot->status == 200);
+  ASSERT_EQ(original.stop(SIGTERM), 0);
+
+  // Runs semmapd copy-store; its exit status, and its output in `out`.
+  auto copy = [&](const std::string& from, const std::string& to, std::string& out) {
+    const std::string log = (dir / "copy.log").string();
+    const std::string line = std::string("'") + SEMMAPD_PATH + "' copy-store --from '" + from +
+                             "' --to '" + to + "' >'" + log + "' 2>&1";
+    const int status = std::system(line.c_str());
+    std::ifstream in(log);
+    std::stringstream text;
+    text << in.rdbuf();
+    out = text.str();
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  std::string out;
+  const std::string source = "sqlite:" + original.dbPath();
+  ASSERT_EQ(copy(source, uri, out), 0) << out;
+  EXPECT_NE(out.find("\"sessions_copied\":2"), std::string::npos) << out;
+  // Again: nothing to copy, both found equal.
+  ASSERT_EQ(copy(source, uri, out), 0) << out;
+  EXPECT_NE(out.find("\"sessions_same\":2"), std::string::npos) << out;
+  EXPECT_NE(out.find("\"sessions_copied\":0"), std::string::npos) << out;
+
+  std::filesystem::create_directories(dir / "back" / "db");
+  test::Daemon back(dir / "back");
+  ASSERT_EQ(copy(uri, "sqlite:" + back.dbPath(), out), 0) << out;
+  test::Daemon on_postgres(dir / "on-postgres", {"--store", uri});
+  for (test::Daemon* d : {&on_postgres, &back}) {
+    d->start();
+    auto dc = d->newClient();
+    const Answers copied_a = answers(*dc, a);
+    const Answers copied_b = answers(*dc, b);
+    EXPECT_EQ(copied_a.session, answers_a.session);
+    EXPECT_EQ(copied_a.objects, answers_a.objects);
+    EXPECT_EQ(copied_a.nearest, answers_a.nearest);
+    EXPECT_EQ(copied_a.map_json, answers_a.map_json);
+    EXPECT_EQ(copied_b.session, answers_b.session);
+    EXPECT_EQ(copied_b.map_json, answers_b.map_json);
+    auto ot_copy = dc->Get(("/v1/sessions/" + a + "/map?format=ot").c_str());
+    ASSERT_TRUE(ot_copy);
+    EXPECT_TRUE(ot_copy->body == ot->body) << "the .ot bytes differ";
+    const json log = getJson(*dc, "/v1/sessions/" + a + "/frames?limit=100");
+    EXPECT_EQ(log["frames"].size(), answers_a.session["frames"].get<std::size_t>());
+    for (const auto& f : log["frames"]) EXPECT_TRUE(f.value("raw", false)) << f.dump();
+    ASSERT_EQ(d->stop(SIGTERM), 0);
+  }
+
+  // A target whose copy of a session differs (one frame's metadata) is not overwritten.
+  ASSERT_EQ(test::PgServer::exec(
+                uri, "UPDATE frames SET meta = '{}' WHERE session = '" + a + "' AND sequence = 1"),
+            "");
+  EXPECT_EQ(copy(source, uri, out), 1) << out;
+  EXPECT_NE(out.find("differs in the frame log"), std::string::npos) << out;
+  EXPECT_EQ(test::PgServer::queryInt(uri, "SELECT count(*) FROM frames WHERE meta = '{}'"), 1);
   std::filesystem::remove_all(dir);
 }
 

@@ -33,6 +33,7 @@
 #include "semmap/mapping/block_codec.h"
 #include "semmap/proto/query.h"
 #include "semmap/proto/session.h"
+#include "store/open_store.h"
 #include "store/pg_store.h"
 #include "store/sqlite_store.h"
 #include "test_util.h"
@@ -1284,6 +1285,36 @@ TEST_F(ConfigTest, Defaults) {
   EXPECT_TRUE(c->http.token.empty());
   EXPECT_EQ(c->service.sync, SyncMode::kFull);
   EXPECT_TRUE(c->http.log_requests);
+}
+
+TEST_F(ConfigTest, TheStoreIsSqliteOrAPostgresUri) {
+  bool help = false;
+  {
+    auto c = parseConfig({}, help);
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ(c->service.store, "");  // data_dir/semmap.db
+  }
+  const std::string file =
+      writeFile("store.json", R"({"store": "postgresql://semmap@127.0.0.1:5432/semmap"})");
+  {
+    auto c = parseConfig({"--config", file}, help);
+    ASSERT_TRUE(c.ok()) << c.error().message;
+    EXPECT_EQ(c->service.store, "postgresql://semmap@127.0.0.1:5432/semmap");
+  }
+  {
+    auto c = parseConfig({"--config", file, "--store", "sqlite:/tmp/x.db"}, help);
+    ASSERT_TRUE(c.ok()) << c.error().message;
+    EXPECT_EQ(c->service.store, "sqlite:/tmp/x.db");
+  }
+  for (const char* bad : {"mysql://x", "sqlite:", "/var/lib/semmap.db"}) {
+    auto c = parseConfig({"--store", bad}, help);
+    ASSERT_FALSE(c.ok()) << bad;
+    EXPECT_EQ(c.error().code, ErrorCode::kInvalidArgument);
+    EXPECT_TRUE(contains(c.error().message, "store")) << c.error().message;
+  }
+  EXPECT_EQ(describeStore("postgresql://semmap:secret@db.example:5432/semmap", ""),
+            "postgresql://semmap@db.example:5432/semmap");
+  EXPECT_EQ(describeStore("", "data"), "sqlite:data/semmap.db");
 }
 
 TEST_F(ConfigTest, FlagsOverrideTheFileWhereverItStands) {
