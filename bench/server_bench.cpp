@@ -2,13 +2,15 @@
 // frames through the pipeline in process (no HTTP, no store).
 //
 //  1. ingest: frames/s from one client posting 640x480 frames (PNG decoding, 3D segmentation,
-//     fusion with N = 10, objects, the SQLite commit), against decode + MappingSession::ingest
-//     in process;
+//     fusion with N = 10, objects, the store's commit), against decode + MappingSession::ingest
+//     in process; the commit's latency (the answers' times_ms.store);
 //  2. nearest: latency of GET /nearest at a fixed request rate, alone and while another client
 //     ingests as fast as it can.
+// On SQLite, and with --store postgresql://... on PostgreSQL too, in the same run, side by side.
 //
 //   semmap_bench_server [--frames 120] [--rate 200] [--queries 2000] [--sync full|normal]
-//                       [--data synthetic|cabinet] [--nice 10] [--json]
+//                       [--data synthetic|cabinet] [--nice 10] [--store postgresql://...]
+//                       [--json]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -101,6 +103,7 @@ int main(int argc, char** argv) {
   std::string data = "synthetic";
   bool as_json = false;
   int nice = server::ServiceOptions{}.frame_nice;
+  std::string pg_store;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has = i + 1 < argc;
@@ -116,11 +119,14 @@ int main(int argc, char** argv) {
       data = argv[++i];
     } else if (a == "--nice" && has) {
       nice = std::atoi(argv[++i]);
+    } else if (a == "--store" && has) {
+      pg_store = argv[++i];
     } else if (a == "--json") {
       as_json = true;
     } else {
       std::cerr << "usage: semmap_bench_server [--frames 120] [--rate 200] [--queries 2000] "
-                   "[--sync full|normal] [--data synthetic|cabinet] [--nice 10] [--json]\n";
+                   "[--sync full|normal] [--data synthetic|cabinet] [--nice 10] "
+                   "[--store postgresql://...] [--json]\n";
       return 2;
     }
   }
@@ -182,128 +188,152 @@ int main(int argc, char** argv) {
     inprocess_fps = total_frames / seconds(Clock::now() - start);
   }
 
-  // The service on loopback, as semmapd runs it.
-  server::ServiceOptions options;
-  options.data_dir = tmp + "/db";
-  options.sync = sync == "normal" ? server::SyncMode::kNormal : server::SyncMode::kFull;
-  options.frame_nice = nice;
-  auto service = server::Service::open(options);
-  if (!service.ok()) {
-    std::cerr << service.error().message << "\n";
-    return 1;
-  }
-  httplib::Server http;
-  server::HttpOptions http_options;
-  http_options.log_requests = false;
-  server::registerRoutes(http, **service, http_options);
-  const int port = http.bind_to_any_port("127.0.0.1");
-  std::thread listener([&] { http.listen_after_bind(); });
-  while (!http.is_running()) std::this_thread::yield();
-
-  // 1. One client, frames back to back.
-  double http_fps = 0.0;
-  Stats frame_ms;
-  std::map<std::string, double> stage_ms;  // mean of the answers' times_ms
-  {
-    auto c = client(port);
-    const std::string id = createSession(*c, "ingest");
-    std::vector<double> latencies;
-    const auto start = Clock::now();
-    for (int n = 0; n < total_frames; ++n) {
-      const auto t0 = Clock::now();
-      auto r = c->Post(("/v1/sessions/" + id + "/frames").c_str(),
-                       form(frames[static_cast<std::size_t>(n) % frames.size()], n));
-      if (!r || r->status != 201) {
-        std::cerr << "frame failed: " << (r ? r->body : "no answer") << "\n";
-        return 1;
-      }
-      latencies.push_back(1000.0 * seconds(Clock::now() - t0));
-      const json answer = json::parse(r->body);
-      for (const auto& [stage, ms] : answer["times_ms"].items()) {
-        stage_ms[stage] += ms.get<double>() / total_frames;
-      }
+  // The service on loopback, as semmapd runs it, on one store ("" is SQLite in tmp/db).
+  auto measure = [&](const std::string& store) -> json {
+    server::ServiceOptions options;
+    options.data_dir = tmp + "/db";
+    options.store = store;
+    options.sync = sync == "normal" ? server::SyncMode::kNormal : server::SyncMode::kFull;
+    options.frame_nice = nice;
+    auto service = server::Service::open(options);
+    if (!service.ok()) {
+      std::cerr << service.error().message << "\n";
+      std::exit(1);
     }
-    http_fps = total_frames / seconds(Clock::now() - start);
-    frame_ms = stats(latencies);
-  }
+    httplib::Server http;
+    server::HttpOptions http_options;
+    http_options.log_requests = false;
+    server::registerRoutes(http, **service, http_options);
+    const int port = http.bind_to_any_port("127.0.0.1");
+    std::thread listener([&] { http.listen_after_bind(); });
+    while (!http.is_running()) std::this_thread::yield();
 
-  // 2. Nearest at a fixed rate, alone, then while another client ingests.
-  auto nearest = [&](const std::string& id, bool with_ingest, std::size_t& ingested) {
-    std::atomic<bool> stop{false};
-    std::atomic<std::size_t> posted{0};
-    std::thread ingester;
-    if (with_ingest) {
-      ingester = std::thread([&] {
-        auto c = client(port);
-        for (std::size_t n = 1000; !stop; ++n) {
-          auto r = c->Post(("/v1/sessions/" + id + "/frames").c_str(),
-                           form(frames[n % frames.size()], n));
-          if (r && r->status == 201) ++posted;
+    // 1. One client, frames back to back.
+    double http_fps = 0.0;
+    Stats frame_ms;
+    Stats commit_ms;
+    std::map<std::string, double> stage_ms;  // mean of the answers' times_ms
+    // Names of their own, so that a database used before takes the run; removed afterwards.
+    const std::string suffix = "-" + std::to_string(::getpid());
+    std::vector<std::string> created;
+    {
+      auto c = client(port);
+      const std::string id = createSession(*c, "ingest" + suffix);
+      created.push_back(id);
+      std::vector<double> latencies;
+      std::vector<double> commits;
+      const auto start = Clock::now();
+      for (int n = 0; n < total_frames; ++n) {
+        const auto t0 = Clock::now();
+        auto r = c->Post(("/v1/sessions/" + id + "/frames").c_str(),
+                         form(frames[static_cast<std::size_t>(n) % frames.size()], n));
+        if (!r || r->status != 201) {
+          std::cerr << "frame failed: " << (r ? r->body : "no answer") << "\n";
+          std::exit(1);
         }
-      });
-    }
-    auto c = client(port);
-    const std::string cls = data == "cabinet" ? "cabinet" : "bottle";
-    const std::string path = "/v1/sessions/" + id + "/nearest?class=" + cls + "&from=0,0,0";
-    std::vector<double> latencies;
-    const auto period = std::chrono::duration<double>(1.0 / rate);
-    const auto start = Clock::now();
-    for (int q = 0; q < queries; ++q) {
-      std::this_thread::sleep_until(start +
-                                    std::chrono::duration_cast<Clock::duration>(period * q));
-      const auto t0 = Clock::now();
-      auto r = c->Get(path.c_str());
-      if (!r || r->status != 200) {
-        std::cerr << "nearest failed: " << (r ? r->body : "no answer") << "\n";
-        std::exit(1);
+        latencies.push_back(1000.0 * seconds(Clock::now() - t0));
+        const json answer = json::parse(r->body);
+        for (const auto& [stage, ms] : answer["times_ms"].items()) {
+          stage_ms[stage] += ms.get<double>() / total_frames;
+        }
+        commits.push_back(answer["times_ms"].value("store", 0.0));
       }
-      latencies.push_back(1000.0 * seconds(Clock::now() - t0));
+      http_fps = total_frames / seconds(Clock::now() - start);
+      frame_ms = stats(latencies);
+      commit_ms = stats(commits);
     }
-    stop = true;
-    if (ingester.joinable()) ingester.join();
-    ingested = posted;
-    return stats(latencies);
-  };
-  std::string nearest_id;
-  {
-    auto c = client(port);
-    nearest_id = createSession(*c, "nearest");
-    for (std::size_t n = 0; n < frames.size(); ++n) {
-      c->Post(("/v1/sessions/" + nearest_id + "/frames").c_str(), form(frames[n], n));
-    }
-  }
-  std::size_t unused = 0;
-  std::size_t ingested = 0;
-  const Stats alone = nearest(nearest_id, false, unused);
-  const Stats loaded = nearest(nearest_id, true, ingested);
-  const double loaded_s = static_cast<double>(queries) / rate;
 
-  (*service)->stop();
-  http.stop();
-  listener.join();
-  service->reset();
+    // 2. Nearest at a fixed rate, alone, then while another client ingests.
+    auto nearest = [&](const std::string& id, bool with_ingest, std::size_t& ingested) {
+      std::atomic<bool> stop{false};
+      std::atomic<std::size_t> posted{0};
+      std::thread ingester;
+      if (with_ingest) {
+        ingester = std::thread([&] {
+          auto c = client(port);
+          for (std::size_t n = 1000; !stop; ++n) {
+            auto r = c->Post(("/v1/sessions/" + id + "/frames").c_str(),
+                             form(frames[n % frames.size()], n));
+            if (r && r->status == 201) ++posted;
+          }
+        });
+      }
+      auto c = client(port);
+      const std::string cls = data == "cabinet" ? "cabinet" : "bottle";
+      const std::string path = "/v1/sessions/" + id + "/nearest?class=" + cls + "&from=0,0,0";
+      std::vector<double> latencies;
+      const auto period = std::chrono::duration<double>(1.0 / rate);
+      const auto start = Clock::now();
+      for (int q = 0; q < queries; ++q) {
+        std::this_thread::sleep_until(start +
+                                      std::chrono::duration_cast<Clock::duration>(period * q));
+        const auto t0 = Clock::now();
+        auto r = c->Get(path.c_str());
+        if (!r || r->status != 200) {
+          std::cerr << "nearest failed: " << (r ? r->body : "no answer") << "\n";
+          std::exit(1);
+        }
+        latencies.push_back(1000.0 * seconds(Clock::now() - t0));
+      }
+      stop = true;
+      if (ingester.joinable()) ingester.join();
+      ingested = posted;
+      return stats(latencies);
+    };
+    std::string nearest_id;
+    {
+      auto c = client(port);
+      nearest_id = createSession(*c, "nearest" + suffix);
+      created.push_back(nearest_id);
+      for (std::size_t n = 0; n < frames.size(); ++n) {
+        c->Post(("/v1/sessions/" + nearest_id + "/frames").c_str(), form(frames[n], n));
+      }
+    }
+    std::size_t unused = 0;
+    std::size_t ingested = 0;
+    const Stats alone = nearest(nearest_id, false, unused);
+    const Stats loaded = nearest(nearest_id, true, ingested);
+    const double loaded_s = static_cast<double>(queries) / rate;
+
+    {
+      auto c = client(port);
+      for (const std::string& id : created) c->Delete(("/v1/sessions/" + id).c_str());
+    }
+    (*service)->stop();
+    http.stop();
+    listener.join();
+    service->reset();
+    return json{
+        {"store", store.empty() ? "sqlite" : "postgresql"},
+        {"ingest",
+         {{"frames", total_frames},
+          {"http_frames_per_s", http_fps},
+          {"in_process_frames_per_s", inprocess_fps},
+          {"http_over_in_process", http_fps / inprocess_fps},
+          {"frame_ms", {{"p50", frame_ms.p50}, {"p99", frame_ms.p99}, {"max", frame_ms.max}}},
+          {"commit_ms", {{"p50", commit_ms.p50}, {"p99", commit_ms.p99}, {"max", commit_ms.max}}},
+          {"server_stage_mean_ms", stage_ms}}},
+        {"nearest",
+         {{"rate_per_s", rate},
+          {"queries", queries},
+          {"alone_ms", {{"p50", alone.p50}, {"p99", alone.p99}, {"max", alone.max}}},
+          {"while_ingesting_ms", {{"p50", loaded.p50}, {"p99", loaded.p99}, {"max", loaded.max}}},
+          {"while_ingesting_over_2ms", loaded.over_2ms},
+          {"frames_ingested_meanwhile_per_s", static_cast<double>(ingested) / loaded_s}}}};
+  };
+  std::vector<json> runs = {measure("")};
+  if (!pg_store.empty()) runs.push_back(measure(pg_store));
   std::filesystem::remove_all(tmp);
 
-  const json out = {
-      {"data", data},
-      {"frame", {{"width", width}, {"height", height}}},
-      {"detections_per_frame", static_cast<double>(detections) / frames.size()},
-      {"sync", sync},
-      {"frame_nice", nice},
-      {"ingest",
-       {{"frames", total_frames},
-        {"http_frames_per_s", http_fps},
-        {"in_process_frames_per_s", inprocess_fps},
-        {"http_over_in_process", http_fps / inprocess_fps},
-        {"frame_ms", {{"p50", frame_ms.p50}, {"p99", frame_ms.p99}, {"max", frame_ms.max}}},
-        {"server_stage_mean_ms", stage_ms}}},
-      {"nearest",
-       {{"rate_per_s", rate},
-        {"queries", queries},
-        {"alone_ms", {{"p50", alone.p50}, {"p99", alone.p99}, {"max", alone.max}}},
-        {"while_ingesting_ms", {{"p50", loaded.p50}, {"p99", loaded.p99}, {"max", loaded.max}}},
-        {"while_ingesting_over_2ms", loaded.over_2ms},
-        {"frames_ingested_meanwhile_per_s", static_cast<double>(ingested) / loaded_s}}}};
+  json out = {{"data", data},
+              {"frame", {{"width", width}, {"height", height}}},
+              {"detections_per_frame", static_cast<double>(detections) / frames.size()},
+              {"sync", sync},
+              {"frame_nice", nice},
+              {"ingest", runs[0]["ingest"]},
+              {"nearest", runs[0]["nearest"]}};
+  if (runs.size() > 1)
+    out["postgresql"] = {{"ingest", runs[1]["ingest"]}, {"nearest", runs[1]["nearest"]}};
   if (as_json) {
     std::cout << out.dump(2) << "\n";
     return 0;
@@ -313,20 +343,36 @@ int main(int argc, char** argv) {
               sync.c_str(), nice);
   std::printf("ingest, %d frames, one client:\n", total_frames);
   std::printf("  in process (decode + ingest)  %7.1f frames/s\n", inprocess_fps);
-  std::printf("  HTTP + SQLite                 %7.1f frames/s (%.2fx of in process)\n", http_fps,
-              http_fps / inprocess_fps);
-  std::printf("  frame latency                 p50 %.1f ms, p99 %.1f ms, max %.1f ms\n",
-              frame_ms.p50, frame_ms.p99, frame_ms.max);
-  std::printf("  server stages (mean ms):     ");
-  for (const auto& [stage, ms] : stage_ms) std::printf(" %s %.1f", stage.c_str(), ms);
-  std::printf("\n");
-  std::printf("nearest, %d queries at %d/s:\n", queries, rate);
-  std::printf("  alone                         p50 %.3f ms, p99 %.3f ms, max %.3f ms\n", alone.p50,
-              alone.p99, alone.max);
-  std::printf(
-      "  while another client ingests  p50 %.3f ms, p99 %.3f ms, max %.3f ms, %zu above 2 ms "
-      "(%.1f frames/s ingested meanwhile)\n",
-      loaded.p50, loaded.p99, loaded.max, loaded.over_2ms,
-      static_cast<double>(ingested) / loaded_s);
+  for (const json& run : runs) {
+    const json& in = run["ingest"];
+    const json& q = run["nearest"];
+    const bool pg = run["store"] == "postgresql";
+    std::printf("%s:\n", pg ? "PostgreSQL" : "SQLite");
+    std::printf("  HTTP + %-10s             %7.1f frames/s (%.2fx of in process)\n",
+                pg ? "PostgreSQL" : "SQLite", in["http_frames_per_s"].get<double>(),
+                in["http_over_in_process"].get<double>());
+    std::printf("  frame latency                 p50 %.1f ms, p99 %.1f ms, max %.1f ms\n",
+                in["frame_ms"]["p50"].get<double>(), in["frame_ms"]["p99"].get<double>(),
+                in["frame_ms"]["max"].get<double>());
+    std::printf("  commit latency                p50 %.2f ms, p99 %.2f ms, max %.2f ms\n",
+                in["commit_ms"]["p50"].get<double>(), in["commit_ms"]["p99"].get<double>(),
+                in["commit_ms"]["max"].get<double>());
+    std::printf("  server stages (mean ms):     ");
+    for (const auto& [stage, ms] : in["server_stage_mean_ms"].items()) {
+      std::printf(" %s %.1f", stage.c_str(), ms.get<double>());
+    }
+    std::printf("\n");
+    std::printf("  nearest, %d queries at %d/s:\n", queries, rate);
+    std::printf("    alone                       p50 %.3f ms, p99 %.3f ms, max %.3f ms\n",
+                q["alone_ms"]["p50"].get<double>(), q["alone_ms"]["p99"].get<double>(),
+                q["alone_ms"]["max"].get<double>());
+    std::printf(
+        "    while another client ingests p50 %.3f ms, p99 %.3f ms, max %.3f ms, %zu above 2 ms "
+        "(%.1f frames/s ingested meanwhile)\n",
+        q["while_ingesting_ms"]["p50"].get<double>(), q["while_ingesting_ms"]["p99"].get<double>(),
+        q["while_ingesting_ms"]["max"].get<double>(),
+        q["while_ingesting_over_2ms"].get<std::size_t>(),
+        q["frames_ingested_meanwhile_per_s"].get<double>());
+  }
   return 0;
 }
