@@ -396,23 +396,47 @@ class PgStore final : public SessionStore {
     stored_classes_[session] = n;
   }
 
+  // Rows per statement: a frame's blocks and objects go in a few multi-row statements, not one
+  // round trip each.
+  static constexpr std::size_t kRowsPerStatement = 500;
+
   static Status writeBlocks(Conn& db, const std::string& session, const SemanticMap& map,
                             std::vector<std::uint64_t> blocks) {
     std::sort(blocks.begin(), blocks.end());
     blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
+    std::vector<std::pair<std::uint64_t, std::string>> puts;
+    std::string drops;  // an array literal of the emptied blocks: {1,2,3}
     for (std::uint64_t b : blocks) {
       std::string cells = encodeBlock(map, b);
+      if (cells.empty()) {
+        drops += (drops.empty() ? "{" : ",") + std::to_string(static_cast<std::int64_t>(b));
+      } else {
+        puts.emplace_back(b, std::move(cells));
+      }
+    }
+    if (!drops.empty()) {
+      if (Status s = statusOf(db.exec("writing map blocks",
+                                      "DELETE FROM blocks WHERE session = $1 AND "
+                                      "block = ANY($2::bigint[])",
+                                      Params().text(session).text(drops + "}")));
+          !s.ok()) {
+        return s;
+      }
+    }
+    for (std::size_t from = 0; from < puts.size(); from += kRowsPerStatement) {
+      const std::size_t to = std::min(puts.size(), from + kRowsPerStatement);
+      std::string sql = "INSERT INTO blocks(session, block, cells) VALUES ";
       Params p;
-      p.text(session).integer(static_cast<std::int64_t>(b));
-      const bool empty = cells.empty();
-      if (!empty) p.bytes(std::move(cells));
-      auto r = empty ? db.exec("writing a map block",
-                               "DELETE FROM blocks WHERE session = $1 AND block = $2", p)
-                     : db.exec("writing a map block",
-                               "INSERT INTO blocks(session, block, cells) VALUES($1, $2, $3) "
-                               "ON CONFLICT (session, block) DO UPDATE SET cells = EXCLUDED.cells",
-                               p);
-      if (!r.ok()) return r.error();
+      p.text(session);
+      int n = 1;
+      for (std::size_t k = from; k < to; ++k) {
+        sql += (k == from ? "" : ",") + std::string("($1, $") + std::to_string(n + 1) + ", $" +
+               std::to_string(n + 2) + ")";
+        n += 2;
+        p.integer(static_cast<std::int64_t>(puts[k].first)).bytes(std::move(puts[k].second));
+      }
+      sql += " ON CONFLICT (session, block) DO UPDATE SET cells = EXCLUDED.cells";
+      if (Status s = statusOf(db.exec("writing map blocks", sql.c_str(), p)); !s.ok()) return s;
     }
     return {};
   }
@@ -453,23 +477,27 @@ class PgStore final : public SessionStore {
         !s.ok()) {
       return s;
     }
-    for (const SemanticObject& o : objects) {
+    constexpr int kColumns = 17;
+    for (std::size_t from = 0; from < objects.size(); from += kRowsPerStatement) {
+      const std::size_t to = std::min(objects.size(), from + kRowsPerStatement);
+      std::string sql =
+          "INSERT INTO object_rows(session, id, class, cx, cy, cz, min_x, min_y, min_z, max_x, "
+          "max_y, max_z, confidence, voxels, observations, first_seen, last_seen) VALUES ";
       Params p;
-      p.text(session).integer(o.id).text(o.class_name);
-      for (int i = 0; i < 3; ++i) p.real(o.centroid[i]);
-      for (int i = 0; i < 3; ++i) p.real(o.box.min[i]);
-      for (int i = 0; i < 3; ++i) p.real(o.box.max[i]);
-      p.real(o.confidence).integer(static_cast<std::int64_t>(o.voxels));
-      p.integer(o.observations).real(o.first_seen).real(o.last_seen);
-      if (Status s = statusOf(db.exec(
-              "writing objects",
-              "INSERT INTO object_rows(session, id, class, cx, cy, cz, min_x, min_y, min_z, "
-              "max_x, max_y, max_z, confidence, voxels, observations, first_seen, last_seen) "
-              "VALUES($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17)",
-              p));
-          !s.ok()) {
-        return s;
+      int n = 0;
+      for (std::size_t k = from; k < to; ++k) {
+        sql += k == from ? "(" : ",(";
+        for (int c = 0; c < kColumns; ++c) sql += (c ? ", $" : "$") + std::to_string(++n);
+        sql += ")";
+        const SemanticObject& o = objects[k];
+        p.text(session).integer(o.id).text(o.class_name);
+        for (int i = 0; i < 3; ++i) p.real(o.centroid[i]);
+        for (int i = 0; i < 3; ++i) p.real(o.box.min[i]);
+        for (int i = 0; i < 3; ++i) p.real(o.box.max[i]);
+        p.real(o.confidence).integer(static_cast<std::int64_t>(o.voxels));
+        p.integer(o.observations).real(o.first_seen).real(o.last_seen);
       }
+      if (Status s = statusOf(db.exec("writing objects", sql.c_str(), p)); !s.ok()) return s;
     }
     return {};
   }

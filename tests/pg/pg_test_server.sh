@@ -42,16 +42,23 @@ free_port() {
 srv=$(cat "$dir/server" 2>/dev/null || true)
 server_pid() { [ -n "$srv" ] && head -n 1 "$srv/data/postmaster.pid" 2>/dev/null || true; }
 
+alive() {
+  local state
+  state=$(ps -o stat= -p "$1" 2>/dev/null || true)
+  [ -n "$state" ] && [ "${state#Z}" = "$state" ]
+}
+
 stop_server() {
   local pid
   pid=$(server_pid)
   if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then
     kill -INT "$pid"  # fast shutdown
+    # Gone, or a zombie that nobody reaps yet: stopped either way.
     for _ in $(seq 1 300); do
-      kill -0 "$pid" 2>/dev/null || break
+      alive "$pid" || break
       sleep 0.1
     done
-    if kill -0 "$pid" 2>/dev/null; then kill -KILL "$pid"; fi
+    if alive "$pid"; then kill -KILL "$pid"; fi
   fi
   if [ -n "$srv" ]; then rm -rf "$srv"; fi
 }
