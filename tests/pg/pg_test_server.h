@@ -54,7 +54,10 @@ class PgServer {
   }
 
   ~PgServer() {
-    if (owned_) run("stop");
+    if (!owned_) return;
+    run("stop");
+    std::error_code ec;
+    std::filesystem::remove(dir_.string() + ".log", ec);
   }
   PgServer(const PgServer&) = delete;
   PgServer& operator=(const PgServer&) = delete;
