@@ -128,8 +128,15 @@ Result<std::unique_ptr<Conn>> Pool::get() {
     ++open_;
   }
   // Connecting outside the lock: other calls go on meanwhile.
-  const char* keys[] = {"connect_timeout", "application_name", "dbname", nullptr};
-  const char* values[] = {kConnectTimeoutS, "semmapd", uri_.c_str(), nullptr};
+  // TCP keepalives (idle) and the TCP user timeout (data unacknowledged) find a server gone
+  // without a word (a network partition, a machine down) within about half a minute, so that a
+  // call fails with 503 instead of waiting for ever. The URI's own settings win: expand_dbname
+  // puts them over the keywords before "dbname".
+  const char* keys[] = {"connect_timeout",     "keepalives",       "keepalives_idle",
+                        "keepalives_interval", "keepalives_count", "tcp_user_timeout",
+                        "application_name",    "dbname",           nullptr};
+  const char* values[] = {kConnectTimeoutS, "1",       "10",         "5",    "3",
+                          "30000",          "semmapd", uri_.c_str(), nullptr};
   PGconn* c = PQconnectdbParams(keys, values, 1);
   // synchronous_commit is set on every connection, so that a server configured otherwise still
   // acknowledges a frame only once it is on disk; doubles are written in full.
