@@ -14,6 +14,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # Sessions, maps and the frame log are kept in SQLite.
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 find_package(Threads REQUIRED)
 # libpng: the recording readers' codecs (with libjpeg; the CLI's replay links these, not
 # OpenCV) and the client's PNG frames from a robot's arrays (client/images.cpp).

@@ -38,6 +38,8 @@ class FramePool;
 
 struct ServiceOptions {
   std::string data_dir = "semmap-data";  ///< holds semmap.db
+  /// Where sessions are kept: "sqlite:PATH" or a postgresql:// URI; empty is data_dir/semmap.db.
+  std::string store;
   SyncMode sync = SyncMode::kFull;
   int queue_frames = 16;  ///< frames accepted but not answered, over all sessions
   int frame_workers = 2;  ///< threads that decode and fuse frames (sessions run in parallel)
@@ -130,6 +132,8 @@ class Service {
   /// Waits until no frame is in flight (at most `timeout`).
   void drain(std::chrono::milliseconds timeout);
 
+  /// Whether the store answers (kUnavailable when it does not).
+  Status storeHealth() { return store_->ping(); }
   /// The store's consistency check.
   Result<std::string> integrityCheck() { return store_->integrityCheck(); }
 
