@@ -6,5 +6,5 @@ target_link_libraries(semmap_client
   PUBLIC semmap_proto nlohmann_json::nlohmann_json
   PRIVATE semmap_options PkgConfig::HTTPLIB PNG::PNG Threads::Threads)
 
-add_executable(semmap cli/main.cpp cli/commands.cpp cli/replay.cpp)
+add_executable(semmap cli/main.cpp cli/commands.cpp cli/replay.cpp cli/language.cpp)
 target_link_libraries(semmap PRIVATE semmap_client semmap_recording semmap_options Threads::Threads)

@@ -56,7 +56,8 @@ std::string number(double v) {
 }
 
 ApiError malformed(const std::string& what, const std::string& detail) {
-  return ApiError{200, "bad_answer", "unexpected answer to " + what + ": " + detail, false};
+  return ApiError{200, "bad_answer", "unexpected answer to " + what + ": " + detail, false,
+                  std::nullopt};
 }
 
 /// What an answer that is not 2xx says: the server's {"error": {code, message}} when it sent one.
@@ -67,6 +68,7 @@ ApiError answerError(const httplib::Response& r) {
   if (proto::fromJson(json::parse(r.body, nullptr, false), body).ok()) {
     e.code = body.code;
     e.message = body.message;
+    e.phrase = body.phrase;
   }
   if (e.code.empty()) e.code = "http_error";
   if (e.message.empty()) {
@@ -185,7 +187,7 @@ Reply<httplib::Response> send(Client::Impl& impl, const Options& o, Retry retry,
     if (!r) {
       const httplib::Error e = r.error();
       error = ApiError{0, "unreachable", "cannot reach " + o.server + ": " + httplib::to_string(e),
-                       true};
+                       true, std::nullopt};
       // A POST whose answer was lost may have been taken; one that could not be sent whole
       // (no connection, or a write that failed, e.g. on a kept-alive connection the server had
       // closed) cannot have been, and is repeated.
@@ -444,6 +446,39 @@ Reply<Goal> Client::goal(const std::string& id, const GoalQuery& q) {
   return as<Goal>(std::move(r), "a goal query");
 }
 
+Reply<std::vector<Region>> Client::putRegions(const std::string& id,
+                                              const std::vector<Region>& regions) {
+  Calls calls{*impl_, options_};
+  auto l = as<proto::RegionList>(
+      calls.putJson(sessionPath(id, "/regions"), proto::toJson(proto::RegionList{regions})),
+      "the regions");
+  if (!l.ok()) return l.error();
+  return std::move(l->regions);
+}
+
+Reply<std::vector<Region>> Client::regions(const std::string& id) {
+  Calls calls{*impl_, options_};
+  auto l = as<proto::RegionList>(calls.getJson(sessionPath(id, "/regions")), "the regions");
+  if (!l.ok()) return l.error();
+  return std::move(l->regions);
+}
+
+Reply<PhraseAnswer> Client::ask(const std::string& id, const std::string& phrase,
+                                const std::optional<Eigen::Vector3f>& from) {
+  Calls calls{*impl_, options_};
+  auto r = calls.getJson(sessionPath(id, "/query") +
+                         query({{"q", phrase}, {"from", from ? pointParam(*from) : ""}}));
+  return as<PhraseAnswer>(std::move(r), "a phrase's answer");
+}
+
+Reply<PhraseGoal> Client::goal(const std::string& id, const std::string& phrase,
+                               const std::optional<Eigen::Vector3f>& from) {
+  Calls calls{*impl_, options_};
+  auto r = calls.getJson(sessionPath(id, "/goal") +
+                         query({{"q", phrase}, {"from", from ? pointParam(*from) : ""}}));
+  return as<PhraseGoal>(std::move(r), "a phrase's goal");
+}
+
 Reply<PointAnswer> Client::at(const std::string& id, const Eigen::Vector3f& point) {
   Calls calls{*impl_, options_};
   auto r = calls.getJson(sessionPath(id, "/at") + query({{"point", pointParam(point)}}));
@@ -510,7 +545,7 @@ Done Client::events(const std::string& id, const std::function<bool(const Event&
   if (!r && r.error() != httplib::Error::Canceled) {
     return ApiError{0, "unreachable",
                     "event stream from " + options_.server + ": " + httplib::to_string(r.error()),
-                    true};
+                    true, std::nullopt};
   }
   return {};
 }

@@ -728,13 +728,23 @@ paths:
       - {$ref: '#/components/parameters/SessionId'}
     get:
       tags: [queries]
-      summary: a navigation goal next to an object
+      summary: a navigation goal next to an object, or for a phrase
       description: >
         A pose at the session's navigation.standoff_m from the footprint of object `object`,
         or of the nearest object of `class` when no object is given, facing the object. With a
-        grid the goal is a free cell reachable from `from`. Give class or object.
+        grid the goal is a free cell reachable from `from`. With `q`, a phrase ("the cup on the
+        table", "go to the kitchen"; see GET .../query): the goal is next to the phrase's first
+        object, or, for a phrase that names a region, a free pose inside the region (with a
+        grid, the reachable free cell inside it nearest to its centroid; without, its centroid
+        or the nearest point of a 5 cm lattice inside it), and the answer adds the region and
+        the phrase's answer (query). Give exactly one of q, class and object.
       operationId: goal
       parameters:
+        - name: q
+          in: query
+          required: false
+          description: a phrase; its errors are those of GET .../query
+          schema: {type: string, example: go to the oven}
         - name: class
           in: query
           required: false
@@ -777,6 +787,86 @@ paths:
         '400': {$ref: '#/components/responses/BadRequest'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
+  /v1/sessions/{id}/regions:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    put:
+      tags: [queries]
+      summary: set the session's named regions
+      description: >
+        Replaces every named region of the session ("kitchen", "hall") with the body's; an
+        empty list removes them. A region is a simple polygon in the map frame's x-y plane
+        (at least 3 vertices, a positive area, no two edges crossing) with an optional floor
+        and ceiling height (map z, m; floor below ceiling). Names are class names by the one
+        name rule (lower case, single spaces; letters, digits, spaces, '-' and '_') and unique.
+        All or nothing: one bad region changes nothing. At most 256 regions of at most 1,024
+        vertices. Regions are persisted, listed in the session's details, published as a
+        "regions" event and read by GET .../query ("the chair in the kitchen").
+      operationId: putRegions
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema: {$ref: '#/components/schemas/RegionList'}
+      responses:
+        '200':
+          description: the session's regions after the change, their names canonical
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/RegionList'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '503': {$ref: '#/components/responses/Unavailable'}
+    get:
+      tags: [queries]
+      summary: the session's named regions
+      operationId: getRegions
+      responses:
+        '200':
+          description: the regions, in the order they were put
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/RegionList'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+  /v1/sessions/{id}/query:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    get:
+      tags: [queries]
+      summary: the objects a phrase denotes
+      description: >
+        Parses a phrase over the session's objects and regions with a fixed grammar (README,
+        "Goals in words": class names, plurals, synonyms and one typo; the, a, all, how many;
+        nearest, farthest, largest, smallest and ordinals; near, on, under, above, below,
+        between, in front of, behind, left of, right of, in REGION, nested; go to / find) and
+        answers the objects it denotes, best first, with the parse as structured JSON and as
+        one line (reading). Nearest, farthest, ordinals and the directional relations are
+        seen from `from`, else the robot's latest position. "the" with several equally good
+        candidates answers them all, marked ambiguous. A word not understood is a 400 whose
+        error has "phrase" (the word, its position and the closest known words); a phrase
+        that denotes nothing is a 404 whose error's "phrase" says which part found nothing.
+        "how many" of none is an answer (count 0).
+      operationId: query
+      parameters:
+        - name: q
+          in: query
+          required: true
+          description: the phrase, at most 1,024 bytes
+          schema: {type: string, example: the cup on the table in the kitchen}
+        - {$ref: '#/components/parameters/From'}
+      responses:
+        '200':
+          description: the phrase's answer
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/PhraseAnswer'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
   /v1/sessions/{id}/events:
     parameters:
       - {$ref: '#/components/parameters/SessionId'}
@@ -800,6 +890,8 @@ paths:
         - objects (EventObjects): every object after a frame or an import.
 
         - grid (GridInfo): an occupancy grid was set.
+
+        - regions (RegionList): the named regions were replaced.
 
         - reset (EventReset): the map was replaced by an import; fetch it again.
 
@@ -837,6 +929,7 @@ paths:
                 map: {$ref: '#/components/schemas/EventMap'}
                 objects: {$ref: '#/components/schemas/EventObjects'}
                 grid: {$ref: '#/components/schemas/GridInfo'}
+                regions: {$ref: '#/components/schemas/RegionList'}
                 reset: {$ref: '#/components/schemas/EventReset'}
                 resync: {$ref: '#/components/schemas/EventResync'}
                 deleted: {$ref: '#/components/schemas/EventDeleted'}
@@ -947,6 +1040,7 @@ components:
               enum: [invalid_argument, out_of_range, unauthorized, not_found, conflict, too_large,
                      unprocessable, unsupported, unavailable, io_error, internal, http_error]
             message: {type: string}
+            phrase: {$ref: '#/components/schemas/PhraseProblem'}
     Health:
       type: object
       required: [status]
@@ -1280,7 +1374,8 @@ components:
           items: {$ref: '#/components/schemas/SessionSummary'}
     SessionDetails:
       type: object
-      required: [id, name, created, frames, cells, objects, last_stamp, spec, grid, robot_pose, classes]
+      required: [id, name, created, frames, cells, objects, last_stamp, spec, grid, robot_pose, classes,
+                 regions]
       additionalProperties: false
       properties:
         replayed_from: {type: string, description: 'only in the answer of POST .../replay: the source session'}
@@ -1313,6 +1408,10 @@ components:
               colour: {$ref: '#/components/schemas/Colour'}
               voxels: {type: integer}
               objects: {type: integer}
+        regions:
+          type: array
+          description: the named regions (PUT .../regions)
+          items: {$ref: '#/components/schemas/Region'}
     ReplayAnswer:
       description: the details of the new session, with where its frames came from
       allOf:
@@ -1601,7 +1700,13 @@ components:
       additionalProperties: false
       properties:
         frame_id: {type: string, enum: [map]}
-        object: {$ref: '#/components/schemas/Object'}
+        object:
+          description: the object the goal is next to; null for a region's goal (goal?q=)
+          nullable: true
+          allOf:
+            - {$ref: '#/components/schemas/Object'}
+        region: {allOf: [{$ref: '#/components/schemas/Region'}], description: 'goal?q= of a region: the region'}
+        query: {allOf: [{$ref: '#/components/schemas/PhraseAnswer'}], description: 'goal?q=: the phrase''s answer'}
         goal:
           type: object
           required: [position, yaw, orientation, path_length_m, clearance_m]
@@ -1613,6 +1718,144 @@ components:
             path_length_m: {type: number, description: 'over the grid, else straight-line'}
             clearance_m: {type: number, description: 'distance from the goal to the object''s footprint'}
         checked_against_grid: {type: boolean}
+    Region:
+      type: object
+      required: [name, polygon]
+      additionalProperties: false
+      properties:
+        name: {type: string, example: kitchen}
+        polygon:
+          type: array
+          description: the vertices [x, y] in order (either winding), map frame (m), not closed
+          minItems: 3
+          maxItems: 1024
+          items:
+            type: array
+            items: {type: number}
+            minItems: 2
+            maxItems: 2
+        floor_z_m: {type: number, description: 'lowest z inside the region (map frame); absent: no bound'}
+        ceiling_z_m: {type: number, description: 'highest z inside the region (map frame); absent: no bound'}
+    RegionList:
+      type: object
+      required: [regions]
+      additionalProperties: false
+      properties:
+        frame_id: {type: string, enum: [map], description: 'in answers'}
+        regions:
+          type: array
+          maxItems: 256
+          items: {$ref: '#/components/schemas/Region'}
+    NounPhrase:
+      type: object
+      description: a noun phrase as read
+      required: [head_class, head_words, position, plural, determiner, superlative, ordinal,
+                 reference, relations]
+      additionalProperties: false
+      properties:
+        head_class: {type: string, description: 'the canonical class ("dining table")'}
+        head_words: {type: string, description: 'as written ("tables")'}
+        position: {type: integer, description: 'index of the head''s first word in the phrase'}
+        plural: {type: boolean}
+        determiner: {type: string, enum: [none, the, a, all, how many]}
+        superlative: {type: string, enum: [none, nearest, farthest, largest, smallest]}
+        ordinal: {type: integer, minimum: 0, description: '0 = none, 2 = "the second ..."'}
+        reference:
+          type: array
+          description: 'the reference of nearest, farthest or an ordinal ("from the door"); empty: the viewpoint'
+          maxItems: 1
+          items: {$ref: '#/components/schemas/NounPhrase'}
+        relations:
+          type: array
+          description: all must hold, in the order written
+          items: {$ref: '#/components/schemas/PhraseRelation'}
+    PhraseRelation:
+      type: object
+      required: [relation, words, objects, seen_from]
+      additionalProperties: false
+      properties:
+        relation:
+          type: string
+          enum: [near, 'on', under, above, below, between, in front of, behind, left of, right of,
+                 in region, inside]
+        words: {type: string, description: 'as written ("next to")'}
+        objects:
+          type: array
+          description: 'the arguments: 1, 2 for between, none for in region'
+          maxItems: 2
+          items: {$ref: '#/components/schemas/NounPhrase'}
+        region: {type: string, description: 'in region: the region''s name'}
+        seen_from:
+          type: array
+          description: 'the viewer of a directional relation ("as seen from the sofa"); empty: the viewpoint'
+          maxItems: 1
+          items: {$ref: '#/components/schemas/NounPhrase'}
+    PhraseParse:
+      type: object
+      required: [order, goal, targets_region, region, corrections]
+      additionalProperties: false
+      properties:
+        order: {type: string, description: '"go to", "bring me to", "take me to", "navigate to", "find" or empty'}
+        goal: {type: boolean, description: 'an order: the answer is a place to go to'}
+        targets_region: {type: boolean, description: 'the phrase names a region ("go to the kitchen")'}
+        region: {type: string}
+        object: {allOf: [{$ref: '#/components/schemas/NounPhrase'}], description: 'absent when targets_region'}
+        corrections:
+          type: array
+          description: words read as others (one typo within edit distance 1)
+          items:
+            type: object
+            required: [written, read_as, position]
+            additionalProperties: false
+            properties:
+              written: {type: string}
+              read_as: {type: string}
+              position: {type: integer}
+    PhraseAnswer:
+      type: object
+      required: [frame_id, phrase, reading, parse, objects, rank_by, ambiguous, count, goal, note]
+      additionalProperties: false
+      properties:
+        frame_id: {type: string, enum: [map]}
+        phrase: {type: string}
+        reading: {type: string, description: 'the parse on one line, e.g. "find: the cup [on: a dining table]"'}
+        parse: {$ref: '#/components/schemas/PhraseParse'}
+        objects:
+          type: array
+          description: the objects the phrase denotes, best first (empty for a region)
+          items:
+            type: object
+            required: [object, rank_value]
+            additionalProperties: false
+            properties:
+              object: {$ref: '#/components/schemas/Object'}
+              rank_value: {type: number, description: 'what rank_by names'}
+              distance_m: {type: number, description: 'centroid distance from the viewpoint, when there is one'}
+        rank_by:
+          type: string
+          enum: [distance_m, volume_m3, relation_m, id]
+          description: >
+            what objects are ranked by: the distance from the viewpoint (or the reference), the
+            box volume, the sum of the relations' measures (then distance, then id), or the id
+        region: {allOf: [{$ref: '#/components/schemas/Region'}], description: 'the region the phrase names'}
+        ambiguous: {type: boolean, description: '"the" met several equally good candidates: all are answered'}
+        count: {type: integer, description: 'how many objects the phrase denotes (the answer to "how many")'}
+        goal: {type: boolean, description: 'an order ("go to X")'}
+        note: {type: string, description: '"how many" of none: which part found nothing'}
+    PhraseProblem:
+      type: object
+      description: what an error says about a phrase
+      required: [word, position, offset, suggestions, failed_part]
+      additionalProperties: false
+      properties:
+        word: {type: string, description: 'the word not understood (400), else empty'}
+        position: {type: integer, description: 'its index among the phrase''s words'}
+        offset: {type: integer, description: 'its first byte in the phrase'}
+        suggestions:
+          type: array
+          description: the closest known words, closest first
+          items: {type: string}
+        failed_part: {type: string, description: '404: the part of the parse that found nothing'}
     PointAnswer:
       type: object
       required: [frame_id, point, key, occupied, classes, object]

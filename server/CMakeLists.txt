@@ -9,7 +9,7 @@ add_library(semmap_store
   store/pg_schema.cpp store/pg_util.cpp store/copy_store.cpp)
 target_include_directories(semmap_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_store
-  PUBLIC semmap_mapping
+  PUBLIC semmap_mapping semmap_language
   PRIVATE semmap_proto semmap_options PkgConfig::SQLITE3 PkgConfig::LIBPQ
           nlohmann_json::nlohmann_json)
 
@@ -26,7 +26,7 @@ target_link_libraries(semmap_app
 add_library(semmap_http
   http/server.cpp http/status.cpp http/request.cpp http/routes_service.cpp
   http/routes_sessions.cpp http/routes_frames.cpp http/routes_map.cpp http/routes_queries.cpp
-  http/routes_events.cpp)
+  http/routes_events.cpp http/routes_regions.cpp)
 target_include_directories(semmap_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_http
   PUBLIC semmap_app PkgConfig::HTTPLIB

@@ -57,6 +57,17 @@ std::optional<client::Client> connect(const Context& ctx, int& exit_code);
 /// The id of the context's session (given as an id or a name), or exit code in `exit_code`.
 std::optional<std::string> resolveSession(client::Client& c, const Context& ctx, int& exit_code);
 
+/// A connection and the context's session, resolved in one step.
+struct Target {
+  std::optional<client::Client> client;
+  std::string id;
+  int exit_code = kOk;  ///< when client is empty
+};
+Target target(const Context& ctx);
+
+/// The API's JSON answer, indented.
+void printJson(const nlohmann::json& j);
+
 /// Left-aligned columns separated by two spaces, with a header row.
 void printTable(std::ostream& out, const std::vector<std::string>& header,
                 const std::vector<std::vector<std::string>>& rows);
@@ -73,7 +84,9 @@ int sessionCommand(Context& ctx);
 int replayCommand(Context& ctx);
 int objectsCommand(Context& ctx);
 int nearestCommand(Context& ctx);
-int goalCommand(Context& ctx);
+int goalCommand(Context& ctx);     // language.cpp
+int askCommand(Context& ctx);      // language.cpp
+int regionsCommand(Context& ctx);  // language.cpp
 int exportCommand(Context& ctx);
 int importCommand(Context& ctx);
 int gridCommand(Context& ctx);

@@ -125,15 +125,6 @@ std::optional<Eigen::Vector3f> parsePoint(const std::string& text) {
   return p;
 }
 
-namespace {
-
-/// Connects and resolves the context's session in one step.
-struct Target {
-  std::optional<Client> client;
-  std::string id;
-  int exit_code = kOk;
-};
-
 Target target(const Context& ctx) {
   Target t;
   t.client = connect(ctx, t.exit_code);
@@ -147,6 +138,10 @@ Target target(const Context& ctx) {
   return t;
 }
 
+void printJson(const json& j) { std::cout << j.dump(2) << "\n"; }
+
+namespace {
+
 std::string stamp(double unix_seconds) {
   const auto t = static_cast<std::time_t>(unix_seconds);
   char buf[32];
@@ -155,8 +150,6 @@ std::string stamp(double unix_seconds) {
   std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%SZ", &tm);
   return buf;
 }
-
-void printJson(const json& j) { std::cout << j.dump(2) << "\n"; }
 
 void printDetails(const client::SessionDetails& d) {
   std::cout << "session  " << d.id << "\n"
@@ -323,38 +316,6 @@ int nearestCommand(Context& ctx) {
             << ", " << fixed(n->distance_m, 2) << " m from " << vec3(n->from);
   if (n->path_length_m) std::cout << " (path to beside it " << fixed(*n->path_length_m, 2) << " m)";
   std::cout << "\n";
-  return kOk;
-}
-
-int goalCommand(Context& ctx) {
-  client::GoalQuery q;
-  if (ctx.args.positional.size() == 1) q.class_name = ctx.args.positional[0];
-  if (ctx.args.has("object")) {
-    const auto v = parseNumber(ctx.args.get("object"));
-    if (!v || *v != std::floor(*v) || *v > 4294967295.0) {
-      return fail(kUsage, "--object needs an object id");
-    }
-    q.object = static_cast<std::uint32_t>(*v);
-  }
-  if (ctx.args.positional.size() > 1 || (q.class_name.empty() == !q.object.has_value())) {
-    return fail(kUsage, "usage: semmap goal CLASS | semmap goal --object ID");
-  }
-  if (ctx.args.has("from")) {
-    q.from = parsePoint(ctx.args.get("from"));
-    if (!q.from) return fail(kUsage, "--from needs x,y,z in metres");
-  }
-  Target t = target(ctx);
-  if (!t.client) return t.exit_code;
-  auto g = t.client->goal(t.id, q);
-  if (!g.ok()) return fail(g.error(), "goal");
-  if (ctx.json) {
-    printJson(proto::toJson(*g));
-    return kOk;
-  }
-  std::cout << "goal " << vec3(g->position.cast<float>()) << " yaw " << fixed(g->yaw_rad, 3)
-            << " rad, next to " << g->object.class_name << " " << g->object.id << " ("
-            << fixed(g->clearance_m, 2) << " m clear), path " << fixed(g->path_length_m, 2) << " m"
-            << (g->checked_against_grid ? "" : " (no grid: straight line)") << "\n";
   return kOk;
 }
 

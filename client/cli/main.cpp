@@ -29,7 +29,9 @@ const char* kGlobalHelp =
     "  replay DIR                        post a recorded sequence (TUM layout) into a session\n"
     "  objects                           the objects of a session's map\n"
     "  nearest CLASS                     the nearest object of a class\n"
-    "  goal CLASS                        a goal pose next to the nearest object of a class\n"
+    "  ask PHRASE                        the objects a phrase denotes (\"the cup on the table\")\n"
+    "  goal PHRASE                       a goal pose for a phrase (\"go to the kitchen\")\n"
+    "  regions [set FILE.json | clear]   the session's named regions\n"
     "  export --format F -o FILE         the map as ot, bt, ply or json\n"
     "  import FILE                       an OctoMap .ot/.bt into a session\n"
     "  grid set FILE.yaml                a 2D occupancy grid (map_server YAML + image)\n"
@@ -38,9 +40,9 @@ const char* kGlobalHelp =
     "global options (anywhere on the line):\n"
     "  --server URL        default $SEMMAP_SERVER, else http://127.0.0.1:8080\n"
     "  --token TOKEN       bearer token; default $SEMMAP_TOKEN\n"
-    "  --session ID|NAME   the session of objects, nearest, goal, export, import, grid and\n"
-    "                      session show/delete, default $SEMMAP_SESSION; of replay only when\n"
-    "                      given on the line\n"
+    "  --session ID|NAME   the session of objects, nearest, ask, goal, regions, export, import,\n"
+    "                      grid and session show/delete, default $SEMMAP_SESSION; of replay\n"
+    "                      only when given on the line\n"
     "  --json              print the API's JSON answer instead of a table\n"
     "  --timeout SECONDS   per request (default 60)\n"
     "\n"
@@ -107,13 +109,35 @@ const std::vector<Command>& commands() {
        "usage: semmap nearest CLASS [--session S] [--from X,Y,Z] [--min-confidence C]\n"
        "The object of CLASS nearest to --from (default: the robot's last pose), by path length\n"
        "when the session has an occupancy grid. Exit 4 when the map has no such object.\n"},
+      {"ask",
+       askCommand,
+       {{"from", true}},
+       "usage: semmap ask PHRASE [--session S] [--from X,Y,Z]\n"
+       "The objects a phrase denotes, best first, and how it was read: \"the cup on the table in\n"
+       "the kitchen\", \"the second nearest chair\", \"how many books are on the shelf\" (README,\n"
+       "\"Goals in words\"). Nearest, farthest, ordinals and left/right/in front of/behind are "
+       "seen\n"
+       "from --from (default: the robot's last pose). Exit 4 when the phrase denotes nothing; a\n"
+       "word not understood is exit 1, with the closest known words.\n"},
       {"goal",
        goalCommand,
        {{"object", true}, {"from", true}},
-       "usage: semmap goal CLASS [--session S] [--from X,Y,Z]\n"
+       "usage: semmap goal PHRASE [--session S] [--from X,Y,Z]\n"
        "       semmap goal --object ID [--session S] [--from X,Y,Z]\n"
-       "A free pose next to the nearest object of CLASS (or object ID), facing it, reachable\n"
-       "from --from over the occupancy grid when the session has one.\n"},
+       "A free pose next to the phrase's first object (\"the oven\", \"go to the chair near the "
+       "tv\"),\n"
+       "or inside the region it names (\"go to the kitchen\"), or next to object ID; facing it,\n"
+       "reachable from --from (default: the robot's last pose) over the occupancy grid when the\n"
+       "session has one.\n"},
+      {"regions",
+       regionsCommand,
+       {},
+       "usage: semmap regions [--session S]\n"
+       "       semmap regions set FILE.json [--session S]\n"
+       "       semmap regions clear [--session S]\n"
+       "Lists, replaces or removes the session's named regions. FILE.json holds\n"
+       "{\"regions\": [{\"name\": \"kitchen\", \"polygon\": [[x, y], ...], \"floor_z_m\": 0,\n"
+       "\"ceiling_z_m\": 2.5}]} (heights optional), or the list alone.\n"},
       {"export",
        exportCommand,
        {{"format", true},

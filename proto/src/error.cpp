@@ -2,7 +2,11 @@
 
 namespace semmap::proto {
 
-json toJson(const ErrorBody& e) { return {{"error", {{"code", e.code}, {"message", e.message}}}}; }
+json toJson(const ErrorBody& e) {
+  json body = {{"code", e.code}, {"message", e.message}};
+  if (e.phrase) body["phrase"] = toJson(*e.phrase);
+  return {{"error", body}};
+}
 
 Status fromJson(const json& j, ErrorBody& out) {
   if (!j.is_object() || !j.contains("error") || !j["error"].is_object()) {
@@ -12,9 +16,14 @@ Status fromJson(const json& j, ErrorBody& out) {
   out.code = e.contains("code") && e["code"].is_string() ? e["code"].get<std::string>() : "";
   out.message =
       e.contains("message") && e["message"].is_string() ? e["message"].get<std::string>() : "";
+  out.phrase.reset();
+  if (e.contains("phrase")) {
+    PhraseProblem p;
+    if (fromJson(e["phrase"], p).ok()) out.phrase = std::move(p);
+  }
   return {};
 }
 
-ErrorBody errorBody(const Error& e) { return {errorCodeName(e.code), e.message}; }
+ErrorBody errorBody(const Error& e) { return {errorCodeName(e.code), e.message, std::nullopt}; }
 
 }  // namespace semmap::proto

@@ -5,12 +5,11 @@
 namespace semmap::proto {
 
 using detail::boxAt;
+using detail::objectAt;
 using detail::pointAt;
 using detail::reading;
 
-namespace {
-
-Object objectAt(const json& j) {
+Object detail::objectAt(const json& j) {
   Object o;
   o.id = j.at("id").get<std::uint32_t>();
   o.class_name = j.at("class").get<std::string>();
@@ -23,6 +22,8 @@ Object objectAt(const json& j) {
   o.last_seen_s = j.at("last_seen").get<double>();
   return o;
 }
+
+namespace {
 
 json objectsJson(const std::vector<Object>& objects) {
   json list = json::array();
@@ -89,7 +90,7 @@ Status fromJson(const json& j, Nearest& out) {
 json toJson(const Goal& g) {
   const Eigen::Quaterniond& q = g.orientation;
   return {{"frame_id", "map"},
-          {"object", toJson(g.object)},
+          {"object", g.object ? toJson(*g.object) : json(nullptr)},
           {"goal",
            {{"position", {g.position.x(), g.position.y(), g.position.z()}},
             {"yaw", g.yaw_rad},
@@ -101,7 +102,8 @@ json toJson(const Goal& g) {
 
 Status fromJson(const json& j, Goal& out) {
   return reading("a goal answer", [&]() -> Status {
-    out.object = objectAt(j.at("object"));
+    out.object.reset();
+    if (!j.at("object").is_null()) out.object = objectAt(j["object"]);
     const json& goal = j.at("goal");
     for (int k = 0; k < 3; ++k) out.position[k] = goal.at("position").at(k).get<double>();
     out.yaw_rad = goal.at("yaw").get<double>();

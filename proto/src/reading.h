@@ -7,6 +7,7 @@
 #include <string>
 
 #include "semmap/proto/json.h"
+#include "semmap/proto/query.h"
 
 namespace semmap::proto::detail {
 
@@ -23,6 +24,9 @@ inline Aabb boxAt(const json& j, const char* what) { return orThrow(parseAabb(j,
 inline Eigen::Vector3f pointAt(const json& j, const char* what) {
   return orThrow(parseVector3f(j, what));
 }
+
+/// An object (query.cpp's reader, shared by the answers that hold objects).
+Object objectAt(const json& j);
 
 template <typename F>
 Status reading(const std::string& what, F&& parse) {

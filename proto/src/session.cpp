@@ -316,6 +316,7 @@ json toJson(const SessionDetails& d) {
         {{"name", c.name}, {"colour", c.colour}, {"voxels", c.voxels}, {"objects", c.objects}});
   }
   j["classes"] = classes;
+  j["regions"] = toJson(RegionList{d.regions})["regions"];
   if (d.replayed_from) j["replayed_from"] = *d.replayed_from;
   if (d.replayed_frames) j["replayed_frames"] = *d.replayed_frames;
   return j;
@@ -337,6 +338,12 @@ Status fromJson(const json& j, SessionDetails& d) {
       d.classes.push_back({c.at("name").get<std::string>(), c.at("colour").get<std::string>(),
                            c.at("voxels").get<std::uint64_t>(),
                            c.at("objects").get<std::uint32_t>()});
+    }
+    d.regions.clear();
+    if (j.contains("regions")) {
+      RegionList regions;
+      if (Status st = fromJson(json{{"regions", j["regions"]}}, regions); !st.ok()) return st;
+      d.regions = std::move(regions.regions);
     }
     if (j.contains("replayed_from")) d.replayed_from = j["replayed_from"].get<std::string>();
     if (j.contains("replayed_frames")) {

@@ -26,6 +26,12 @@ class MeteredStore final : public SessionStore {
   Result<std::vector<FrameEdge>> statics(const std::string& session) override {
     return count("statics", store_->statics(session));
   }
+  Status putRegions(const std::string& session, const std::vector<Region>& regions) override {
+    return count("put_regions", store_->putRegions(session, regions));
+  }
+  Result<std::vector<Region>> regions(const std::string& session) override {
+    return count("regions", store_->regions(session));
+  }
   Status putGrid(const std::string& session, const GridRow& grid) override {
     return count("put_grid", store_->putGrid(session, grid));
   }

@@ -1,6 +1,9 @@
-// The queries of Service: objects, nearest, goal and what is at a point. All but the point query
-// read the session's snapshot and never wait for a frame.
+// The queries of Service: objects, nearest, goal, what is at a point, the named regions and
+// phrases. All but the point query read the session's snapshot and never wait for a frame.
 
+#include "semmap/core/names.h"
+#include "semmap/language/answer.h"
+#include "semmap/language/region_goal.h"
 #include "semmap/mapping/navigation.h"
 #include "service.h"
 #include "session.h"
@@ -38,6 +41,45 @@ Result<NearestAnswer> nearestFrom(const Snapshot& snap, const std::string& class
                     normalizeClassName(class_name) + "\" in session " + id);
   }
   return **answer;
+}
+
+// The goal answer of a goal pose; object is empty for a region's goal.
+proto::Goal goalOf(const GoalPose& g, const std::optional<SemanticObject>& object,
+                   const Snapshot& snap) {
+  proto::Goal out;
+  if (object) out.object = objectOf(*object);
+  out.position = g.position;
+  out.yaw_rad = g.yaw;
+  out.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(g.yaw, Eigen::Vector3d::UnitZ()));
+  out.path_length_m = g.path_length_m;
+  out.clearance_m = g.clearance_m;
+  out.checked_against_grid = snap.planner != nullptr;
+  return out;
+}
+
+// The longest phrase read, in bytes: far beyond any spoken order.
+constexpr std::size_t kMaxPhraseBytes = 1024;
+
+// Answers `phrase` over the snapshot's objects and regions, from `from` or the robot's pose.
+Result<PhraseAnswer, PhraseFailure> answerOver(const Session& session, const Snapshot& snap,
+                                               const std::string& phrase,
+                                               const std::optional<Eigen::Vector3f>& from) {
+  if (phrase.empty()) {
+    return PhraseFailure(makeError(ErrorCode::kInvalidArgument, "the q parameter is required"));
+  }
+  if (phrase.size() > kMaxPhraseBytes) {
+    return PhraseFailure(
+        makeError(ErrorCode::kInvalidArgument,
+                  "a phrase has at most " + std::to_string(kMaxPhraseBytes) + " bytes"));
+  }
+  const Viewpoint view = from              ? Viewpoint::at(from->cast<double>())
+                         : snap.T_map_base ? Viewpoint::fromPose(*snap.T_map_base)
+                                           : Viewpoint::none();
+  PhraseOptions options;
+  for (const auto& [name, colour] : session.settings.colours) options.extra_classes.push_back(name);
+  auto a = answerPhrase(phrase, snap.objects, *snap.regions, view, options);
+  if (!a.ok()) return PhraseFailure(a.error().toError(), phraseProblemOf(a.error()));
+  return std::move(*a);
 }
 
 }  // namespace
@@ -96,15 +138,7 @@ Result<proto::Goal> Service::goal(const std::string& id, const std::string& clas
   auto g =
       goalNear(*target, start->head<2>().cast<double>(), snap->planner.get(), (*s)->settings.nav);
   if (!g.ok()) return g.error();
-  proto::Goal out;
-  out.object = objectOf(*target);
-  out.position = g->position;
-  out.yaw_rad = g->yaw;
-  out.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(g->yaw, Eigen::Vector3d::UnitZ()));
-  out.path_length_m = g->path_length_m;
-  out.clearance_m = g->clearance_m;
-  out.checked_against_grid = snap->planner != nullptr;
-  return out;
+  return goalOf(*g, target, *snap);
 }
 
 Result<proto::PointAnswer> Service::at(const std::string& id, const Eigen::Vector3f& p) const {
@@ -121,6 +155,82 @@ Result<proto::PointAnswer> Service::at(const std::string& id, const Eigen::Vecto
     if (const SemanticObject* o = (*s)->mapping->objects().find(q.object))
       out.object = objectOf(*o);
   }
+  return out;
+}
+
+Result<proto::RegionList> Service::putRegions(const std::string& id,
+                                              const proto::RegionList& body) {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  std::vector<Region> regions;
+  for (const proto::Region& r : body.regions) {
+    auto name = checkName(r.name, NameKind::kClass, "region name");
+    if (!name.ok()) return name.error();
+    regions.push_back(regionOf(r));
+    regions.back().name = *name;
+  }
+  if (Status st = validateRegions(regions); !st.ok()) return st.error();
+  Session& session = **s;
+  Turn turn(session.turns);
+  turn.wait();
+  if (session.deleted) return notFound("no session with id \"" + id + "\"");
+  if (Status st = store_->putRegions(id, regions); !st.ok()) return st.error();
+  proto::RegionList out{regionsOf(regions)};
+  {
+    std::unique_lock lock(session.map_mutex);
+    session.regions = std::make_shared<const std::vector<Region>>(std::move(regions));
+    session.publish();
+  }
+  session.events->publish("regions", proto::toJson(out));
+  return out;
+}
+
+Result<proto::RegionList> Service::regions(const std::string& id) const {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  return proto::RegionList{regionsOf(*(*s)->snapshot()->regions)};
+}
+
+Result<proto::PhraseAnswer, PhraseFailure> Service::query(
+    const std::string& id, const std::string& phrase,
+    const std::optional<Eigen::Vector3f>& from) const {
+  auto s = find(id);
+  if (!s.ok()) return PhraseFailure(s.error());
+  const auto snap = (*s)->snapshot();
+  auto a = answerOver(**s, *snap, phrase, from);
+  if (!a.ok()) return a.error();
+  return phraseAnswerOf(*a, phrase);
+}
+
+Result<proto::PhraseGoal, PhraseFailure> Service::phraseGoal(
+    const std::string& id, const std::string& phrase,
+    const std::optional<Eigen::Vector3f>& from) const {
+  auto s = find(id);
+  if (!s.ok()) return PhraseFailure(s.error());
+  const auto snap = (*s)->snapshot();
+  auto a = answerOver(**s, *snap, phrase, from);
+  if (!a.ok()) return a.error();
+  auto start = startPoint(*snap, from);
+  if (!start.ok()) return PhraseFailure(start.error());
+  const Eigen::Vector2d start_xy = start->head<2>().cast<double>();
+  proto::PhraseGoal out;
+  out.query = phraseAnswerOf(*a, phrase);
+  if (a->region) {
+    auto g = goalInRegion(*a->region, snap->planner.get(), start_xy);
+    if (!g.ok()) return PhraseFailure(g.error());
+    out.goal = goalOf(*g, std::nullopt, *snap);
+    out.region = regionOf(*a->region);
+    return out;
+  }
+  if (a->objects.empty()) {
+    // "how many" of none answers a count of zero; a goal needs an object.
+    return PhraseFailure(
+        notFound(a->note.empty() ? "the phrase denotes no object to go to" : a->note));
+  }
+  const SemanticObject& target = a->objects.front().object;
+  auto g = goalNear(target, start_xy, snap->planner.get(), (*s)->settings.nav);
+  if (!g.ok()) return PhraseFailure(g.error());
+  out.goal = goalOf(*g, target, *snap);
   return out;
 }
 

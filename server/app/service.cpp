@@ -59,6 +59,7 @@ void Session::publish() {
   s->objects = mapping->objects().objects();
   s->T_map_base = mapping->lastRobotPose();
   s->planner = mapping->sharedPlanner();
+  s->regions = regions;
   s->frames = mapping->frames();
   s->cells = mapping->map().size();
   s->last_stamp_s = last_stamp_s;
@@ -158,6 +159,9 @@ Result<std::shared_ptr<Session>> Service::load(const SessionRow& row) {
       return st.error();
     }
   }
+  auto regions = store_->regions(row.id);
+  if (!regions.ok()) return regions.error();
+  s->regions = std::make_shared<const std::vector<Region>>(std::move(*regions));
   auto grid = store_->grid(row.id);
   if (!grid.ok()) return grid.error();
   if (*grid) {
@@ -258,6 +262,11 @@ Result<proto::SessionDetails> Service::replaySession(const std::string& id,
       return fail(r.error());
     }
   }
+  if (const auto regions = (*source)->snapshot()->regions; !regions->empty()) {
+    if (auto r = putRegions(target, proto::RegionList{regionsOf(*regions)}); !r.ok()) {
+      return fail(r.error());
+    }
+  }
   std::uint32_t replayed = 0;
   for (std::uint32_t after = 0;;) {
     auto page = store_->frames(id, after, 100);
@@ -317,6 +326,7 @@ Result<proto::SessionDetails> Service::session(const std::string& id) const {
   out.spec = session.spec;
   out.grid = snap->planner != nullptr;
   out.robot_pose = snap->T_map_base;
+  out.regions = regionsOf(*snap->regions);
   // Per-class counts for the legend: cells whose most likely class it is, at the export
   // threshold, and objects.
   std::map<std::string, std::pair<std::size_t, std::size_t>> counts;

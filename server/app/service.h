@@ -23,6 +23,7 @@
 #include "event_log.h"
 #include "frame_decoder.h"
 #include "metrics.h"
+#include "phrase_failure.h"
 #include "semmap/mapping/map_io.h"
 #include "semmap/proto/event.h"
 #include "semmap/proto/frame.h"
@@ -116,6 +117,20 @@ class Service {
   Result<proto::Goal> goal(const std::string& id, const std::string& class_name,
                            std::uint32_t object, const std::optional<Eigen::Vector3f>& from) const;
   Result<proto::PointAnswer> at(const std::string& id, const Eigen::Vector3f& p) const;
+
+  /// Replaces the session's named regions: all or none (a bad polygon or a repeated name
+  /// changes nothing).
+  Result<proto::RegionList> putRegions(const std::string& id, const proto::RegionList& body);
+  Result<proto::RegionList> regions(const std::string& id) const;
+  /// The objects (or the region) `phrase` denotes, best first, with its parse; spoken from
+  /// `from`, or the robot's latest pose when unset.
+  Result<proto::PhraseAnswer, PhraseFailure> query(
+      const std::string& id, const std::string& phrase,
+      const std::optional<Eigen::Vector3f>& from) const;
+  /// A goal next to the phrase's first object, or inside the region it names.
+  Result<proto::PhraseGoal, PhraseFailure> phraseGoal(
+      const std::string& id, const std::string& phrase,
+      const std::optional<Eigen::Vector3f>& from) const;
 
   /// The session's event log, or nullptr for an unknown session.
   std::shared_ptr<EventLog> events(const std::string& id) const;

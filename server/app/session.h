@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "event_log.h"
+#include "semmap/language/region.h"
 #include "semmap/mapping/session.h"
 #include "semmap/segmentation/image_segmenter.h"
 #include "session_settings.h"
@@ -24,6 +25,7 @@ struct Snapshot {
   std::vector<SemanticObject> objects;
   std::optional<Eigen::Isometry3d> T_map_base;  ///< the robot's last pose
   std::shared_ptr<const GridPlanner> planner;
+  std::shared_ptr<const std::vector<Region>> regions;  ///< never null
   std::uint32_t frames = 0;
   std::size_t cells = 0;
   double last_stamp_s = 0.0;
@@ -35,6 +37,8 @@ struct Session {
   SessionSettings settings;
   proto::SessionSpec spec;  ///< every field set
   std::unique_ptr<MappingSession> mapping;
+  /// Named regions (PUT .../regions); replaced whole under the turn and map_mutex.
+  std::shared_ptr<const std::vector<Region>> regions = std::make_shared<std::vector<Region>>();
   std::shared_ptr<const ImageSegmenter> segmenter_2d;  ///< null without one
   mutable std::shared_mutex map_mutex;
   Turnstile turns;

@@ -47,4 +47,71 @@ proto::FrameAnswer frameAnswerOf(const FrameResult& r, double stamp_s) {
   return a;
 }
 
+namespace {
+
+proto::NounPhrase nounPhraseOf(const NounPhrase& np);
+
+std::vector<proto::NounPhrase> nounPhrasesOf(const std::vector<NounPhrase>& phrases) {
+  std::vector<proto::NounPhrase> out;
+  for (const NounPhrase& np : phrases) out.push_back(nounPhraseOf(np));
+  return out;
+}
+
+proto::NounPhrase nounPhraseOf(const NounPhrase& np) {
+  proto::NounPhrase w;
+  w.head_class = np.head_class;
+  w.head_words = np.head_words;
+  w.position = np.position;
+  w.plural = np.plural;
+  w.determiner = determinerName(np.determiner);
+  w.superlative = superlativeName(np.superlative);
+  w.ordinal = np.ordinal;
+  w.reference = nounPhrasesOf(np.reference);
+  for (const Relation& r : np.relations) {
+    w.relations.push_back({relationName(r.kind), r.words, nounPhrasesOf(r.objects), r.region,
+                           nounPhrasesOf(r.seen_from)});
+  }
+  return w;
+}
+
+}  // namespace
+
+proto::Region regionOf(const Region& r) { return {r.name, r.polygon, r.floor_z_m, r.ceiling_z_m}; }
+
+Region regionOf(const proto::Region& r) { return {r.name, r.polygon, r.floor_z_m, r.ceiling_z_m}; }
+
+std::vector<proto::Region> regionsOf(const std::vector<Region>& regions) {
+  std::vector<proto::Region> out;
+  for (const Region& r : regions) out.push_back(regionOf(r));
+  return out;
+}
+
+proto::PhraseAnswer phraseAnswerOf(const PhraseAnswer& a, const std::string& phrase) {
+  proto::PhraseAnswer w;
+  w.phrase = phrase;
+  w.reading = a.reading;
+  w.parse.order = a.parse.order;
+  w.parse.goal = a.parse.goal;
+  w.parse.targets_region = a.parse.targets_region;
+  w.parse.region = a.parse.region;
+  if (!a.parse.targets_region) w.parse.object = nounPhraseOf(a.parse.object);
+  for (const Correction& c : a.parse.corrections) {
+    w.parse.corrections.push_back({c.written, c.read_as, c.position});
+  }
+  for (const RankedObject& r : a.objects) {
+    w.objects.push_back({objectOf(r.object), r.rank_value, r.distance_m});
+  }
+  w.rank_by = a.rank_by;
+  if (a.region) w.region = regionOf(*a.region);
+  w.ambiguous = a.ambiguous;
+  w.count = a.count;
+  w.goal = a.goal;
+  w.note = a.note;
+  return w;
+}
+
+proto::PhraseProblem phraseProblemOf(const PhraseError& e) {
+  return {e.word, e.position, e.offset, e.suggestions, e.failed_part};
+}
+
 }  // namespace semmap::server

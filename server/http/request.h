@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "app/phrase_failure.h"
 #include "semmap/mapping/map_io.h"
 #include "semmap/mapping/objects.h"
 #include "semmap/proto/json.h"
@@ -46,6 +47,7 @@ std::vector<Route> sessionRoutes(Service* svc);
 std::vector<Route> frameRoutes(Service* svc);
 std::vector<Route> mapRoutes(Service* svc);
 std::vector<Route> queryRoutes(Service* svc);
+std::vector<Route> regionRoutes(Service* svc);
 std::vector<Route> eventRoutes(Service* svc, std::shared_ptr<StreamBudget> budget);
 
 /// A multipart part's bytes, or empty.
@@ -61,6 +63,15 @@ Status uniqueParts(const httplib::Request& req);
 /// The JSON body of a request: kUnsupported unless application/json, kInvalidArgument unless it
 /// parses (64 levels at most).
 Result<proto::json> jsonBody(const httplib::Request& req);
+/// The JSON body of a request as wire form T, or the error.
+template <typename T>
+Result<T> bodyAs(const httplib::Request& req) {
+  auto j = jsonBody(req);
+  if (!j.ok()) return j.error();
+  T out;
+  if (Status st = proto::fromJson(*j, out); !st.ok()) return st.error();
+  return out;
+}
 /// A non-negative 32-bit integer.
 Result<std::uint32_t> parseCount(const std::string& text, const std::string& name);
 /// A number in [0, 1]; empty is 0.
@@ -73,6 +84,13 @@ template <typename T>
 void send(httplib::Response& res, const Result<T>& r, int status = 200) {
   if (!r.ok()) return sendError(res, r.error());
   res.status = status;
+  res.set_content(proto::dumpSafe(proto::toJson(*r)), "application/json");
+}
+/// 200 with the JSON of a wire form, or the error with what it says about the phrase.
+template <typename T>
+void send(httplib::Response& res, const Result<T, PhraseFailure>& r) {
+  if (!r.ok()) return sendError(res, r.error().error, r.error().problem);
+  res.status = 200;
   res.set_content(proto::dumpSafe(proto::toJson(*r)), "application/json");
 }
 /// 204, or the error.

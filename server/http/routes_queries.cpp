@@ -40,6 +40,15 @@ std::vector<Route> queryRoutes(Service* svc) {
          send(res, svc->nearest(p.at("id"), param(req, "class"), *from, *m));
        }});
   r.push_back({"GET", "/v1/sessions/{id}/goal", [svc](const Req& req, Res& res, const Params& p) {
+                 if (req.has_param("q")) {
+                   if (req.has_param("class") || req.has_param("object")) {
+                     return sendError(res, makeError(ErrorCode::kInvalidArgument,
+                                                     "give one of q, class and object"));
+                   }
+                   auto from = optionalPoint(req, "from");
+                   if (!from.ok()) return sendError(res, from.error());
+                   return send(res, svc->phraseGoal(p.at("id"), param(req, "q"), *from));
+                 }
                  std::uint32_t object = 0;
                  if (req.has_param("object")) {
                    auto o = parseCount(param(req, "object"), "object");
@@ -48,7 +57,7 @@ std::vector<Route> queryRoutes(Service* svc) {
                  }
                  if (object == 0 && param(req, "class").empty()) {
                    return sendError(res, makeError(ErrorCode::kInvalidArgument,
-                                                   "give the class parameter or an object id"));
+                                                   "give a phrase (q), a class or an object id"));
                  }
                  auto from = optionalPoint(req, "from");
                  if (!from.ok()) return sendError(res, from.error());

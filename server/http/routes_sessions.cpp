@@ -8,16 +8,6 @@ namespace semmap::server {
 
 namespace {
 
-// The body of a request as wire form T, or the error.
-template <typename T>
-Result<T> bodyAs(const httplib::Request& req) {
-  auto j = jsonBody(req);
-  if (!j.ok()) return j.error();
-  T out;
-  if (Status st = proto::fromJson(*j, out); !st.ok()) return st.error();
-  return out;
-}
-
 // 201 with the new session's address.
 void sendCreated(httplib::Response& res, const Result<proto::SessionDetails>& r) {
   if (r.ok()) res.set_header("Location", "/v1/sessions/" + r->id);

@@ -68,7 +68,8 @@ Status checkHead(const httplib::Request& req) {
 
 std::vector<Route> routes(Service* svc, std::shared_ptr<StreamBudget> budget) {
   std::vector<Route> all;
-  for (auto* resource : {serviceRoutes, sessionRoutes, frameRoutes, mapRoutes, queryRoutes}) {
+  for (auto* resource :
+       {serviceRoutes, sessionRoutes, frameRoutes, mapRoutes, queryRoutes, regionRoutes}) {
     for (Route& r : resource(svc)) all.push_back(std::move(r));
   }
   for (Route& r : eventRoutes(svc, std::move(budget))) all.push_back(std::move(r));

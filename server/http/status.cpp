@@ -33,9 +33,12 @@ int httpStatus(ErrorCode code) {
   return 500;
 }
 
-void sendError(httplib::Response& res, const Error& error) {
+void sendError(httplib::Response& res, const Error& error,
+               const std::optional<proto::PhraseProblem>& phrase) {
   res.status = httpStatus(error.code);
-  res.set_content(proto::dumpSafe(proto::toJson(proto::errorBody(error))), "application/json");
+  proto::ErrorBody body = proto::errorBody(error);
+  body.phrase = phrase;
+  res.set_content(proto::dumpSafe(proto::toJson(body)), "application/json");
   if (res.status == 503) res.set_header("Retry-After", "1");
 }
 

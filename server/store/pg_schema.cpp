@@ -10,6 +10,7 @@ namespace semmap::server::pg {
 namespace {
 
 // Migration i takes the database from version i to i + 1; version 0 is an empty database.
+// Version 2 adds the sessions' named regions.
 // static_edges.ord keeps the order in which each child's transform was last set, which is what
 // SQLite's rowid gives.
 constexpr const char* kMigrations[] = {
@@ -81,6 +82,17 @@ CREATE TABLE raw_parts (
   bytes BYTEA NOT NULL,
   PRIMARY KEY (session, sequence, name),
   FOREIGN KEY (session, sequence) REFERENCES frames(session, sequence) ON DELETE CASCADE
+);
+)sql",
+    R"sql(
+CREATE TABLE regions (
+  session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  ord INTEGER NOT NULL,
+  name TEXT NOT NULL,
+  polygon BYTEA NOT NULL,
+  floor_z DOUBLE PRECISION,
+  ceiling_z DOUBLE PRECISION,
+  PRIMARY KEY (session, ord)
 );
 )sql",
 };

@@ -17,6 +17,8 @@ using pg::Params;
 using pg::Rows;
 using pg::statusOf;
 using pg::Transaction;
+using store::polygonBytes;
+using store::polygonOf;
 using store::poseBytes;
 using store::poseOf;
 
@@ -126,6 +128,52 @@ class PgStore final : public SessionStore {
       auto T = poseOf(r->bytes(i, 2));
       if (!T.ok()) return T.error();
       out.push_back(FrameEdge{r->text(i, 0), r->text(i, 1), *T, true});
+    }
+    return out;
+  }
+
+  Status putRegions(const std::string& session, const std::vector<Region>& regions) override {
+    auto c = conn();
+    if (!c.ok()) return c.error();
+    Transaction t(**c);
+    if (Status s = t.begun(); !s.ok()) return s;
+    if (Status s = statusOf((*c)->exec(
+            "replacing regions", "DELETE FROM regions WHERE session = $1", Params().text(session)));
+        !s.ok()) {
+      return s;
+    }
+    for (std::size_t i = 0; i < regions.size(); ++i) {
+      const Region& r = regions[i];
+      Params p;
+      p.text(session).integer(static_cast<std::int64_t>(i)).text(r.name);
+      p.bytes(polygonBytes(r.polygon));
+      r.floor_z_m ? p.real(*r.floor_z_m) : p.null();
+      r.ceiling_z_m ? p.real(*r.ceiling_z_m) : p.null();
+      auto w = (*c)->exec("storing a region",
+                          "INSERT INTO regions(session, ord, name, polygon, floor_z, ceiling_z) "
+                          "VALUES($1, $2, $3, $4, $5, $6)",
+                          p);
+      if (!w.ok()) return w.error();
+    }
+    return t.commit();
+  }
+
+  Result<std::vector<Region>> regions(const std::string& session) override {
+    auto c = conn();
+    if (!c.ok()) return c.error();
+    auto r = (*c)->exec("reading regions",
+                        "SELECT name, polygon, floor_z, ceiling_z FROM regions WHERE session = $1 "
+                        "ORDER BY ord",
+                        Params().text(session));
+    if (!r.ok()) return r.error();
+    std::vector<Region> out;
+    for (int i = 0; i < r->size(); ++i) {
+      auto polygon = polygonOf(r->bytes(i, 1));
+      if (!polygon.ok()) return polygon.error();
+      Region region{r->text(i, 0), std::move(*polygon), std::nullopt, std::nullopt};
+      if (!r->null(i, 2)) region.floor_z_m = r->real(i, 2);
+      if (!r->null(i, 3)) region.ceiling_z_m = r->real(i, 3);
+      out.push_back(std::move(region));
     }
     return out;
   }

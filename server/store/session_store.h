@@ -20,6 +20,7 @@
 
 #include "semmap/core/result.h"
 #include "semmap/geometry/frame_tree.h"
+#include "semmap/language/region.h"
 #include "semmap/mapping/objects.h"
 #include "semmap/mapping/semantic_map.h"
 
@@ -90,6 +91,10 @@ class SessionStore {
   virtual Status putStatics(const std::string& session, const std::vector<FrameEdge>& edges) = 0;
   /// In the order they were first set.
   virtual Result<std::vector<FrameEdge>> statics(const std::string& session) = 0;
+
+  /// Replaces the session's named regions (kept in the given order); none removes them all.
+  virtual Status putRegions(const std::string& session, const std::vector<Region>& regions) = 0;
+  virtual Result<std::vector<Region>> regions(const std::string& session) = 0;
 
   virtual Status putGrid(const std::string& session, const GridRow& grid) = 0;
   virtual Result<std::optional<GridRow>> grid(const std::string& session) = 0;

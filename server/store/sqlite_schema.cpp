@@ -20,6 +20,7 @@ using nlohmann::json;
 // Schema migrations in SQL; migration i takes the database from user_version i to i + 1.
 // Version 2 keeps poses, static transforms and objects in rows of their own instead of the
 // API's JSON forms; its data moves in migrateToV2() after the SQL below made the new tables.
+// Version 3 adds the sessions' named regions.
 constexpr const char* kMigrations[] = {
     R"sql(
 CREATE TABLE sessions (
@@ -103,6 +104,17 @@ CREATE TABLE object_rows (
   PRIMARY KEY (session, id)
 );
 ALTER TABLE frames ADD COLUMN pose BLOB;
+)sql",
+    R"sql(
+CREATE TABLE regions (
+  session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  ord INTEGER NOT NULL,
+  name TEXT NOT NULL,
+  polygon BLOB NOT NULL,
+  floor_z REAL,
+  ceiling_z REAL,
+  PRIMARY KEY (session, ord)
+);
 )sql",
 };
 static_assert(std::size(kMigrations) == kSqliteSchemaVersion);

@@ -19,6 +19,8 @@ using sqlite::poseBytes;
 using sqlite::poseOf;
 using sqlite::Stmt;
 using sqlite::Transaction;
+using store::polygonBytes;
+using store::polygonOf;
 
 class SqliteStore final : public SessionStore {
  public:
@@ -113,6 +115,41 @@ class SqliteStore final : public SessionStore {
       auto T = poseOf(s.text(2));
       if (!T.ok()) return T.error();
       out.push_back(FrameEdge{s.text(0), s.text(1), *T, true});
+      return {};
+    });
+    if (!read.ok()) return read.error();
+    return out;
+  }
+
+  Status putRegions(const std::string& session, const std::vector<Region>& regions) override {
+    std::lock_guard lock(mutex_);
+    Transaction t(db_);
+    if (Status s = t.begun(); !s.ok()) return s;
+    Stmt clear(db_, "DELETE FROM regions WHERE session = ?");
+    clear.bind(1, session);
+    if (Status st = clear.run("replacing regions"); !st.ok()) return st;
+    Stmt s(db_,
+           "INSERT INTO regions(session, ord, name, polygon, floor_z, ceiling_z) "
+           "VALUES(?, ?, ?, ?, ?, ?)");
+    for (std::size_t i = 0; i < regions.size(); ++i) {
+      const Region& r = regions[i];
+      s.bind(1, session).bind(2, static_cast<std::int64_t>(i)).bind(3, r.name);
+      s.blob(4, polygonBytes(r.polygon)).bind(5, r.floor_z_m).bind(6, r.ceiling_z_m);
+      if (Status st = s.run("storing a region"); !st.ok()) return st;
+    }
+    return t.commit();
+  }
+
+  Result<std::vector<Region>> regions(const std::string& session) override {
+    std::lock_guard lock(mutex_);
+    Stmt s(db_,
+           "SELECT name, polygon, floor_z, ceiling_z FROM regions WHERE session = ? ORDER BY ord");
+    s.bind(1, session);
+    std::vector<Region> out;
+    const Status read = s.eachRow("reading regions", [&]() -> Status {
+      auto polygon = polygonOf(s.text(1));
+      if (!polygon.ok()) return polygon.error();
+      out.push_back(Region{s.text(0), std::move(*polygon), s.optionalReal(2), s.optionalReal(3)});
       return {};
     });
     if (!read.ok()) return read.error();

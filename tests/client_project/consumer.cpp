@@ -131,8 +131,8 @@ int main(int argc, char** argv) {
   std::printf("goal (%.2f, %.2f) yaw %.2f\n", goal->position.x(), goal->position.y(),
               goal->yaw_rad);
   // The board's face is 2 m ahead at 1 m height; the goal stands off in front, facing it.
-  if ((c - Eigen::Vector3f(2.0f, 0.0f, 1.0f)).norm() > 0.1f ||
-      goal->object.id != nearest->object.id || goal->position.x() > 1.9 ||
+  if ((c - Eigen::Vector3f(2.0f, 0.0f, 1.0f)).norm() > 0.1f || !goal->object ||
+      goal->object->id != nearest->object.id || goal->position.x() > 1.9 ||
       std::abs(goal->position.y()) > 0.1 || std::abs(goal->yaw_rad) > 0.2) {
     std::fprintf(stderr, "unexpected answers\n");
     return 1;

@@ -381,13 +381,67 @@ TEST_F(CliTest, ErrorsAreClearAndExitNonZero) {
       << missing.err;
   EXPECT_EQ(cli({"session", "show", "broken"}).code, 4);
   // --help everywhere, exit 0.
-  for (const char* command :
-       {"session", "replay", "objects", "nearest", "goal", "export", "import", "grid", "health"}) {
+  for (const char* command : {"session", "replay", "objects", "nearest", "ask", "goal", "regions",
+                              "export", "import", "grid", "health"}) {
     const CliRun help = cli({command, "--help"});
     EXPECT_EQ(help.code, 0) << command;
     EXPECT_EQ(help.out.rfind("usage: semmap", 0), 0u) << command << ": " << help.out;
   }
   EXPECT_EQ(cli({"--help"}).code, 0);
+  fs::remove_all(d);
+}
+
+// regions set/list/clear, ask and goal in words: the tables name what the JSON answers, and a
+// word the server does not know exits 1 with the closest known words.
+TEST_F(CliTest, RegionsAskAndGoalInWords) {
+  const fs::path& seq = syntheticDir(24);
+  cliJson({"replay", seq.string(), "--name", "words"});
+  const fs::path d = test::uniqueTempDir("semmap-cli-words");
+  fs::create_directories(d);
+  {
+    std::ofstream out(d / "regions.json");
+    out << R"([{"name": "Kitchen", "polygon": [[-2.5, 0], [0, 0], [0, 3], [-2.5, 3]]},
+               {"name": "hall", "polygon": [[0, 0], [2.5, 0], [2.5, 3], [0, 3]],
+                "floor_z_m": 0, "ceiling_z_m": 2.5}])";
+  }
+  const json put = cliJson({"-s", "words", "regions", "set", (d / "regions.json").string()});
+  ASSERT_EQ(put["regions"].size(), 2u) << put.dump();
+  EXPECT_EQ(put["regions"][0]["name"], "kitchen");
+  const CliRun table = cli({"-s", "words", "regions"});
+  EXPECT_EQ(table.code, 0) << table.err;
+  EXPECT_NE(table.out.find("kitchen"), std::string::npos) << table.out;
+  EXPECT_NE(table.out.find("2.50"), std::string::npos) << table.out;
+
+  // ask: the words need no quotes; the table lists what the JSON answers.
+  const json oven = cliJson({"-s", "words", "ask", "the", "oven", "in", "the", "kitchen"});
+  ASSERT_EQ(oven["objects"].size(), 1u) << oven.dump();
+  EXPECT_EQ(oven["objects"][0]["object"]["class"], "oven");
+  const CliRun asked = cli({"-s", "words", "ask", "the bottle", "--from", "0,0,0"});
+  EXPECT_EQ(asked.code, 0) << asked.err;
+  EXPECT_NE(asked.out.find("reading: the bottle"), std::string::npos) << asked.out;
+  EXPECT_NE(asked.out.find("ambiguous"), std::string::npos) << asked.out;
+  const json count = cliJson({"-s", "words", "ask", "how many bottles"});
+  EXPECT_EQ(count["count"], 2) << count.dump();
+  EXPECT_EQ(cli({"-s", "words", "ask", "how many bottles"}).out.rfind("reading: ", 0), 0u);
+
+  // goal: next to an object, or inside a region.
+  const json g = cliJson({"-s", "words", "goal", "go to the oven", "--from", "0,-1,0"});
+  EXPECT_EQ(g["object"]["class"], "oven") << g.dump();
+  const CliRun region = cli({"-s", "words", "goal", "go to the kitchen", "--from", "0,-1,0"});
+  EXPECT_EQ(region.code, 0) << region.err;
+  EXPECT_NE(region.out.find("inside region kitchen"), std::string::npos) << region.out;
+
+  // Errors: an unknown word (1, with suggestions), nothing denoted (4), bad command lines (2).
+  const CliRun unknown = cli({"-s", "words", "ask", "the xyzzy"});
+  EXPECT_EQ(unknown.code, 1) << unknown.err;
+  EXPECT_NE(unknown.err.find("xyzzy"), std::string::npos) << unknown.err;
+  EXPECT_NE(unknown.err.find("closest known words"), std::string::npos) << unknown.err;
+  EXPECT_EQ(cli({"-s", "words", "ask", "the cup on the oven"}).code, 4);
+  EXPECT_EQ(cli({"-s", "words", "ask"}).code, 2);
+  EXPECT_EQ(cli({"-s", "words", "goal", "the oven", "--object", "3"}).code, 2);
+  EXPECT_EQ(cli({"-s", "words", "regions", "set", (d / "missing.json").string()}).code, 5);
+  EXPECT_EQ(cli({"-s", "words", "regions", "clear"}).code, 0);
+  EXPECT_TRUE(cliJson({"-s", "words", "regions"})["regions"].empty());
   fs::remove_all(d);
 }
 

@@ -162,7 +162,46 @@ TEST(Client, EveryCallGivesItsTypedAnswer) {
   EXPECT_NEAR(goal->orientation.norm(), 1.0, 1e-9);
   auto by_id = c.goal(id, {"", first.id, Eigen::Vector3f(0.0f, 0.0f, 0.0f)});
   ASSERT_TRUE(by_id.ok());
-  EXPECT_EQ(by_id->object.id, first.id);
+  ASSERT_TRUE(by_id->object.has_value());
+  EXPECT_EQ(by_id->object->id, first.id);
+
+  // Goals in words: regions, a phrase's answer, its goal and its errors, typed.
+  const std::vector<client::Region> rooms = {
+      {"Kitchen", {{-2.5, 0.0}, {0.0, 0.0}, {0.0, 3.0}, {-2.5, 3.0}}, 0.0, 2.5},
+      {"hall", {{0.0, 0.0}, {2.5, 0.0}, {2.5, 3.0}, {0.0, 3.0}}, std::nullopt, std::nullopt}};
+  auto put = c.putRegions(id, rooms);
+  ASSERT_TRUE(put.ok()) << put.error().message;
+  ASSERT_EQ(put->size(), 2u);
+  EXPECT_EQ(put->at(0).name, "kitchen");
+  EXPECT_EQ(put->at(0).polygon, rooms[0].polygon);
+  EXPECT_EQ(put->at(1).floor_z_m, std::nullopt);
+  auto listed = c.regions(id);
+  ASSERT_TRUE(listed.ok());
+  EXPECT_EQ(listed->size(), 2u);
+  auto with_regions = c.session(id);
+  ASSERT_TRUE(with_regions.ok());
+  EXPECT_EQ(with_regions->regions.size(), 2u);
+  auto asked = c.ask(id, "the " + first.class_name, Eigen::Vector3f(0.0f, 0.0f, 0.0f));
+  ASSERT_TRUE(asked.ok()) << asked.error().message;
+  ASSERT_FALSE(asked->objects.empty());
+  EXPECT_EQ(asked->objects[0].object.class_name, first.class_name);
+  ASSERT_TRUE(asked->parse.object.has_value());
+  EXPECT_EQ(asked->parse.object->determiner, "the");
+  auto region_goal = c.goal(id, "go to the hall", Eigen::Vector3f(0.0f, 0.0f, 0.0f));
+  ASSERT_TRUE(region_goal.ok()) << region_goal.error().message;
+  EXPECT_FALSE(region_goal->goal.object.has_value());
+  ASSERT_TRUE(region_goal->region.has_value());
+  EXPECT_EQ(region_goal->region->name, "hall");
+  EXPECT_TRUE(region_goal->query.parse.targets_region);
+  auto unknown = c.ask(id, "the xyzzy");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.error().status, 400);
+  ASSERT_TRUE(unknown.error().phrase.has_value());
+  EXPECT_EQ(unknown.error().phrase->word, "xyzzy");
+  EXPECT_FALSE(unknown.error().phrase->suggestions.empty());
+  auto nothing = c.ask(id, "how many toothbrushes are in the kitchen");
+  ASSERT_TRUE(nothing.ok()) << nothing.error().message;
+  EXPECT_EQ(nothing->count, 0u);
   auto at = c.at(id, first.centroid);
   ASSERT_TRUE(at.ok());
   EXPECT_EQ(at->point, first.centroid);

@@ -542,6 +542,13 @@ VoxelPage readVoxelPage(const std::string& bytes) {
   return page;
 }
 
+// Words for a query parameter: spaces as %20.
+std::string urlWords(const std::string& words) {
+  std::string out;
+  for (char ch : words) out += ch == ' ' ? std::string("%20") : std::string(1, ch);
+  return out;
+}
+
 class ContractSession : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -562,6 +569,14 @@ class ContractSession : public ::testing::Test {
     }
     ASSERT_FALSE(firstObject(c).is_null()) << "the frames made no object to query";
   }
+
+  // One region that holds the whole scene.
+  const json kRegions = {
+      {"regions",
+       {{{"name", "room"},
+         {"polygon", {{-10.0, -10.0}, {10.0, -10.0}, {10.0, 10.0}, {-10.0, 10.0}}},
+         {"floor_z_m", -1.0},
+         {"ceiling_z_m", 3.0}}}}};
 
   // The session's first object now: imports regroup objects and give them new ids.
   json firstObject(httplib::Client& c) const {
@@ -849,6 +864,17 @@ TEST_F(ContractSession, EveryRouteAnswersAsDocumented) {
          return replyOf(
              c.Get(s + "/at?point=" + p[0].dump() + "," + p[1].dump() + "," + p[2].dump()));
        }},
+      {"PUT /v1/sessions/{id}/regions",
+       [&] {
+         return replyOf(sendJson(c, "PUT", "/v1/sessions/{id}/regions", s + "/regions", kRegions));
+       }},
+      {"GET /v1/sessions/{id}/regions", [&] { return replyOf(c.Get(s + "/regions")); }},
+      {"GET /v1/sessions/{id}/query",
+       [&] {
+         const std::string cls = urlWords(firstObject(c)["class"]);
+         return replyOf(
+             c.Get(s + "/query?q=the%20nearest%20" + cls + "%20in%20the%20room" + "&from=0,0,0"));
+       }},
       {"GET /v1/sessions/{id}/events", [&] { return openStream(c, s + "/events"); }},
   };
 
@@ -937,6 +963,21 @@ TEST_F(ContractSession, QueriesAndErrorsMatchTheDocument) {
                        replyOf(c.Get(s + "/objects?class=" + cls + "&box=-5,-5,-1,5,5,3"))));
   EXPECT_TRUE(conforms("GET", "/v1/sessions/{id}/goal",
                        replyOf(c.Get(s + "/goal?object=" + id + "&from=0,0,0"))));
+  // Goals in words: an object's goal and a region's, and the regions in the details.
+  EXPECT_TRUE(
+      conforms("PUT", "/v1/sessions/{id}/regions",
+               replyOf(sendJson(c, "PUT", "/v1/sessions/{id}/regions", s + "/regions", kRegions))));
+  const Reply object_goal =
+      replyOf(c.Get(s + "/goal?q=go%20to%20the%20" + urlWords(cls) + "&from=0,0,0"));
+  EXPECT_EQ(object_goal.status, 200) << object_goal.body;
+  EXPECT_TRUE(conforms("GET", "/v1/sessions/{id}/goal", object_goal));
+  const Reply region_goal = replyOf(c.Get(s + "/goal?q=go%20to%20the%20room&from=0,0,0"));
+  EXPECT_EQ(region_goal.status, 200) << region_goal.body;
+  EXPECT_TRUE(conforms("GET", "/v1/sessions/{id}/goal", region_goal));
+  EXPECT_TRUE(json::parse(region_goal.body)["object"].is_null()) << region_goal.body;
+  EXPECT_TRUE(conforms("GET", "/v1/sessions/{id}", replyOf(c.Get(s))));
+  EXPECT_TRUE(conforms("GET", "/v1/sessions/{id}/query",
+                       replyOf(c.Get(s + "/query?q=how%20many%20toothbrushes"))));
   const Reply nowhere = replyOf(c.Get(s + "/at?point=50,50,50"));
   EXPECT_EQ(nowhere.status, 200);
   EXPECT_TRUE(json::parse(nowhere.body)["object"].is_null()) << nowhere.body;
@@ -1026,6 +1067,33 @@ TEST_F(ContractSession, QueriesAndErrorsMatchTheDocument) {
            [&] { return c.Get(s + "/nearest?class=unicorn&from=0,0,0"); }},
           {"GET", "/v1/sessions/{id}/goal", 400, [&] { return c.Get(s + "/goal"); }},
           {"GET", "/v1/sessions/{id}/at", 400, [&] { return c.Get(s + "/at"); }},
+          {"PUT", "/v1/sessions/{id}/regions", 400,
+           [&] {
+             return c.Put(
+                 (s + "/regions").c_str(),
+                 R"({"regions": [{"name": "bow tie", "polygon": [[0,0],[1,1],[1,0],[0,1]]}]})",
+                 "application/json");
+           }},
+          {"PUT", "/v1/sessions/{id}/regions", 404,
+           [&] {
+             return c.Put("/v1/sessions/ffffffffffff/regions", kRegions.dump(), "application/json");
+           }},
+          {"PUT", "/v1/sessions/{id}/regions", 415,
+           [&] { return c.Put((s + "/regions").c_str(), kRegions.dump(), "text/plain"); }},
+          {"GET", "/v1/sessions/{id}/regions", 404,
+           [&] { return c.Get("/v1/sessions/ffffffffffff/regions"); }},
+          {"GET", "/v1/sessions/{id}/query", 400, [&] { return c.Get(s + "/query"); }},
+          {"GET", "/v1/sessions/{id}/query", 400,
+           [&] { return c.Get(s + "/query?q=the%20xyzzy"); }},
+          {"GET", "/v1/sessions/{id}/query", 404,
+           [&] {
+             return c.Get(s + "/query?q=the%20" + urlWords(cls) + "%20on%20the%20" + urlWords(cls));
+           }},
+          {"GET", "/v1/sessions/{id}/query", 404,
+           [&] { return c.Get("/v1/sessions/ffffffffffff/query?q=a%20cup"); }},
+          {"GET", "/v1/sessions/{id}/goal", 400, [&] { return c.Get(s + "/goal?q=the%20xyzzy"); }},
+          {"GET", "/v1/sessions/{id}/goal", 400,
+           [&] { return c.Get(s + "/goal?q=a%20cup&class=cup"); }},
           {"GET", "/v1/sessions/{id}/events", 404,
            [&] {
              return c.Get("/v1/sessions/ffffffffffff/events");  // answered at once: no stream

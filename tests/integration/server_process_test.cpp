@@ -24,6 +24,12 @@ using nlohmann::json;
 
 namespace {
 
+// Two regions of the demo room.
+const char* const kRegions = R"({"regions": [
+  {"name": "kitchen", "polygon": [[-2.5, 0.0], [0.0, 0.0], [0.0, 3.0], [-2.5, 3.0]],
+   "floor_z_m": 0.0, "ceiling_z_m": 2.5},
+  {"name": "living room", "polygon": [[0.0, 0.0], [2.5, 0.0], [2.5, 3.0], [0.0, 3.0]]}]})";
+
 json getJson(httplib::Client& c, const std::string& path) {
   auto r = c.Get(path.c_str());
   EXPECT_TRUE(r) << path;
@@ -407,6 +413,8 @@ TEST(SemmapdCopyStore, SqliteToPostgresToSqliteGivesTheSameAnswers) {
   const std::string a = createSession(*c, {{"name", "copied"}, {"keep_raw_frames", true}});
   const std::string b = createSession(*c, {{"name", "second"}});
   for (std::size_t i = 0; i < frames.size(); ++i) postFrame(*c, i % 2 ? a : b, frames[i]);
+  auto regions = c->Put(("/v1/sessions/" + a + "/regions").c_str(), kRegions, "application/json");
+  ASSERT_TRUE(regions && regions->status == 200);
   const Answers answers_a = answers(*c, a);
   const Answers answers_b = answers(*c, b);
   auto ot = c->Get(("/v1/sessions/" + a + "/map?format=ot").c_str());
@@ -444,6 +452,7 @@ TEST(SemmapdCopyStore, SqliteToPostgresToSqliteGivesTheSameAnswers) {
     const Answers copied_a = answers(*dc, a);
     const Answers copied_b = answers(*dc, b);
     EXPECT_EQ(copied_a.session, answers_a.session);
+    EXPECT_EQ(copied_a.session["regions"].size(), 2u);
     EXPECT_EQ(copied_a.objects, answers_a.objects);
     EXPECT_EQ(copied_a.nearest, answers_a.nearest);
     EXPECT_EQ(copied_a.map_json, answers_a.map_json);
@@ -465,6 +474,30 @@ TEST(SemmapdCopyStore, SqliteToPostgresToSqliteGivesTheSameAnswers) {
   EXPECT_EQ(copy(source, uri, out), 1) << out;
   EXPECT_NE(out.find("differs in the frame log"), std::string::npos) << out;
   EXPECT_EQ(test::PgServer::queryInt(uri, "SELECT count(*) FROM frames WHERE meta = '{}'"), 1);
+  std::filesystem::remove_all(dir);
+}
+
+// Regions survive a kill -9: the restarted server lists them and answers the same phrase.
+TEST(Semmapd, RegionsSurviveAKill) {
+  const auto dir = test::uniqueTempDir("semmapd-regions");
+  const auto frames = test::syntheticFrames();
+  test::Daemon daemon(dir);
+  daemon.start();
+  auto c = daemon.newClient();
+  const std::string id = createSession(*c, {{"name", "regions"}});
+  for (const auto& f : frames) postFrame(*c, id, f);
+  auto put = c->Put(("/v1/sessions/" + id + "/regions").c_str(), kRegions, "application/json");
+  ASSERT_TRUE(put);
+  ASSERT_EQ(put->status, 200) << put->body;
+  const std::string phrase = "/query?q=how%20many%20bottles%20are%20in%20the%20kitchen";
+  const json before = getJson(*c, "/v1/sessions/" + id + phrase);
+  ASSERT_GT(before["count"].get<int>(), 0) << before.dump();
+  ASSERT_EQ(daemon.stop(SIGKILL), 128 + SIGKILL);
+  daemon.start();
+  c = daemon.newClient();
+  EXPECT_EQ(getJson(*c, "/v1/sessions/" + id + "/regions"), json::parse(put->body));
+  EXPECT_EQ(getJson(*c, "/v1/sessions/" + id + phrase), before);
+  ASSERT_EQ(daemon.stop(SIGTERM), 0);
   std::filesystem::remove_all(dir);
 }
 

@@ -537,7 +537,7 @@ TEST_P(StoreTest, OpenCreatesTheSchema) {
   }
   EXPECT_EQ(schemaVersion(), currentVersion());
   for (const char* table : {"sessions", "static_edges", "grids", "classes", "blocks", "object_rows",
-                            "frames", "raw_parts"}) {
+                            "frames", "raw_parts", "regions"}) {
     EXPECT_TRUE(hasTable(table)) << table;
   }
   // Opening again migrates nothing and keeps the version.
@@ -1170,6 +1170,86 @@ TEST_P(StoreTest, PosesRoundTripBitExactly) {
   ASSERT_EQ(edges->size(), 1u);
   EXPECT_TRUE(same(edges->at(0).T_parent_child));
   EXPECT_EQ(edges->at(0).parent, "base_link");
+}
+
+// Regions come back as put, bit for bit and in order, across a reopen; a put replaces them all,
+// an empty one removes them, and deleting the session deletes its regions only.
+TEST_P(StoreTest, RegionsRoundTripReplaceAndDelete) {
+  const semmap::Region kitchen{
+      "kitchen", {{-2.0, 0.2}, {0.0, 0.2}, {0.0, 1.0 / 3.0}, {-2.0, 2.6}}, 0.0, 2.5};
+  const semmap::Region hall{
+      "living room", {{0.0, 0.2}, {2.0, 0.2}, {2.0, 2.6}}, std::nullopt, std::nullopt};
+  const semmap::Region floor_only{
+      "hall", {{5.0, 5.0}, {6.0, 5.0}, {6.0, 6.0}}, -0.25, std::nullopt};
+  auto same = [](const std::vector<semmap::Region>& a, const std::vector<semmap::Region>& b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (a[i].name != b[i].name || a[i].polygon != b[i].polygon ||
+          a[i].floor_z_m != b[i].floor_z_m || a[i].ceiling_z_m != b[i].ceiling_z_m) {
+        return false;
+      }
+    }
+    return true;
+  };
+  auto store = open();
+  ASSERT_NE(store, nullptr);
+  ASSERT_TRUE(store->createSession(row("a", "alpha", 1.0)).ok());
+  ASSERT_TRUE(store->createSession(row("b", "beta", 2.0)).ok());
+  auto none = store->regions("a");
+  ASSERT_TRUE(none.ok());
+  EXPECT_TRUE(none->empty());
+  ASSERT_TRUE(store->putRegions("a", {kitchen, hall}).ok());
+  ASSERT_TRUE(store->putRegions("b", {floor_only}).ok());
+  store.reset();
+  store = open();
+  ASSERT_NE(store, nullptr);
+  auto back = store->regions("a");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_TRUE(same(*back, {kitchen, hall}));
+  ASSERT_TRUE(store->putRegions("a", {hall}).ok());
+  back = store->regions("a");
+  ASSERT_TRUE(back.ok());
+  EXPECT_TRUE(same(*back, {hall}));
+  ASSERT_TRUE(store->putRegions("a", {}).ok());
+  back = store->regions("a");
+  ASSERT_TRUE(back.ok());
+  EXPECT_TRUE(back->empty());
+  ASSERT_TRUE(store->putRegions("a", {kitchen}).ok());
+  ASSERT_TRUE(store->deleteSession("a").ok());
+  EXPECT_EQ(queryInt("SELECT count(*) FROM regions WHERE session = 'a'"), 0);
+  back = store->regions("b");
+  ASSERT_TRUE(back.ok());
+  EXPECT_TRUE(same(*back, {floor_only}));
+}
+
+// A database of the schema before regions (what the previous release wrote) migrates to
+// today's: the table appears, the sessions stay, and regions can be stored.
+TEST_P(StoreTest, TheSchemaBeforeRegionsMigrates) {
+  {
+    auto store = open();
+    ASSERT_NE(store, nullptr);
+    ASSERT_TRUE(store->createSession(row("a", "alpha", 1.0)).ok());
+    ASSERT_TRUE(store->commitFrame("a", frame(1), SemanticMap(), {}, {}, 1).ok());
+  }
+  const int before = currentVersion() - 1;
+  ASSERT_TRUE(execSql("DROP TABLE regions"));
+  ASSERT_TRUE(execSql(postgres()
+                          ? "DELETE FROM semmap_schema WHERE version > " + std::to_string(before)
+                          : "PRAGMA user_version = " + std::to_string(before)));
+  ASSERT_FALSE(hasTable("regions"));
+  auto store = open();
+  ASSERT_NE(store, nullptr);
+  EXPECT_EQ(schemaVersion(), currentVersion());
+  EXPECT_TRUE(hasTable("regions"));
+  auto rows = store->sessions();
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 1u);
+  EXPECT_EQ(rows->at(0).frames, 1u);
+  ASSERT_TRUE(
+      store->putRegions("a", {semmap::Region{"kitchen", {{0, 0}, {1, 0}, {0, 1}}, {}, {}}}).ok());
+  auto back = store->regions("a");
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->size(), 1u);
 }
 
 TEST(Wire, ObjectRoundTripsExactly) {

@@ -27,6 +27,7 @@
 #include "semmap/geometry/frame_tree.h"
 #include "semmap/proto/event.h"
 #include "semmap/proto/frame.h"
+#include "semmap/proto/language.h"
 #include "semmap/proto/query.h"
 #include "semmap/proto/segment.h"
 #include "semmap/proto/session.h"
@@ -41,6 +42,8 @@ struct ApiError {
   std::string code;        ///< the server's code ("not_found", ...) or the transport's
   std::string message;     ///< the server's message, or what went wrong on the way
   bool transport = false;  ///< the server could not be reached or the connection broke
+  /// A phrase's error: the word not understood (with suggestions) or the part that found nothing.
+  std::optional<proto::PhraseProblem> phrase;
 };
 
 template <typename T>
@@ -70,7 +73,10 @@ using proto::ImportAnswer;
 using proto::Nearest;
 using proto::Object;
 using proto::ObjectList;
+using proto::PhraseAnswer;
+using proto::PhraseGoal;
 using proto::PointAnswer;
+using proto::Region;
 using proto::SessionDetails;
 using proto::SessionSummary;
 using proto::TrajectoryPose;
@@ -164,6 +170,20 @@ class Client {
                          std::optional<double> min_confidence = std::nullopt);
   Reply<Goal> goal(const std::string& id, const GoalQuery& query);
   Reply<PointAnswer> at(const std::string& id, const Eigen::Vector3f& point);
+
+  // Goals in words
+  /// Replaces the session's named regions (an empty list removes them); answers them with their
+  /// names canonical.
+  Reply<std::vector<Region>> putRegions(const std::string& id, const std::vector<Region>& regions);
+  Reply<std::vector<Region>> regions(const std::string& id);
+  /// What a phrase ("the cup on the table in the kitchen") denotes, best first, with its parse;
+  /// spoken from `from`, default the robot's last pose. A word not understood is a 400 whose
+  /// ApiError::phrase names it with suggestions; a phrase that denotes nothing is a 404.
+  Reply<PhraseAnswer> ask(const std::string& id, const std::string& phrase,
+                          const std::optional<Eigen::Vector3f>& from = std::nullopt);
+  /// A goal pose next to the phrase's first object, or inside the region it names.
+  Reply<PhraseGoal> goal(const std::string& id, const std::string& phrase,
+                         const std::optional<Eigen::Vector3f>& from = std::nullopt);
 
   /// Reads the session's event stream, calling on_event for each event until it returns false,
   /// the stream ends or the connection breaks. last_event_id resumes after that event. Not

@@ -1,15 +1,19 @@
 #pragma once
-// The error body of every 4xx and 5xx answer: {"error": {"code": ..., "message": ...}}.
+// The error body of every 4xx and 5xx answer: {"error": {"code": ..., "message": ...}}, and
+// for a phrase, what was wrong with it ({"error": {..., "phrase": {...}}}).
 
+#include <optional>
 #include <string>
 
 #include "semmap/proto/json.h"
+#include "semmap/proto/language.h"
 
 namespace semmap::proto {
 
 struct ErrorBody {
   std::string code;  ///< errorCodeName() of the server's ErrorCode, e.g. "not_found"
   std::string message;
+  std::optional<PhraseProblem> phrase;  ///< errors of GET .../query and goal?q=
 };
 
 json toJson(const ErrorBody& e);

@@ -47,9 +47,9 @@ struct Nearest {
 json toJson(const Nearest& n);
 Status fromJson(const json& j, Nearest& out);
 
-/// GET .../goal: a pose next to an object.
+/// GET .../goal: a pose next to an object, or inside a region (goal?q=, see language.h).
 struct Goal {
-  Object object;
+  std::optional<Object> object;                        ///< empty for a region's goal
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< map frame, z = 0
   double yaw_rad = 0.0;
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< the yaw as x, y, z, w

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "semmap/proto/json.h"
+#include "semmap/proto/language.h"
 
 namespace semmap::proto {
 
@@ -100,6 +101,7 @@ struct SessionDetails : SessionSummary {
   bool grid = false;
   std::optional<Eigen::Isometry3d> robot_pose;  ///< base_footprint in the map
   std::vector<ClassCount> classes;
+  std::vector<Region> regions;  ///< PUT .../regions
   /// Set on the answer of POST .../replay: the session replayed and its frames fused.
   std::optional<std::string> replayed_from;
   std::optional<std::uint32_t> replayed_frames;
