@@ -135,12 +135,7 @@ Service::~Service() {
 }
 
 Result<std::shared_ptr<Session>> Service::load(const SessionRow& row) {
-  proto::SessionSpec spec;
-  if (Status st = proto::fromJson(json::parse(row.spec, nullptr, false), spec); !st.ok()) {
-    return st.error();
-  }
-  auto settings = settingsOf(spec);
-  if (!settings.ok()) return settings.error();
+  const SessionSettings* settings = &row.settings;
   auto s = std::make_shared<Session>();
   s->id = row.id;
   s->created_s = row.created_s;
@@ -225,7 +220,7 @@ Result<proto::SessionDetails> Service::createSession(const proto::SessionSpec& s
   s->publish();
   // The store's unique name decides between two creations of one name; queries of other
   // sessions do not wait for the insert.
-  SessionRow row{s->id, s->settings.name, s->created_s, proto::toJson(s->spec).dump(), 0, 1, {}};
+  SessionRow row{s->id, s->settings.name, s->created_s, s->settings, 0, 1, {}};
   if (Status st = store_->createSession(row); !st.ok()) return st.error();
   {
     std::unique_lock lock(sessions_mutex_);

@@ -22,7 +22,7 @@ bool sameBits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 std::string rowDifference(const SessionRow& a, const SessionRow& b) {
   if (a.name != b.name) return "the name";
   if (!sameBits(a.created_s, b.created_s)) return "the creation time";
-  if (a.spec != b.spec) return "the specification";
+  if (settingRows(a.settings) != settingRows(b.settings)) return "the settings";
   if (a.frames != b.frames) return "the frame count";
   if (a.next_object_id != b.next_object_id) return "the next object id";
   if (a.T_map_base.has_value() != b.T_map_base.has_value() ||

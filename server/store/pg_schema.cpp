@@ -10,7 +10,8 @@ namespace semmap::server::pg {
 namespace {
 
 // Migration i takes the database from version i to i + 1; version 0 is an empty database.
-// Version 2 adds the sessions' named regions.
+// Version 2 keeps a session's settings in rows of their own (session_settings, moved from the
+// specification's JSON by moveSpecs()) and adds the sessions' named regions.
 // static_edges.ord keeps the order in which each child's transform was last set, which is what
 // SQLite's rowid gives.
 constexpr const char* kMigrations[] = {
@@ -85,6 +86,13 @@ CREATE TABLE raw_parts (
 );
 )sql",
     R"sql(
+CREATE TABLE session_settings (
+  session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  ord INTEGER NOT NULL,
+  key TEXT NOT NULL,
+  value TEXT NOT NULL,
+  PRIMARY KEY (session, key)
+);
 CREATE TABLE regions (
   session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
   ord INTEGER NOT NULL,
@@ -102,7 +110,38 @@ static_assert(std::size(kMigrations) == kPgSchemaVersion);
 // one after the other.
 constexpr const char* kMigrationLock = "SELECT pg_advisory_xact_lock(5367390217)";
 
+// Moves version 1's specification JSON into version 2's setting rows, then drops the column.
+// Runs inside the migration's transaction.
+Status moveSpecs(Conn& c) {
+  auto specs = c.exec("migrating session settings", "SELECT id, spec FROM sessions");
+  if (!specs.ok()) return specs.error();
+  for (int i = 0; i < specs->size(); ++i) {
+    auto rows = settingRowsOfSpecJson(specs->text(i, 1));
+    if (!rows.ok()) {
+      return makeError(ErrorCode::kIo,
+                       "session " + specs->text(i, 0) + ": " + rows.error().message);
+    }
+    if (Status s = insertSettings(c, specs->text(i, 0), *rows); !s.ok()) return s;
+  }
+  return c.run("migrating session settings", "ALTER TABLE sessions DROP COLUMN spec");
+}
+
 }  // namespace
+
+Status insertSettings(Conn& c, const std::string& session, const SettingRows& rows) {
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    Params p;
+    p.text(session).integer(static_cast<std::int64_t>(i)).text(rows[i].first).text(rows[i].second);
+    if (Status s = statusOf(c.exec("storing session settings",
+                                   "INSERT INTO session_settings(session, ord, key, value) "
+                                   "VALUES($1, $2, $3, $4)",
+                                   p));
+        !s.ok()) {
+      return s;
+    }
+  }
+  return {};
+}
 
 Status migrate(Conn& c) {
   for (;;) {
@@ -124,6 +163,7 @@ Status migrate(Conn& c) {
     }
     if (from == kPgSchemaVersion) return t.commit();
     Status step = c.run("the migration's SQL", kMigrations[from]);
+    if (step.ok() && from + 1 == 2) step = moveSpecs(c);
     if (step.ok()) {
       step = statusOf(c.exec("setting the schema version",
                              "INSERT INTO semmap_schema(version) VALUES($1)",

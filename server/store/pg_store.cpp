@@ -1,6 +1,7 @@
 #include "pg_store.h"
 
 #include <algorithm>
+#include <map>
 #include <mutex>
 #include <unordered_map>
 
@@ -13,6 +14,7 @@ namespace semmap::server {
 namespace {
 
 using pg::Conn;
+using pg::insertSettings;
 using pg::Params;
 using pg::Rows;
 using pg::statusOf;
@@ -36,8 +38,10 @@ class PgStore final : public SessionStore {
   Status createSession(const SessionRow& row) override {
     auto c = conn();
     if (!c.ok()) return c.error();
+    Transaction t(**c);
+    if (Status s = t.begun(); !s.ok()) return s;
     Params p;
-    p.text(row.id).text(row.name).real(row.created_s).text(row.spec);
+    p.text(row.id).text(row.name).real(row.created_s);
     p.integer(row.frames).integer(row.next_object_id);
     if (row.T_map_base) {
       p.bytes(poseBytes(*row.T_map_base));
@@ -45,13 +49,15 @@ class PgStore final : public SessionStore {
       p.null();
     }
     auto r = (*c)->exec("creating a session",
-                        "INSERT INTO sessions(id, name, created, spec, frames, next_object_id, "
-                        "pose) VALUES($1, $2, $3, $4, $5, $6, $7)",
+                        "INSERT INTO sessions(id, name, created, frames, next_object_id, pose) "
+                        "VALUES($1, $2, $3, $4, $5, $6)",
                         p);
     if (!r.ok() && r.error().code == ErrorCode::kConflict) {
       return makeError(ErrorCode::kConflict, "a session named \"" + row.name + "\" exists already");
     }
     if (!r.ok()) return r.error();
+    if (Status s = insertSettings(**c, row.id, settingRows(row.settings)); !s.ok()) return s;
+    if (Status s = t.commit(); !s.ok()) return s;
     setStoredClasses(row.id, 0);
     return {};
   }
@@ -70,8 +76,16 @@ class PgStore final : public SessionStore {
   Result<std::vector<SessionRow>> sessions() override {
     auto c = conn();
     if (!c.ok()) return c.error();
+    auto settings = (*c)->exec("reading session settings",
+                               "SELECT session, key, value FROM session_settings "
+                               "ORDER BY session COLLATE \"C\", ord");
+    if (!settings.ok()) return settings.error();
+    std::map<std::string, SettingRows> by_session;
+    for (int i = 0; i < settings->size(); ++i) {
+      by_session[settings->text(i, 0)].emplace_back(settings->text(i, 1), settings->text(i, 2));
+    }
     auto r = (*c)->exec("listing sessions",
-                        "SELECT id, name, created, spec, frames, next_object_id, pose FROM "
+                        "SELECT id, name, created, frames, next_object_id, pose FROM "
                         "sessions ORDER BY created, id COLLATE \"C\"");
     if (!r.ok()) return r.error();
     std::vector<SessionRow> out;
@@ -80,11 +94,13 @@ class PgStore final : public SessionStore {
       row.id = r->text(i, 0);
       row.name = r->text(i, 1);
       row.created_s = r->real(i, 2);
-      row.spec = r->text(i, 3);
-      row.frames = static_cast<std::uint32_t>(r->integer(i, 4));
-      row.next_object_id = static_cast<std::uint32_t>(r->integer(i, 5));
-      if (!r->null(i, 6)) {
-        auto T = poseOf(r->bytes(i, 6));
+      auto s = settingsOfRows(row.name, by_session[row.id]);
+      if (!s.ok()) return s.error();
+      row.settings = std::move(*s);
+      row.frames = static_cast<std::uint32_t>(r->integer(i, 3));
+      row.next_object_id = static_cast<std::uint32_t>(r->integer(i, 4));
+      if (!r->null(i, 5)) {
+        auto T = poseOf(r->bytes(i, 5));
         if (!T.ok()) return T.error();
         row.T_map_base = *T;
       }

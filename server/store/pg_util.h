@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "semmap/core/result.h"
+#include "settings_rows.h"
 
 namespace semmap::server::pg {
 
@@ -128,6 +129,9 @@ class Transaction {
   Status begun_;
   bool done_ = false;
 };
+
+/// A session's settings as its rows of session_settings.
+Status insertSettings(Conn& c, const std::string& session, const SettingRows& rows);
 
 /// Takes the database to kPgSchemaVersion (creating the schema in an empty one), one transaction
 /// a version, under an advisory lock so that servers starting together migrate once. A newer

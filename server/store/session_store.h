@@ -1,9 +1,11 @@
 #pragma once
 // Where sessions are kept: the interface the service writes through, and the rows it reads
-// back. One implementation per backend (sqlite_store.h); every backend keeps the same rows in
-// its own tables, behind its own migrations, and none holds the API's JSON forms except the
-// documents a client posted (a session's specification, a frame's metadata) and the answer a
-// frame was given, which the API hands back as they were.
+// back. One implementation per backend (sqlite_store.h, pg_store.h); every backend keeps the
+// same rows in its own tables, behind its own migrations, and none holds the API's JSON forms:
+// a session's settings are rows of their own (settings_rows.h). The frame log is the exception
+// by design: it keeps the metadata a client posted and the answer it was given as those
+// documents were, because GET .../frames hands them back verbatim as the record of what was
+// said.
 //
 // Every call is one transaction: a frame's commit holds its frame-log row, the map blocks of
 // the cells it touched, the classes the map gained, the objects and the session's counters, so
@@ -23,6 +25,7 @@
 #include "semmap/language/region.h"
 #include "semmap/mapping/objects.h"
 #include "semmap/mapping/semantic_map.h"
+#include "settings_rows.h"
 
 namespace semmap::server {
 
@@ -34,8 +37,8 @@ enum class SyncMode { kFull, kNormal };
 struct SessionRow {
   std::string id;
   std::string name;
-  double created_s = 0.0;  ///< Unix time
-  std::string spec;        ///< the specification as created, every field set (JSON)
+  double created_s = 0.0;    ///< Unix time
+  SessionSettings settings;  ///< as created; settings.name is `name`
   std::uint32_t frames = 0;
   std::uint32_t next_object_id = 1;
   std::optional<Eigen::Isometry3d> T_map_base;  ///< the robot's last pose

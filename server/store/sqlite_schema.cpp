@@ -20,7 +20,8 @@ using nlohmann::json;
 // Schema migrations in SQL; migration i takes the database from user_version i to i + 1.
 // Version 2 keeps poses, static transforms and objects in rows of their own instead of the
 // API's JSON forms; its data moves in migrateToV2() after the SQL below made the new tables.
-// Version 3 adds the sessions' named regions.
+// Version 3 keeps a session's settings in rows of their own (session_settings, moved from the
+// specification's JSON by migrateToV3()) and adds the sessions' named regions.
 constexpr const char* kMigrations[] = {
     R"sql(
 CREATE TABLE sessions (
@@ -106,6 +107,13 @@ CREATE TABLE object_rows (
 ALTER TABLE frames ADD COLUMN pose BLOB;
 )sql",
     R"sql(
+CREATE TABLE session_settings (
+  session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+  ord INTEGER NOT NULL,
+  key TEXT NOT NULL,
+  value TEXT NOT NULL,
+  PRIMARY KEY (session, key)
+);
 CREATE TABLE regions (
   session TEXT NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
   ord INTEGER NOT NULL,
@@ -223,7 +231,43 @@ Status migrateToV2(sqlite3* db) {
   return {};
 }
 
+// Moves version 2's specification JSON into version 3's setting rows, then drops the column.
+// Runs inside the migration's transaction.
+Status migrateToV3(sqlite3* db) {
+  Stmt read(db, "SELECT id, spec FROM sessions ORDER BY rowid");
+  std::vector<std::pair<std::string, std::string>> specs;
+  if (Status s = read.eachRow("migrating session settings",
+                              [&]() -> Status {
+                                specs.emplace_back(read.text(0), read.text(1));
+                                return {};
+                              });
+      !s.ok()) {
+    return s;
+  }
+  for (const auto& [session, spec] : specs) {
+    auto rows = settingRowsOfSpecJson(spec);
+    if (!rows.ok())
+      return makeError(ErrorCode::kIo, "session " + session + ": " + rows.error().message);
+    if (Status s = insertSettings(db, session, *rows); !s.ok()) return s;
+  }
+  if (sqlite3_exec(db, "ALTER TABLE sessions DROP COLUMN spec", nullptr, nullptr, nullptr) !=
+      SQLITE_OK) {
+    return dbError(db, "migrating to version 3");
+  }
+  return {};
+}
+
 }  // namespace
+
+Status insertSettings(sqlite3* db, const std::string& session, const SettingRows& rows) {
+  Stmt s(db, "INSERT INTO session_settings(session, ord, key, value) VALUES(?, ?, ?, ?)");
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    s.bind(1, session).bind(2, static_cast<std::int64_t>(i)).bind(3, rows[i].first);
+    s.bind(4, rows[i].second);
+    if (Status st = s.run("storing session settings"); !st.ok()) return st;
+  }
+  return {};
+}
 
 // One object as its row.
 Status insertObject(sqlite3* db, const std::string& session, const SemanticObject& o) {
@@ -250,6 +294,7 @@ Status migrate(sqlite3* db, int from) {
                       ? Status{}
                       : dbError(db, "the migration's SQL");
     if (step.ok() && v + 1 == 2) step = migrateToV2(db);
+    if (step.ok() && v + 1 == 3) step = migrateToV3(db);
     const std::string version = "PRAGMA user_version=" + std::to_string(v + 1);
     if (step.ok() && sqlite3_exec(db, version.c_str(), nullptr, nullptr, nullptr) != SQLITE_OK) {
       step = dbError(db, "setting the schema version");

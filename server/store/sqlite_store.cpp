@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <map>
 #include <mutex>
 #include <unordered_map>
 
@@ -15,6 +16,7 @@ namespace {
 
 using sqlite::dbError;
 using sqlite::insertObject;
+using sqlite::insertSettings;
 using sqlite::poseBytes;
 using sqlite::poseOf;
 using sqlite::Stmt;
@@ -42,18 +44,22 @@ class SqliteStore final : public SessionStore {
 
   Status createSession(const SessionRow& row) override {
     std::lock_guard lock(mutex_);
+    Transaction t(db_);
+    if (Status st = t.begun(); !st.ok()) return st;
     Stmt s(db_,
-           "INSERT INTO sessions(id, name, created, spec, frames, next_object_id, pose) "
-           "VALUES(?, ?, ?, ?, ?, ?, ?)");
-    s.bind(1, row.id).bind(2, row.name).bind(3, row.created_s).bind(4, row.spec);
-    s.bind(5, std::int64_t{row.frames}).bind(6, std::int64_t{row.next_object_id});
-    if (row.T_map_base) s.blob(7, poseBytes(*row.T_map_base));
+           "INSERT INTO sessions(id, name, created, frames, next_object_id, pose) "
+           "VALUES(?, ?, ?, ?, ?, ?)");
+    s.bind(1, row.id).bind(2, row.name).bind(3, row.created_s);
+    s.bind(4, std::int64_t{row.frames}).bind(5, std::int64_t{row.next_object_id});
+    if (row.T_map_base) s.blob(6, poseBytes(*row.T_map_base));
     if (!s.ok()) return dbError(db_, "creating a session");
     const int rc = s.step();
     if (rc == SQLITE_CONSTRAINT) {
       return makeError(ErrorCode::kConflict, "a session named \"" + row.name + "\" exists already");
     }
     if (rc != SQLITE_DONE) return dbError(db_, "creating a session");
+    if (Status st = insertSettings(db_, row.id, settingRows(row.settings)); !st.ok()) return st;
+    if (Status st = t.commit(); !st.ok()) return st;
     stored_classes_[row.id] = 0;
     return {};
   }
@@ -68,8 +74,18 @@ class SqliteStore final : public SessionStore {
 
   Result<std::vector<SessionRow>> sessions() override {
     std::lock_guard lock(mutex_);
+    std::map<std::string, SettingRows> settings;
+    Stmt rows(db_, "SELECT session, key, value FROM session_settings ORDER BY session, ord");
+    if (Status st = rows.eachRow("reading session settings",
+                                 [&]() -> Status {
+                                   settings[rows.text(0)].emplace_back(rows.text(1), rows.text(2));
+                                   return {};
+                                 });
+        !st.ok()) {
+      return st.error();
+    }
     Stmt s(db_,
-           "SELECT id, name, created, spec, frames, next_object_id, pose FROM sessions "
+           "SELECT id, name, created, frames, next_object_id, pose FROM sessions "
            "ORDER BY created, id");
     std::vector<SessionRow> out;
     const Status read = s.eachRow("listing sessions", [&]() -> Status {
@@ -77,10 +93,12 @@ class SqliteStore final : public SessionStore {
       r.id = s.text(0);
       r.name = s.text(1);
       r.created_s = s.real(2);
-      r.spec = s.text(3);
-      r.frames = static_cast<std::uint32_t>(s.integer(4));
-      r.next_object_id = static_cast<std::uint32_t>(s.integer(5));
-      if (const std::string pose = s.text(6); !pose.empty()) {
+      auto st = settingsOfRows(r.name, settings[r.id]);
+      if (!st.ok()) return st.error();
+      r.settings = std::move(*st);
+      r.frames = static_cast<std::uint32_t>(s.integer(3));
+      r.next_object_id = static_cast<std::uint32_t>(s.integer(4));
+      if (const std::string pose = s.text(5); !pose.empty()) {
         auto T = poseOf(pose);
         if (!T.ok()) return T.error();
         r.T_map_base = *T;

@@ -132,6 +132,8 @@ using store::poseOf;
 
 /// Writes one object as its row of object_rows.
 Status insertObject(sqlite3* db, const std::string& session, const SemanticObject& o);
+/// A session's settings as its rows of session_settings.
+Status insertSettings(sqlite3* db, const std::string& session, const SettingRows& rows);
 
 /// Takes the database from schema version `from` to kSqliteSchemaVersion, one transaction a
 /// version; fails naming the version it could not reach.

@@ -412,7 +412,7 @@ Result<SessionSettings> parseSessionSpec(const json& j) {
   return settingsOf(spec);
 }
 
-// The specification the server answers and stores for these settings.
+// The specification the server answers for these settings.
 json toJson(const SessionSettings& s) { return proto::toJson(specOf(s)); }
 
 // ---------------------------------------------------------------------------------------------
@@ -479,8 +479,8 @@ class StoreTest : public ::testing::TestWithParam<StoreBackend> {
     r.id = id;
     r.name = name;
     r.created_s = created;
-    auto spec = parseSessionSpec(json{{"name", name}});
-    r.spec = spec.ok() ? toJson(*spec).dump() : "";
+    auto settings = parseSessionSpec(json{{"name", name}});
+    if (settings.ok()) r.settings = *settings;
     return r;
   }
 
@@ -763,7 +763,7 @@ TEST_P(StoreTest, FramesMapsObjectsAndSessionsPersist) {
     EXPECT_EQ(got.id, "a");
     EXPECT_EQ(got.name, "alpha");
     EXPECT_EQ(got.created_s, 10.5);
-    EXPECT_EQ(got.spec, a.spec);
+    EXPECT_EQ(settingRows(got.settings), settingRows(a.settings));
     EXPECT_EQ(got.frames, 2u);
     EXPECT_EQ(got.next_object_id, 4u);
     ASSERT_TRUE(got.T_map_base.has_value());
@@ -1222,34 +1222,109 @@ TEST_P(StoreTest, RegionsRoundTripReplaceAndDelete) {
   EXPECT_TRUE(same(*back, {floor_only}));
 }
 
-// A database of the schema before regions (what the previous release wrote) migrates to
-// today's: the table appears, the sessions stay, and regions can be stored.
-TEST_P(StoreTest, TheSchemaBeforeRegionsMigrates) {
+// A database of the schema before setting rows and regions (what the previous release wrote:
+// the specification as its JSON in sessions.spec) migrates to today's: the settings come back
+// as they were, the column and the JSON are gone, and regions can be stored.
+TEST_P(StoreTest, TheSchemaBeforeSettingRowsMigrates) {
+  auto custom = parseSessionSpec(customSpec());
+  ASSERT_TRUE(custom.ok()) << custom.error().message;
   {
     auto store = open();
     ASSERT_NE(store, nullptr);
-    ASSERT_TRUE(store->createSession(row("a", "alpha", 1.0)).ok());
+    SessionRow r = row("a", "lab 3", 1.0);
+    r.settings = *custom;
+    ASSERT_TRUE(store->createSession(r).ok());
     ASSERT_TRUE(store->commitFrame("a", frame(1), SemanticMap(), {}, {}, 1).ok());
   }
+  // Back to the earlier schema, with the specification as that release wrote it.
   const int before = currentVersion() - 1;
-  ASSERT_TRUE(execSql("DROP TABLE regions"));
-  ASSERT_TRUE(execSql(postgres()
-                          ? "DELETE FROM semmap_schema WHERE version > " + std::to_string(before)
-                          : "PRAGMA user_version = " + std::to_string(before)));
+  const std::string spec = toJson(*custom).dump();
+  for (const std::string& sql :
+       {std::string("DROP TABLE regions"), std::string("DROP TABLE session_settings"),
+        std::string("ALTER TABLE sessions ADD COLUMN spec TEXT NOT NULL DEFAULT ''"),
+        "UPDATE sessions SET spec = '" + spec + "'",
+        postgres() ? "DELETE FROM semmap_schema WHERE version > " + std::to_string(before)
+                   : "PRAGMA user_version = " + std::to_string(before)}) {
+    ASSERT_TRUE(execSql(sql)) << sql;
+  }
   ASSERT_FALSE(hasTable("regions"));
   auto store = open();
   ASSERT_NE(store, nullptr);
   EXPECT_EQ(schemaVersion(), currentVersion());
   EXPECT_TRUE(hasTable("regions"));
+  EXPECT_TRUE(hasTable("session_settings"));
   auto rows = store->sessions();
-  ASSERT_TRUE(rows.ok());
+  ASSERT_TRUE(rows.ok()) << rows.error().message;
   ASSERT_EQ(rows->size(), 1u);
   EXPECT_EQ(rows->at(0).frames, 1u);
+  EXPECT_EQ(toJson(rows->at(0).settings), toJson(*custom));
+  EXPECT_EQ(queryInt(postgres() ? "SELECT count(*) FROM information_schema.columns WHERE "
+                                  "table_name = 'sessions' AND column_name = 'spec'"
+                                : "SELECT count(*) FROM pragma_table_info('sessions') WHERE "
+                                  "name = 'spec'"),
+            0);
   ASSERT_TRUE(
       store->putRegions("a", {semmap::Region{"kitchen", {{0, 0}, {1, 0}, {0, 1}}, {}, {}}}).ok());
   auto back = store->regions("a");
   ASSERT_TRUE(back.ok());
   EXPECT_EQ(back->size(), 1u);
+}
+
+// The store's setting rows: every setting written and read back, each in a key of its own, and
+// a row that does not read is a corrupt store naming its key.
+TEST(SettingRows, EverySettingRoundTripsAndBadRowsAreRefused) {
+  auto custom = parseSessionSpec(customSpec());
+  ASSERT_TRUE(custom.ok()) << custom.error().message;
+  auto defaults = parseSessionSpec(json{{"name", "x"}});
+  ASSERT_TRUE(defaults.ok());
+  const SettingRows rows = settingRows(*custom);
+  auto back = settingsOfRows("lab 3", rows);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(toJson(*back), toJson(*custom));
+  EXPECT_EQ(back->config.seed, std::numeric_limits<std::uint64_t>::max());
+  EXPECT_EQ(back->config.fusion.k, 0.7);
+  // Every row differs from the defaults' row of the same key: each setting has its own key.
+  const SettingRows plain = settingRows(*defaults);
+  std::map<std::string, std::string> plain_by_key(plain.begin(), plain.end());
+  std::size_t compared = 0;
+  for (const auto& [key, value] : rows) {
+    if (key.rfind("classes.", 0) == 0) continue;
+    ASSERT_TRUE(plain_by_key.count(key)) << key;
+    EXPECT_NE(value, plain_by_key[key]) << key;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 31u);
+  EXPECT_EQ(rows.back(), (std::pair<std::string, std::string>("classes.potted plant", "#00ff80")));
+  // Missing rows keep the defaults.
+  auto none = settingsOfRows("x", {});
+  ASSERT_TRUE(none.ok());
+  EXPECT_EQ(toJson(*none), toJson(*defaults));
+  // Rows that do not read.
+  for (const auto& [key, value] :
+       std::vector<std::pair<std::string, std::string>>{{"fusion.kk", "0.5"},
+                                                        {"fusion.k", "abc"},
+                                                        {"fusion.k", "nan"},
+                                                        {"fusion.k", ""},
+                                                        {"fusion.samples", "2.5"},
+                                                        {"fusion.samples", "99999999999"},
+                                                        {"fusion.seed", "-1"},
+                                                        {"fusion.decay", "yes"},
+                                                        {"segmentation.floor", "lava"},
+                                                        {"fusion.noise_at", "map"},
+                                                        {"classes.chair", "red"},
+                                                        {"classes.", "#ff0000"}}) {
+    auto bad = settingsOfRows("x", {{key, value}});
+    ASSERT_FALSE(bad.ok()) << key << " = " << value;
+    EXPECT_EQ(bad.error().code, ErrorCode::kIo);
+    EXPECT_NE(bad.error().message.find(key), std::string::npos) << bad.error().message;
+  }
+  // The migrations' reading of the earlier JSON gives the same rows.
+  auto migrated = settingRowsOfSpecJson(toJson(*custom).dump());
+  ASSERT_TRUE(migrated.ok()) << migrated.error().message;
+  EXPECT_EQ(*migrated, rows);
+  EXPECT_FALSE(settingRowsOfSpecJson("[1, 2]").ok());
+  EXPECT_FALSE(settingRowsOfSpecJson(R"({"name": "x", "fusion": {"kk": 1}})").ok());
+  EXPECT_FALSE(settingRowsOfSpecJson(R"({"name": "x", "fusion": {"k": [1]}})").ok());
 }
 
 TEST(Wire, ObjectRoundTripsExactly) {
