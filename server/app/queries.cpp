@@ -60,10 +60,21 @@ proto::Goal goalOf(const GoalPose& g, const std::optional<SemanticObject>& objec
 // The longest phrase read, in bytes: far beyond any spoken order.
 constexpr std::size_t kMaxPhraseBytes = 1024;
 
-// Answers `phrase` over the snapshot's objects and regions, from `from` or the robot's pose.
-Result<PhraseAnswer, PhraseFailure> answerOver(const Session& session, const Snapshot& snap,
-                                               const std::string& phrase,
-                                               const std::optional<Eigen::Vector3f>& from) {
+// A phrase answered over a session's snapshot, with the session and that snapshot.
+struct Asked {
+  std::shared_ptr<Session> session;
+  std::shared_ptr<const Snapshot> snap;
+  PhraseAnswer answer;
+};
+
+// Answers `phrase` over the session's objects and regions as they are now, from `from` or the
+// robot's pose.
+Result<Asked, PhraseFailure> ask(const Result<std::shared_ptr<Session>>& session,
+                                 const std::string& phrase,
+                                 const std::optional<Eigen::Vector3f>& from) {
+  if (!session.ok()) return PhraseFailure(session.error());
+  Asked out{*session, (*session)->snapshot(), {}};
+  const Snapshot& snap = *out.snap;
   if (phrase.empty()) {
     return PhraseFailure(makeError(ErrorCode::kInvalidArgument, "the q parameter is required"));
   }
@@ -76,10 +87,13 @@ Result<PhraseAnswer, PhraseFailure> answerOver(const Session& session, const Sna
                          : snap.T_map_base ? Viewpoint::fromPose(*snap.T_map_base)
                                            : Viewpoint::none();
   PhraseOptions options;
-  for (const auto& [name, colour] : session.settings.colours) options.extra_classes.push_back(name);
+  for (const auto& [name, colour] : out.session->settings.colours) {
+    options.extra_classes.push_back(name);
+  }
   auto a = answerPhrase(phrase, snap.objects, *snap.regions, view, options);
   if (!a.ok()) return PhraseFailure(a.error().toError(), phraseProblemOf(a.error()));
-  return std::move(*a);
+  out.answer = std::move(*a);
+  return out;
 }
 
 }  // namespace
@@ -194,22 +208,18 @@ Result<proto::RegionList> Service::regions(const std::string& id) const {
 Result<proto::PhraseAnswer, PhraseFailure> Service::query(
     const std::string& id, const std::string& phrase,
     const std::optional<Eigen::Vector3f>& from) const {
-  auto s = find(id);
-  if (!s.ok()) return PhraseFailure(s.error());
-  const auto snap = (*s)->snapshot();
-  auto a = answerOver(**s, *snap, phrase, from);
+  auto a = ask(find(id), phrase, from);
   if (!a.ok()) return a.error();
-  return phraseAnswerOf(*a, phrase);
+  return phraseAnswerOf(a->answer, phrase);
 }
 
 Result<proto::PhraseGoal, PhraseFailure> Service::phraseGoal(
     const std::string& id, const std::string& phrase,
     const std::optional<Eigen::Vector3f>& from) const {
-  auto s = find(id);
-  if (!s.ok()) return PhraseFailure(s.error());
-  const auto snap = (*s)->snapshot();
-  auto a = answerOver(**s, *snap, phrase, from);
-  if (!a.ok()) return a.error();
+  auto asked = ask(find(id), phrase, from);
+  if (!asked.ok()) return asked.error();
+  const PhraseAnswer* a = &asked->answer;
+  const Snapshot* snap = asked->snap.get();
   auto start = startPoint(*snap, from);
   if (!start.ok()) return PhraseFailure(start.error());
   const Eigen::Vector2d start_xy = start->head<2>().cast<double>();
@@ -228,7 +238,7 @@ Result<proto::PhraseGoal, PhraseFailure> Service::phraseGoal(
         notFound(a->note.empty() ? "the phrase denotes no object to go to" : a->note));
   }
   const SemanticObject& target = a->objects.front().object;
-  auto g = goalNear(target, start_xy, snap->planner.get(), (*s)->settings.nav);
+  auto g = goalNear(target, start_xy, snap->planner.get(), asked->session->settings.nav);
   if (!g.ok()) return PhraseFailure(g.error());
   out.goal = goalOf(*g, target, *snap);
   return out;

@@ -65,20 +65,8 @@ Result<std::optional<SessionRow>> findRow(SessionStore& s, const std::string& id
   return std::optional<SessionRow>();
 }
 
-// Bit for bit: names, vertices and heights.
-bool sameRegions(const std::vector<Region>& a, const std::vector<Region>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (a[i].name != b[i].name || a[i].polygon != b[i].polygon ||
-        a[i].floor_z_m != b[i].floor_z_m || a[i].ceiling_z_m != b[i].ceiling_z_m) {
-      return false;
-    }
-  }
-  return true;
-}
-
-// Writes session `row` of `from` into `to`, which does not hold it: the row, its transforms and
-// grid, each frame of the log (with its raw parts) in order, then the map and objects.
+// Writes session `row` of `from` into `to`, which does not hold it: the row, its transforms,
+// regions and grid, each frame of the log (with its raw parts) in order, then the map and objects.
 Status copySession(SessionStore& from, SessionStore& to, const SessionRow& row) {
   SessionRow fresh = row;
   fresh.frames = 0;
@@ -153,7 +141,7 @@ Result<std::string> compareSession(SessionStore& a, SessionStore& b, const std::
   if (!rga.ok()) return rga.error();
   auto rgb = b.regions(id);
   if (!rgb.ok()) return rgb.error();
-  if (!sameRegions(*rga, *rgb)) return std::string("the regions");
+  if (*rga != *rgb) return std::string("the regions");
   auto ga = a.grid(id);
   if (!ga.ok()) return ga.error();
   auto gb = b.grid(id);

@@ -35,6 +35,13 @@ class PgStore final : public SessionStore {
 
   Result<std::unique_ptr<Conn>> conn() { return pool_.get(); }
 
+  // The rows of a query about one session ($1), on a connection of the pool.
+  Result<Rows> query(const char* what, const char* sql, const std::string& session) {
+    auto c = conn();
+    if (!c.ok()) return c.error();
+    return (*c)->exec(what, sql, Params().text(session));
+  }
+
   Status createSession(const SessionRow& row) override {
     auto c = conn();
     if (!c.ok()) return c.error();
@@ -132,12 +139,10 @@ class PgStore final : public SessionStore {
   }
 
   Result<std::vector<FrameEdge>> statics(const std::string& session) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
-    auto r = (*c)->exec("reading static transforms",
-                        "SELECT parent, child, pose FROM static_edges WHERE session = $1 "
-                        "ORDER BY ord",
-                        Params().text(session));
+    auto r = query("reading static transforms",
+                   "SELECT parent, child, pose FROM static_edges WHERE session = $1 "
+                   "ORDER BY ord",
+                   session);
     if (!r.ok()) return r.error();
     std::vector<FrameEdge> out;
     for (int i = 0; i < r->size(); ++i) {
@@ -175,12 +180,10 @@ class PgStore final : public SessionStore {
   }
 
   Result<std::vector<Region>> regions(const std::string& session) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
-    auto r = (*c)->exec("reading regions",
-                        "SELECT name, polygon, floor_z, ceiling_z FROM regions WHERE session = $1 "
-                        "ORDER BY ord",
-                        Params().text(session));
+    auto r = query("reading regions",
+                   "SELECT name, polygon, floor_z, ceiling_z FROM regions WHERE session = $1 "
+                   "ORDER BY ord",
+                   session);
     if (!r.ok()) return r.error();
     std::vector<Region> out;
     for (int i = 0; i < r->size(); ++i) {
@@ -205,10 +208,7 @@ class PgStore final : public SessionStore {
   }
 
   Result<std::optional<GridRow>> grid(const std::string& session) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
-    auto r = (*c)->exec("reading a grid", "SELECT yaml, image FROM grids WHERE session = $1",
-                        Params().text(session));
+    auto r = query("reading a grid", "SELECT yaml, image FROM grids WHERE session = $1", session);
     if (!r.ok()) return r.error();
     if (r->size() == 0) return std::optional<GridRow>();
     return std::optional<GridRow>(GridRow{r->text(0, 0), r->bytes(0, 1)});
@@ -394,12 +394,10 @@ class PgStore final : public SessionStore {
   }
 
   Result<std::vector<PoseRow>> trajectory(const std::string& session) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
-    auto r = (*c)->exec("reading the trajectory",
-                        "SELECT sequence, stamp, pose FROM frames WHERE session = $1 "
-                        "ORDER BY sequence",
-                        Params().text(session));
+    auto r = query("reading the trajectory",
+                   "SELECT sequence, stamp, pose FROM frames WHERE session = $1 "
+                   "ORDER BY sequence",
+                   session);
     if (!r.ok()) return r.error();
     std::vector<PoseRow> out;
     for (int i = 0; i < r->size(); ++i) {

@@ -338,4 +338,32 @@ TEST_F(LanguageRoutes, GoalsForObjectsAndRegions) {
   std::filesystem::remove_all(dir);
 }
 
+// A replay takes the regions along with the frames, transforms and grid.
+TEST(LanguageReplay, AReplayedSessionHasTheRegions) {
+  test::InProcessServer server;
+  auto c = server.client();
+  auto r =
+      c.Post("/v1/sessions", R"({"name": "kept", "keep_raw_frames": true})", "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 201) << r->body;
+  const std::string id = json::parse(r->body)["id"];
+  const auto frames = test::syntheticFrames();
+  for (std::size_t i = 0; i < 3; ++i) {
+    auto p = c.Post(("/v1/sessions/" + id + "/frames").c_str(), test::frameForm(frames[i]));
+    ASSERT_TRUE(p);
+    ASSERT_EQ(p->status, 201) << p->body.substr(0, 300);
+  }
+  auto put =
+      c.Put(("/v1/sessions/" + id + "/regions").c_str(), kRegions.dump(), "application/json");
+  ASSERT_TRUE(put);
+  ASSERT_EQ(put->status, 200) << put->body;
+  auto replayed = c.Post(("/v1/sessions/" + id + "/replay").c_str(), R"({"name": "again"})",
+                         "application/json");
+  ASSERT_TRUE(replayed);
+  ASSERT_EQ(replayed->status, 201) << replayed->body.substr(0, 300);
+  const json details = json::parse(replayed->body);
+  EXPECT_EQ(details["regions"], json::parse(put->body)["regions"]);
+  EXPECT_EQ(details["replayed_frames"], 3);
+}
+
 }  // namespace

@@ -21,6 +21,13 @@ struct Region {
   std::optional<double> ceiling_z_m;     ///< highest z inside the region, map frame
 };
 
+/// The same name, vertices and heights, bit for bit.
+inline bool operator==(const Region& a, const Region& b) {
+  return a.name == b.name && a.polygon == b.polygon && a.floor_z_m == b.floor_z_m &&
+         a.ceiling_z_m == b.ceiling_z_m;
+}
+inline bool operator!=(const Region& a, const Region& b) { return !(a == b); }
+
 /// Checks one region: a non-empty name of letters, digits, spaces, '-' or '_'; at least three
 /// finite vertices; a positive area; no two edges crossing; floor below ceiling when both given.
 Status validateRegion(const Region& region);

@@ -1181,16 +1181,6 @@ TEST_P(StoreTest, RegionsRoundTripReplaceAndDelete) {
       "living room", {{0.0, 0.2}, {2.0, 0.2}, {2.0, 2.6}}, std::nullopt, std::nullopt};
   const semmap::Region floor_only{
       "hall", {{5.0, 5.0}, {6.0, 5.0}, {6.0, 6.0}}, -0.25, std::nullopt};
-  auto same = [](const std::vector<semmap::Region>& a, const std::vector<semmap::Region>& b) {
-    if (a.size() != b.size()) return false;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      if (a[i].name != b[i].name || a[i].polygon != b[i].polygon ||
-          a[i].floor_z_m != b[i].floor_z_m || a[i].ceiling_z_m != b[i].ceiling_z_m) {
-        return false;
-      }
-    }
-    return true;
-  };
   auto store = open();
   ASSERT_NE(store, nullptr);
   ASSERT_TRUE(store->createSession(row("a", "alpha", 1.0)).ok());
@@ -1205,11 +1195,11 @@ TEST_P(StoreTest, RegionsRoundTripReplaceAndDelete) {
   ASSERT_NE(store, nullptr);
   auto back = store->regions("a");
   ASSERT_TRUE(back.ok()) << back.error().message;
-  EXPECT_TRUE(same(*back, {kitchen, hall}));
+  EXPECT_EQ(*back, (std::vector<semmap::Region>{kitchen, hall}));
   ASSERT_TRUE(store->putRegions("a", {hall}).ok());
   back = store->regions("a");
   ASSERT_TRUE(back.ok());
-  EXPECT_TRUE(same(*back, {hall}));
+  EXPECT_EQ(*back, (std::vector<semmap::Region>{hall}));
   ASSERT_TRUE(store->putRegions("a", {}).ok());
   back = store->regions("a");
   ASSERT_TRUE(back.ok());
@@ -1219,7 +1209,7 @@ TEST_P(StoreTest, RegionsRoundTripReplaceAndDelete) {
   EXPECT_EQ(queryInt("SELECT count(*) FROM regions WHERE session = 'a'"), 0);
   back = store->regions("b");
   ASSERT_TRUE(back.ok());
-  EXPECT_TRUE(same(*back, {floor_only}));
+  EXPECT_EQ(*back, (std::vector<semmap::Region>{floor_only}));
 }
 
 // A database of the schema before setting rows and regions (what the previous release wrote:
