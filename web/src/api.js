@@ -2,10 +2,13 @@
 // the server wants one, and the event stream read over fetch (EventSource cannot send the token).
 
 export class ApiError extends Error {
-  constructor(status, code, message) {
+  // `error`: the answer's whole "error" object (for a phrase, its "phrase" member says which
+  // word or part failed), or null when the answer was not the API's error form.
+  constructor(status, code, message, error = null) {
     super(message);
     this.status = status;
     this.code = code;
+    this.error = error;
   }
 }
 
@@ -35,14 +38,16 @@ export class Api {
       if (!res.ok) {
         let code = 'http_error';
         let message = `HTTP ${res.status}`;
+        let error = null;
         try {
           const body = await res.json();
           code = body.error.code;
           message = body.error.message;
+          error = body.error;
         } catch (e) {
           // not the API's error form: keep the status
         }
-        throw new ApiError(res.status, code, message);
+        throw new ApiError(res.status, code, message, error);
       }
       return res;
     }

@@ -1,6 +1,8 @@
-// The viewer's page: picks a session, loads its map, objects, trajectory and grid, keeps them
-// live from the session's event stream, and answers nearest-object queries.
+// The viewer's page: picks a session, loads its map, objects, trajectory, grid and regions,
+// keeps them live from the session's event stream, answers nearest-object queries and asks
+// phrases ("the cup on the table", "go to the kitchen").
 import { Api } from './api.js';
+import { goalPose, parseOutline, replaceWord } from './ask.js';
 import { gridFloor, parseGridYaml, parsePgm } from './grid.js';
 import { MapView } from './scene.js';
 import { decodeVoxelPage } from './voxels.js';
@@ -8,6 +10,13 @@ import { decodeVoxelPage } from './voxels.js';
 const $ = (selector) => document.querySelector(selector);
 const RATE_WINDOW_MS = 5000;
 const GREY = '#999999';  // a class whose colour is not known yet
+// An asked phrase's objects: thick dark outlines, unlike any class colour, the selection's blue
+// or the nearest answer's orange.
+const ANSWER_COLOUR = '#1f2328';
+const ANSWER_WIDTH_PX = 4;
+const ASK_GOAL_COLOUR = '#bf3989';
+// The regions are fetched again with the objects, at most once a second.
+const REGIONS_EVERY_MS = 1000;
 
 const api = new Api();
 api.askToken = async () => window.prompt('This semmapd needs its access token:');
@@ -53,6 +62,20 @@ const hook = {
   },
   voxelLayers: () => view.voxels.group.children.filter((m) => m.visible &&
                                                            m.geometry.instanceCount > 0).length,
+  // The ask box: the ids of the objects outlined as the answer (sorted), the goal pose drawn
+  // ({x, y, yaw} or null), the names of the regions drawn (sorted), the reading shown, the
+  // error shown (or null) and the suggestions offered.
+  highlighted: () => view.overlayObjects('answer').sort((a, b) => a - b),
+  goalMarker: () => view.drawnPose('ask-goal'),
+  regions: () => view.regionNames().sort(),
+  regionOutlines: () => view.regionOutlines(),
+  askReading: () => $('#ask-reading').textContent,
+  askError: () => ($('#ask-result').classList.contains('error') ?
+                   $('#ask-result').textContent : null),
+  askSuggestions: () => [...document.querySelectorAll('#ask-suggestions button')].map(
+      (b) => b.textContent),
+  // The last phrase asked and how it ended: {phrase, state: pending | answered | error, ...}.
+  lastAsk: null,
 };
 window.semmapViewer = hook;
 
@@ -83,6 +106,11 @@ class SessionView {
     this.selected = null;
     this.nearest = null;
     this.startPoint = null;
+    this.regions = [];
+    this.regionsTimer = null;
+    this.regionsFetched = 0;
+    this.answered = new Set();  // the ids of the asked phrase's objects
+    this.askSequence = 0;  // an answer to an older question is dropped
     // The rate falls back to 0 when frames stop arriving.
     this.rateTimer = setInterval(() => this.showRate(), 1000);
   }
@@ -90,6 +118,7 @@ class SessionView {
   close() {
     this.abort.abort();
     clearInterval(this.rateTimer);
+    clearTimeout(this.regionsTimer);
   }
 
   async open() {
@@ -98,9 +127,12 @@ class SessionView {
     view.voxels.clear();
     view.setGrid(null);
     view.setTrajectory([]);
-    for (const tag of ['selected', 'nearest', 'nearest-line', 'goal', 'start']) {
+    for (const tag of ['selected', 'nearest', 'nearest-line', 'goal', 'start', 'answer',
+                       'answer-region', 'ask-goal']) {
       view.clearOverlays(tag);
     }
+    view.setRegions([]);
+    clearAskPanel();
     // Listening first: every frame fused from then on lists its cells, so that the cells of
     // frames fused during the download are not lost.
     let streaming;
@@ -128,6 +160,11 @@ class SessionView {
     for (const c of details.classes) this.colours.set(c.name, c.colour);
     hook.frames = details.frames;
     $('#frames').textContent = details.frames;
+    if (details.regions) {
+      this.setRegions(details.regions);
+    } else {
+      this.refreshRegions();
+    }
     await this.loadMap();
     const [objects, trajectory] = await Promise.all([
       api.json(`${this.path}/objects`), api.json(`${this.path}/trajectory`)]);
@@ -193,6 +230,14 @@ class SessionView {
         break;
       case 'objects':
         this.setObjects(data.objects, data.sequence);
+        this.refreshRegions();
+        break;
+      case 'regions':
+        if (data.regions) {
+          this.setRegions(data.regions);
+        } else {
+          this.refreshRegions();
+        }
         break;
       case 'grid':
         this.loadGrid();
@@ -297,6 +342,7 @@ class SessionView {
       row.querySelector('.swatch').style.background = this.colourOf(o.class) ?? GREY;
       row.classList.toggle('selected', o.id === this.selected);
       row.classList.toggle('nearest', o.id === this.nearest);
+      row.classList.toggle('answered', this.answered.has(o.id));
       row.addEventListener('click', () => this.select(o.id));
       return row;
     }));
@@ -369,6 +415,150 @@ class SessionView {
     if (names.includes(chosen)) select.value = chosen;
   }
 
+  // Regions change by PUT only, which sends no event of its own on older servers: they are
+  // fetched again whenever the objects are, at most once every REGIONS_EVERY_MS.
+  refreshRegions() {
+    if (this.regionsTimer !== null) return;
+    const wait = Math.max(0, this.regionsFetched + REGIONS_EVERY_MS - performance.now());
+    this.regionsTimer = setTimeout(async () => {
+      try {
+        const { regions } = await api.json(`${this.path}/regions`);
+        if (!this.abort.signal.aborted) this.setRegions(regions);
+      } catch (e) {
+        if (!this.abort.signal.aborted) message(`regions: ${e.message}`);
+      } finally {
+        this.regionsFetched = performance.now();
+        this.regionsTimer = null;
+      }
+    }, wait);
+  }
+
+  setRegions(regions) {
+    const same = JSON.stringify(regions) === JSON.stringify(this.regions);
+    this.regions = regions;
+    $('#regions').textContent = regions.length ?
+      regions.map((r) => r.name).join(', ') : 'none';
+    if (!same || view.regionNames().length !== regions.length) view.setRegions(regions);
+  }
+
+  /** Asks the phrase in the ask box: its objects outlined, its goal drawn, its parse shown. */
+  async ask(phrase = $('#ask-phrase').value.trim()) {
+    const sequence = ++this.askSequence;
+    clearAskPanel();
+    hook.lastAsk = { phrase, state: 'pending' };
+    const fromPoint = $('#ask-from-point').checked;
+    if (!phrase || (fromPoint && !this.startPoint)) {
+      this.showAskError(phrase, { status: 0, code: 'local', error: null,
+                                  message: phrase ? 'click the map to pick the start'
+                                                  : 'type a phrase, e.g. "the cup on the table"' });
+      return;
+    }
+    const from = fromPoint ? `&from=${this.startPoint.join(',')}` : '';
+    const q = `q=${encodeURIComponent(phrase)}${from}`;
+    try {
+      const answer = await api.json(`${this.path}/query?${q}`);
+      let goal = null;
+      let goalError = null;
+      if (answer.goal) {
+        try {
+          goal = await api.json(`${this.path}/goal?${q}`);
+        } catch (e) {
+          goalError = e;
+        }
+      }
+      if (sequence !== this.askSequence || this.abort.signal.aborted) return;
+      this.showAnswer(phrase, answer, goal, goalError);
+    } catch (e) {
+      if (sequence !== this.askSequence || this.abort.signal.aborted) return;
+      this.showAskError(phrase, e);
+    }
+  }
+
+  showAnswer(phrase, answer, goal, goalError) {
+    const ranked = answer.objects ?? [];
+    this.markAnswered(ranked.map((r) => r.object.id));
+    view.showFatBoxes('answer', ranked.map((r) => ({ id: r.object.id, box: r.object.box })),
+                      ANSWER_COLOUR, ANSWER_WIDTH_PX);
+    const region = answer.region ?? goal?.region ?? null;
+    if (region) {
+      view.showFatLoop('answer-region', region.polygon, region.floor_z_m ?? 0, ANSWER_COLOUR,
+                       ANSWER_WIDTH_PX);
+    } else {
+      view.clearOverlays('answer-region');
+    }
+    $('#ask-reading').textContent = answer.reading;
+    const lines = [];
+    if (answer.parse?.object?.determiner === 'how many') {
+      lines.push(`how many: ${answer.count}`);
+    }
+    if (ranked.length) {
+      const listed = ranked.map((r) => {
+        const o = r.object;
+        const far = r.distance_m !== undefined ? ` at ${fmt(r.distance_m)} m` : '';
+        return `${o.class} #${o.id}${far}`;
+      });
+      lines.push(`${ranked.length} object${ranked.length === 1 ? '' : 's'}` +
+                 ` (best first, by ${answer.rank_by}): ${listed.join(', ')}`);
+    }
+    if (region) lines.push(`region: ${region.name}`);
+    if (answer.ambiguous) lines.push('ambiguous: several objects fit as well, all are shown');
+    if (answer.note) lines.push(answer.note);
+    let pose = null;
+    if (goal) {
+      pose = goalPose(goal);
+      view.showPose('ask-goal', pose.position, pose.yaw, ASK_GOAL_COLOUR);
+      lines.push(`goal (${point(pose.position.slice(0, 2))}), yaw ${fmt(pose.yaw)} rad`);
+    } else {
+      view.clearOverlays('ask-goal');
+      if (goalError) lines.push(`no goal: ${goalError.message}`);
+    }
+    const result = $('#ask-result');
+    result.textContent = lines.join('\n');
+    result.className = 'found';
+    $('#ask-parse').textContent = answer.parse ? parseOutline(answer.parse).join('\n') : '';
+    hook.lastAsk = { phrase, state: 'answered', objects: ranked.map((r) => r.object.id),
+                     region: region?.name ?? null, goal: pose,
+                     goalError: goalError?.message ?? null };
+  }
+
+  showAskError(phrase, e) {
+    this.markAnswered([]);
+    for (const tag of ['answer', 'answer-region', 'ask-goal']) view.clearOverlays(tag);
+    const failed = e.error?.phrase ?? null;
+    const result = $('#ask-result');
+    const lines = [e.message];
+    if (failed?.failed_part) lines.push(`nothing found for: ${failed.failed_part}`);
+    result.textContent = lines.join('\n');
+    result.className = 'error';
+    const suggestions = failed?.suggestions ?? [];
+    const box = $('#ask-suggestions');
+    if (suggestions.length) {
+      box.append(`did you mean (for "${failed.word}"): `);
+      for (const word of suggestions) {
+        const button = document.createElement('button');
+        button.type = 'button';
+        button.textContent = word;
+        const corrected = replaceWord(phrase, failed, word);
+        button.disabled = corrected === null;
+        button.addEventListener('click', () => {
+          $('#ask-phrase').value = corrected;
+          this.ask(corrected);
+        });
+        box.append(button, ' ');
+      }
+    }
+    hook.lastAsk = { phrase, state: 'error', status: e.status, code: e.code, message: e.message,
+                     word: failed?.word ?? null, suggestions,
+                     failedPart: failed?.failed_part ?? null };
+  }
+
+  markAnswered(ids) {
+    this.answered = new Set(ids);
+    for (const row of document.querySelectorAll('#objects tbody tr')) {
+      row.classList.toggle('answered', this.answered.has(Number(row.dataset.object)));
+    }
+  }
+
   setStart(p) {
     this.startPoint = p;
     $('#start-point').textContent = `(${point(p)})`;
@@ -427,6 +617,13 @@ class SessionView {
   }
 }
 
+function clearAskPanel() {
+  for (const id of ['#ask-reading', '#ask-result', '#ask-suggestions', '#ask-parse']) {
+    $(id).replaceChildren();
+  }
+  $('#ask-result').className = '';
+}
+
 function escapeHtml(text) {
   const div = document.createElement('div');
   div.textContent = text;
@@ -483,6 +680,10 @@ $('#view').addEventListener('pointerup', (e) => {
 });
 $('#session').addEventListener('change', (e) => openSession(e.target.value));
 $('#nearest-go').addEventListener('click', () => current?.findNearest());
+$('#ask').addEventListener('submit', (e) => {
+  e.preventDefault();
+  current?.ask();
+});
 // Each event asks for its own render; the camera's own changes ask through the controls.
 window.addEventListener('resize', () => view.resize());
 

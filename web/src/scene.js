@@ -1,11 +1,21 @@
 // The 3D view: the map frame is z-up (REP 103), metres. Draws the voxels, the trajectory, the
-// robot, the floor, the selected object's box and the nearest answer with its goal arrow.
+// robot, the floor, the session's regions, the selected object's box, the nearest answer with
+// its goal arrow, and the objects and goal of an asked phrase.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
+import { LineSegments2 } from 'three/addons/lines/LineSegments2.js';
+import { LineSegmentsGeometry } from 'three/addons/lines/LineSegmentsGeometry.js';
 
 import { VoxelMap } from './voxels.js';
 
 const UP = new THREE.Vector3(0, 0, 1);
+// Regions: outlines just above their floor, so that the grid's plane does not hide them.
+const REGION_COLOUR = '#8250df';
+const REGION_LIFT_M = 0.015;
+// The 12 edges of a box as pairs of corner indices (corner bit 0: x, bit 1: y, bit 2: z).
+const BOX_EDGES = [[0, 1], [2, 3], [4, 5], [6, 7], [0, 2], [1, 3], [4, 6], [5, 7],
+                   [0, 4], [1, 5], [2, 6], [3, 7]];
 
 export class MapView {
   constructor(canvas) {
@@ -45,8 +55,12 @@ export class MapView {
     this.scene.add(this.robot);
 
     this.grid = null;
-    this.overlays = new THREE.Group();  // selection, nearest answer, goal, start
+    this.overlays = new THREE.Group();  // selection, nearest answer, goal, start, asked phrase
     this.scene.add(this.overlays);
+    this.regions = new THREE.Group();  // one outline and one label per region
+    this.scene.add(this.regions);
+    // Fat-line materials (the answer's boxes) need the canvas size in pixels.
+    this.lineMaterials = new Set();
 
     this.renderPending = false;
     new ResizeObserver(() => this.resize()).observe(canvas);
@@ -59,6 +73,7 @@ export class MapView {
     const h = canvas.clientHeight;
     if (w === 0 || h === 0) return;
     this.renderer.setSize(w, h, false);
+    for (const m of this.lineMaterials) m.resolution.set(w, h);
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
     this.requestRender();
@@ -112,12 +127,145 @@ export class MapView {
     for (const child of [...this.overlays.children]) {
       if (child.userData.tag !== tag) continue;
       this.overlays.remove(child);
-      child.traverse((o) => {
-        o.geometry?.dispose();
-        o.material?.dispose();
-      });
+      this.dispose(child);
     }
     this.requestRender();
+  }
+
+  dispose(object) {
+    object.traverse((o) => {
+      o.geometry?.dispose();
+      if (o.material) {
+        this.lineMaterials.delete(o.material);
+        o.material.map?.dispose();
+        o.material.dispose();
+      }
+    });
+  }
+
+  /**
+   * The session's regions [{name, polygon: [[x, y], ...], floor_z_m?}] as closed outlines on
+   * their floor (z = floor_z_m, else 0), each labelled with its name at its vertices' mean.
+   */
+  setRegions(regions) {
+    for (const child of [...this.regions.children]) {
+      this.regions.remove(child);
+      this.dispose(child);
+    }
+    for (const r of regions) {
+      const z = (r.floor_z_m ?? 0) + REGION_LIFT_M;
+      const points = r.polygon.map(([x, y]) => new THREE.Vector3(x, y, z));
+      const outline = new THREE.LineLoop(new THREE.BufferGeometry().setFromPoints(points),
+                                         new THREE.LineBasicMaterial({ color: REGION_COLOUR }));
+      outline.userData = { region: r.name, kind: 'outline' };
+      this.regions.add(outline);
+      const label = textSprite(r.name, REGION_COLOUR);
+      const n = Math.max(points.length, 1);
+      label.position.set(points.reduce((a, p) => a + p.x, 0) / n,
+                         points.reduce((a, p) => a + p.y, 0) / n, z + 0.05);
+      label.userData = { region: r.name, kind: 'label' };
+      this.regions.add(label);
+    }
+    this.requestRender();
+  }
+
+  /** The outlines drawn: [{name, points: [[x, y, z], ...]}], read back from their geometry. */
+  regionOutlines() {
+    return this.regions.children.filter((c) => c.userData.kind === 'outline').map((c) => {
+      const a = c.geometry.getAttribute('position');
+      const points = [];
+      for (let i = 0; i < a.count; ++i) points.push([a.getX(i), a.getY(i), a.getZ(i)]);
+      return { name: c.userData.region, points };
+    });
+  }
+
+  /** The names of the regions drawn, in the order given. */
+  regionNames() {
+    return this.regions.children.filter((c) => c.userData.kind === 'outline')
+        .map((c) => c.userData.region);
+  }
+
+  /**
+   * Outlines boxes [{id, box: {min, max}}] under `tag` with lines `width` pixels wide (fat
+   * lines: WebGL draws plain lines one pixel wide whatever their linewidth), replacing that
+   * tag's outlines.
+   */
+  showFatBoxes(tag, items, colour, width) {
+    this.clearOverlays(tag);
+    for (const { id, box } of items) {
+      const corners = [];
+      for (let c = 0; c < 8; ++c) {
+        corners.push([(c & 1) ? box.max[0] : box.min[0], (c & 2) ? box.max[1] : box.min[1],
+                      (c & 4) ? box.max[2] : box.min[2]]);
+      }
+      const positions = BOX_EDGES.flatMap(([a, b]) => [...corners[a], ...corners[b]]);
+      const material = new LineMaterial({ color: colour, linewidth: width });
+      material.resolution.copy(this.renderer.getSize(new THREE.Vector2()));
+      this.lineMaterials.add(material);
+      const lines = new LineSegments2(new LineSegmentsGeometry().setPositions(positions),
+                                      material);
+      lines.userData = { tag, object: id };
+      this.overlays.add(lines);
+    }
+    this.requestRender();
+  }
+
+  /** A closed polygon [[x, y], ...] at height z (m) under `tag`, `width` pixels wide. */
+  showFatLoop(tag, polygon, z, colour, width) {
+    this.clearOverlays(tag);
+    const positions = [];
+    polygon.forEach(([x, y], i) => {
+      const [nx, ny] = polygon[(i + 1) % polygon.length];
+      positions.push(x, y, z + REGION_LIFT_M, nx, ny, z + REGION_LIFT_M);
+    });
+    const material = new LineMaterial({ color: colour, linewidth: width });
+    material.resolution.copy(this.renderer.getSize(new THREE.Vector2()));
+    this.lineMaterials.add(material);
+    const lines = new LineSegments2(new LineSegmentsGeometry().setPositions(positions), material);
+    lines.userData = { tag };
+    this.overlays.add(lines);
+    this.requestRender();
+  }
+
+  /** The ids of the objects outlined under `tag`. */
+  overlayObjects(tag) {
+    return this.overlays.children.filter((c) => c.userData.tag === tag)
+        .map((c) => c.userData.object);
+  }
+
+  /**
+   * A goal pose under `tag`: a disc marker at its position on the floor and an arrow along its
+   * yaw (rad, about z from the map's x axis).
+   */
+  showPose(tag, position, yaw, colour) {
+    this.clearOverlays(tag);
+    const group = new THREE.Group();
+    group.userData = { tag, pose: { x: position[0], y: position[1], yaw } };
+    const marker = new THREE.Mesh(new THREE.CylinderGeometry(0.12, 0.12, 0.02, 32),
+                                  new THREE.MeshBasicMaterial({ color: colour }));
+    marker.rotation.x = Math.PI / 2;  // the cylinder's axis along z
+    marker.position.set(position[0], position[1], 0.01);
+    group.add(marker);
+    group.add(new THREE.ArrowHelper(new THREE.Vector3(Math.cos(yaw), Math.sin(yaw), 0),
+                                    new THREE.Vector3(position[0], position[1], 0.03), 0.6,
+                                    colour, 0.2, 0.14));
+    this.overlays.add(group);
+    this.requestRender();
+  }
+
+  /**
+   * The pose drawn under `tag` as {x, y, yaw}: the marker's position and the arrow's heading,
+   * read back from the scene; null when there is none.
+   */
+  drawnPose(tag) {
+    const group = this.overlays.children.find((c) => c.userData.tag === tag);
+    if (!group) return null;
+    const marker = group.children.find((c) => c.isMesh);
+    const arrow = group.children.find((c) => c instanceof THREE.ArrowHelper);
+    // ArrowHelper turns +y onto its direction.
+    const direction = new THREE.Vector3(0, 1, 0).applyQuaternion(arrow.quaternion);
+    return { x: marker.position.x, y: marker.position.y,
+             yaw: Math.atan2(direction.y, direction.x) };
   }
 
   /** Outlines a box {min, max} (map frame) under `tag`, replacing that tag's outlines. */
@@ -230,4 +378,30 @@ export class MapView {
     }
     return null;
   }
+}
+
+// A label that always faces the camera and keeps its size on screen: the text drawn into a
+// canvas texture.
+function textSprite(text, colour) {
+  const canvas = document.createElement('canvas');
+  const ctx = canvas.getContext('2d');
+  const font = '600 32px system-ui, sans-serif';
+  ctx.font = font;
+  const width = Math.ceil(ctx.measureText(text).width) + 16;
+  canvas.width = width;
+  canvas.height = 44;
+  ctx.font = font;
+  ctx.fillStyle = 'rgba(255, 255, 255, 0.8)';
+  ctx.fillRect(0, 0, canvas.width, canvas.height);
+  ctx.fillStyle = colour;
+  ctx.textBaseline = 'middle';
+  ctx.fillText(text, 8, canvas.height / 2);
+  const texture = new THREE.CanvasTexture(canvas);
+  texture.colorSpace = THREE.SRGBColorSpace;
+  const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: texture, depthTest: false,
+                                                             sizeAttenuation: false }));
+  const h = 0.035;  // of the view's height
+  sprite.scale.set(h * canvas.width / canvas.height, h, 1);
+  sprite.renderOrder = 10;
+  return sprite;
 }
