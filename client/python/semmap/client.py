@@ -13,7 +13,8 @@ from . import frames as _frames
 from .errors import ApiError, TransportError, error_for
 from .types import (Box, ClassInfo, Event, FrameAnswer, FrameEdge, FrameLogEntry, FrameRecord,
                     Goal, GridInfo, ImportAnswer, Intrinsics, Nearest, Object, ObjectList,
-                    PointAnswer, Segmentation, SessionDetails, SessionSummary, TrajectoryPose)
+                    PhraseAnswer, PointAnswer, Region, Segmentation, SessionDetails,
+                    SessionSummary, TrajectoryPose)
 
 Point = Sequence[float]
 _IDEMPOTENT, _UNSENT_ONLY = "idempotent", "unsent-only"
@@ -124,10 +125,11 @@ class Client:
 
     @staticmethod
     def _error(r: requests.Response) -> ApiError:
-        code, message = "http_error", r.text[:300]
+        code, message, details = "http_error", r.text[:300], None
         try:
             e = r.json()["error"]
             code, message = e["code"], e["message"]
+            details = e if isinstance(e, dict) else None
         except (ValueError, KeyError, TypeError):
             pass
         retry_after = None
@@ -136,7 +138,7 @@ class Client:
                 retry_after = float(r.headers["Retry-After"])
             except ValueError:
                 pass
-        return error_for(r.status_code, code, message, retry_after)
+        return error_for(r.status_code, code, message, retry_after, details)
 
     def _json(self, method: str, path: str, retry: str = _IDEMPOTENT, **kwargs: Any) -> Any:
         r = self._send(method, path, retry, **kwargs)
@@ -237,6 +239,21 @@ class Client:
     def grid_image(self, session: Union[str, SessionSummary]) -> bytes:
         """GET .../grid?part=image: the grid as an 8-bit trinary PGM."""
         return self._send("GET", self._path(session, "/grid"), params={"part": "image"}).content
+
+    # Regions
+    def put_regions(self, session: Union[str, SessionSummary],
+                    regions: Sequence[Union[Region, Dict[str, Any]]]) -> List[Region]:
+        """PUT .../regions: replace every region of the session (an empty list removes them
+        all); answers them with canonical names (lower case, single spaces). A bad polygon or a
+        repeated name is an InvalidArgument and changes nothing."""
+        body = {"regions": [r.to_json() if isinstance(r, Region) else dict(r) for r in regions]}
+        j = self._json("PUT", self._path(session, "/regions"), json=body)
+        return [Region.from_json(r) for r in j["regions"]]
+
+    def regions(self, session: Union[str, SessionSummary]) -> List[Region]:
+        """GET .../regions: the session's named regions (map frame)."""
+        return [Region.from_json(r)
+                for r in self._json("GET", self._path(session, "/regions"))["regions"]]
 
     # Frames
     def post_frame(self, session: Union[str, SessionSummary], stamp: float, *,
@@ -382,15 +399,34 @@ class Client:
             params["min_confidence"] = repr(float(min_confidence))
         return Nearest.from_json(self._json("GET", self._path(session, "/nearest"), params=params))
 
+    def query(self, session: Union[str, SessionSummary], phrase: str,
+              from_point: Optional[Point] = None) -> PhraseAnswer:
+        """GET .../query: the objects a phrase denotes ("the cup on the table", "all chairs in
+        the kitchen", "how many bottles"), best first, with how it was read. "nearest", ordinals
+        and directions count from ``from_point`` (map frame, m; default the robot's last
+        position). A word not understood is an InvalidArgument, a phrase that denotes nothing
+        a NotFound; either carries what failed in ``.phrase`` (:class:`PhraseProblem`)."""
+        params: Dict[str, Any] = {"q": phrase}
+        if from_point is not None:
+            params["from"] = _point(from_point)
+        return PhraseAnswer.from_json(self._json("GET", self._path(session, "/query"),
+                                                 params=params))
+
     def goal(self, session: Union[str, SessionSummary], class_name: Optional[str] = None, *,
-             object_id: Optional[int] = None, from_point: Optional[Point] = None) -> Goal:
+             object_id: Optional[int] = None, from_point: Optional[Point] = None,
+             phrase: Optional[str] = None) -> Goal:
         """GET .../goal: a pose at the session's standoff from object ``object_id``, or from the
-        nearest object of ``class_name``, facing it (map frame)."""
+        nearest object of ``class_name``, facing it (map frame); or the goal of a ``phrase``
+        ("go to the cup on the table": its first object; "go to the kitchen": a reachable free
+        pose inside the region), with the phrase's answer in ``query``. Errors as for
+        :meth:`query`."""
         params: Dict[str, Any] = {}
         if class_name:
             params["class"] = class_name
         if object_id is not None:
             params["object"] = int(object_id)
+        if phrase is not None:
+            params["q"] = phrase
         if from_point is not None:
             params["from"] = _point(from_point)
         return Goal.from_json(self._json("GET", self._path(session, "/goal"), params=params))

@@ -1,7 +1,30 @@
 """Errors: every failed call raises an :class:`ApiError` carrying the API's code and message."""
 from __future__ import annotations
 
-from typing import Dict, Optional, Type
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Type
+
+
+@dataclass
+class PhraseProblem:
+    """What failed in a phrase (the "phrase" member of a query's or goal's error).
+
+    For a word not understood (400): the ``word`` as read (lower case), its ``position``
+    (0-based word index), its ``offset`` (characters into the phrase) and the closest known
+    words, closest first (``suggestions``). For a phrase that denotes nothing (404): the part of
+    the parse that found nothing (``failed_part``, e.g. "on a dining table").
+    """
+
+    word: str = ""
+    position: int = 0
+    offset: int = 0
+    suggestions: List[str] = field(default_factory=list)
+    failed_part: str = ""
+
+    @classmethod
+    def from_json(cls, j: Dict[str, Any]) -> "PhraseProblem":
+        return cls(str(j.get("word", "")), int(j.get("position", 0)), int(j.get("offset", 0)),
+                   [str(w) for w in j.get("suggestions", [])], str(j.get("failed_part", "")))
 
 
 class ApiError(Exception):
@@ -11,17 +34,24 @@ class ApiError(Exception):
     (invalid_argument, out_of_range, unauthorized, not_found, conflict, too_large,
     unprocessable, unsupported, unavailable, io_error, internal, http_error) or, without an
     answer, "unreachable"; ``message``: the server's message or what went wrong on the way;
-    ``retry_after``: the seconds a 503 asked to wait, if it said.
+    ``retry_after``: the seconds a 503 asked to wait, if it said; ``phrase``: for a phrase
+    the server could not read or that denotes nothing, what failed (a :class:`PhraseProblem`),
+    else None; ``details``: the answer's whole "error" object (empty without one).
     """
 
     def __init__(self, status: int, code: str, message: str,
-                 retry_after: Optional[float] = None) -> None:
+                 retry_after: Optional[float] = None,
+                 details: Optional[Dict[str, Any]] = None) -> None:
         super().__init__("%s (HTTP %d): %s" % (code, status, message) if status
                          else "%s: %s" % (code, message))
         self.status = status
         self.code = code
         self.message = message
         self.retry_after = retry_after
+        self.details: Dict[str, Any] = dict(details or {})
+        phrase = self.details.get("phrase")
+        self.phrase: Optional[PhraseProblem] = (PhraseProblem.from_json(phrase)
+                                                if isinstance(phrase, dict) else None)
 
 
 class TransportError(ApiError):
@@ -69,8 +99,8 @@ _BY_STATUS: Dict[int, Type[ApiError]] = {400: InvalidArgument, 401: Unauthorized
                                          415: Unsupported, 503: Unavailable}
 
 
-def error_for(status: int, code: str, message: str,
-              retry_after: Optional[float] = None) -> ApiError:
-    """The exception of an error answer."""
+def error_for(status: int, code: str, message: str, retry_after: Optional[float] = None,
+              details: Optional[Dict[str, Any]] = None) -> ApiError:
+    """The exception of an error answer (``details``: its "error" object)."""
     cls = _BY_STATUS.get(status, ServerError if status >= 500 else ApiError)
-    return cls(status, code, message, retry_after)
+    return cls(status, code, message, retry_after, details)

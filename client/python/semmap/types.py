@@ -150,6 +150,33 @@ class ObjectList:
 
 
 @dataclass
+class Region:
+    """A named region of the map frame: a simple polygon of (x, y) vertices (m) and optional
+    floor and ceiling heights (m) that bound it in z. The server makes names canonical (lower
+    case, single spaces)."""
+
+    name: str
+    polygon: List[Tuple[float, float]]
+    floor_z_m: Optional[float] = None
+    ceiling_z_m: Optional[float] = None
+
+    @classmethod
+    def from_json(cls, j: Dict[str, Any]) -> "Region":
+        return cls(j["name"], [(float(p[0]), float(p[1])) for p in j["polygon"]],
+                   None if j.get("floor_z_m") is None else float(j["floor_z_m"]),
+                   None if j.get("ceiling_z_m") is None else float(j["ceiling_z_m"]))
+
+    def to_json(self) -> Dict[str, Any]:
+        j: Dict[str, Any] = {"name": self.name,
+                             "polygon": [[float(x), float(y)] for x, y in self.polygon]}
+        if self.floor_z_m is not None:
+            j["floor_z_m"] = float(self.floor_z_m)
+        if self.ceiling_z_m is not None:
+            j["ceiling_z_m"] = float(self.ceiling_z_m)
+        return j
+
+
+@dataclass
 class SessionSummary:
     """One session: id, name, creation (Unix s), frames fused, map cells, objects and the last
     frame's stamp (s; 0 before the first)."""
@@ -173,7 +200,7 @@ class SessionSummary:
 class SessionDetails(SessionSummary):
     """A session with its whole specification (``spec``, the API's SessionSpec as a dict),
     whether it has a grid, the robot's pose (base_footprint in the map, None before the first
-    frame) and its classes with their cell and object counts."""
+    frame), its classes with their cell and object counts, and its regions."""
 
     spec: Dict[str, Any] = field(default_factory=dict)
     grid: bool = False
@@ -181,13 +208,15 @@ class SessionDetails(SessionSummary):
     classes: List[Dict[str, Any]] = field(default_factory=list)
     replayed_from: Optional[str] = None
     replayed_frames: Optional[int] = None
+    regions: List[Region] = field(default_factory=list)
 
     @classmethod
     def from_json(cls, j: Dict[str, Any]) -> "SessionDetails":
         return cls(j["id"], j["name"], float(j["created"]), int(j["frames"]), int(j["cells"]),
                    int(j["objects"]), float(j["last_stamp"]), j, j["spec"], bool(j["grid"]),
                    Transform.from_json(j.get("robot_pose")), list(j["classes"]),
-                   j.get("replayed_from"), j.get("replayed_frames"))
+                   j.get("replayed_from"), j.get("replayed_frames"),
+                   [Region.from_json(r) for r in j.get("regions", [])])
 
 
 @dataclass
@@ -336,27 +365,168 @@ class Nearest:
 
 
 @dataclass
-class Goal:
-    """A navigation goal next to an object, in the map frame: position (m, z = 0), heading
-    facing the object (yaw, rad, and as a quaternion x, y, z, w), path length (m; over the
-    grid, else straight-line), clearance to the object's footprint (m) and whether it was
-    checked against the session's grid."""
+class Correction:
+    """A typo the parser corrected: the word as ``written``, what it was ``read_as`` and its
+    position (0-based word index)."""
+
+    written: str
+    read_as: str
+    position: int
+
+    @classmethod
+    def from_json(cls, j: Dict[str, Any]) -> "Correction":
+        return cls(j["written"], j["read_as"], int(j["position"]))
+
+
+@dataclass
+class Relation:
+    """A relation of a noun phrase: its kind (``relation``: on, near, under, between, left of,
+    in, ...), the ``words`` that said it ("on top of"), the noun phrases it relates to
+    (``objects``; two for "between"), the region of "in REGION" and the noun phrase a direction
+    is ``seen_from`` ("left of the tv as seen from the sofa")."""
+
+    relation: str
+    words: str
+    objects: List["NounPhrase"] = field(default_factory=list)
+    region: Optional[str] = None
+    seen_from: Optional["NounPhrase"] = None
+
+    @classmethod
+    def from_json(cls, j: Dict[str, Any]) -> "Relation":
+        seen = j.get("seen_from") or []
+        return cls(j["relation"], j.get("words", ""),
+                   [NounPhrase.from_json(o) for o in j.get("objects", [])],
+                   j.get("region") or None, NounPhrase.from_json(seen[0]) if seen else None)
+
+
+@dataclass
+class NounPhrase:
+    """How a noun phrase was read: its class (``head_class``, canonical) and the words that
+    named it (``head_words``), their word position, whether plural, the determiner (the, a,
+    all, how many, none), the superlative (nearest, farthest, largest, smallest, none), the
+    ordinal (0 for none; 2 for "the second nearest"), the noun phrase the superlative counts
+    from (``reference``: "the chair nearest to the door") and its relations."""
+
+    head_class: str
+    head_words: str
+    position: int
+    plural: bool
+    determiner: str
+    superlative: str
+    ordinal: int
+    reference: Optional["NounPhrase"] = None
+    relations: List[Relation] = field(default_factory=list)
+
+    @classmethod
+    def from_json(cls, j: Dict[str, Any]) -> "NounPhrase":
+        ref = j.get("reference") or []
+        return cls(j["head_class"], j.get("head_words", ""), int(j.get("position", 0)),
+                   bool(j.get("plural", False)), j.get("determiner", "none"),
+                   j.get("superlative", "none"), int(j.get("ordinal", 0)),
+                   NounPhrase.from_json(ref[0]) if ref else None,
+                   [Relation.from_json(r) for r in j.get("relations", [])])
+
+
+@dataclass
+class PhraseParse:
+    """The structured parse of a phrase: the order ("" when none; "go to", "find", ...),
+    whether it asks for a goal, whether it names a region (``region``) rather than an object
+    (``object``), and the typos corrected."""
+
+    order: str
+    goal: bool
+    targets_region: bool
+    region: str
+    object: Optional[NounPhrase]
+    corrections: List[Correction] = field(default_factory=list)
+
+    @classmethod
+    def from_json(cls, j: Dict[str, Any]) -> "PhraseParse":
+        return cls(j.get("order", ""), bool(j.get("goal", False)),
+                   bool(j.get("targets_region", False)), j.get("region", ""),
+                   NounPhrase.from_json(j["object"]) if j.get("object") else None,
+                   [Correction.from_json(c) for c in j.get("corrections", [])])
+
+
+@dataclass
+class RankedObject:
+    """An object a phrase denotes, with the value it was ranked by (``rank_value``: m, m^3 or
+    the sum of its relations' measures in m; see :attr:`PhraseAnswer.rank_by`) and its
+    centroid's distance from the viewpoint (m), when there is one."""
 
     object: Object
+    rank_value: float
+    distance_m: Optional[float] = None
+
+    @classmethod
+    def from_json(cls, j: Dict[str, Any]) -> "RankedObject":
+        return cls(Object.from_json(j["object"]), float(j["rank_value"]),
+                   None if j.get("distance_m") is None else float(j["distance_m"]))
+
+
+@dataclass
+class PhraseAnswer:
+    """The answer to a phrase (GET .../query): the phrase, its one-line bracketed ``reading``
+    and structured ``parse``, the objects it denotes best first (ranked by ``rank_by``:
+    distance_m, volume_m3, relation_m or id), the region it names, whether "the" met several
+    equally good candidates (``ambiguous``: all are answered), how many objects it denotes
+    (``count``, the answer to "how many"), whether it is an order with a goal, and a note (for
+    "how many" of none, which part found nothing)."""
+
+    phrase: str
+    reading: str
+    parse: PhraseParse
+    objects: List[RankedObject]
+    rank_by: str
+    region: Optional[Region]
+    ambiguous: bool
+    count: int
+    goal: bool
+    note: str = ""
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def object_ids(self) -> List[int]:
+        """The ids of the objects, best first."""
+        return [r.object.id for r in self.objects]
+
+    @classmethod
+    def from_json(cls, j: Dict[str, Any]) -> "PhraseAnswer":
+        return cls(j["phrase"], j["reading"], PhraseParse.from_json(j["parse"]),
+                   [RankedObject.from_json(o) for o in j["objects"]], j["rank_by"],
+                   Region.from_json(j["region"]) if j.get("region") else None,
+                   bool(j["ambiguous"]), int(j["count"]), bool(j["goal"]), j.get("note", ""), j)
+
+
+@dataclass
+class Goal:
+    """A navigation goal in the map frame, next to an object or inside a region: position (m,
+    z = 0), heading (yaw, rad, and as a quaternion x, y, z, w; facing the object), path length
+    (m; over the grid, else straight-line), clearance (m; to the object's footprint) and
+    whether it was checked against the session's grid. ``object`` is the object it faces
+    (None for a region's goal), ``region`` the region of "go to the kitchen", ``query`` the
+    answer to the phrase of GET .../goal?q= (else None)."""
+
+    object: Optional[Object]
     position: Vector3
     yaw: float
     orientation: Quaternion
     path_length_m: float
     clearance_m: float
     checked_against_grid: bool
+    region: Optional[Region] = None
+    query: Optional[PhraseAnswer] = None
 
     @classmethod
     def from_json(cls, j: Dict[str, Any]) -> "Goal":
         g = j["goal"]
-        return cls(Object.from_json(j["object"]), _v3(g["position"]), float(g["yaw"]),
+        return cls(Object.from_json(j["object"]) if j.get("object") else None,
+                   _v3(g["position"]), float(g["yaw"]),
                    tuple(float(x) for x in g["orientation"]),  # type: ignore[arg-type]
                    float(g["path_length_m"]), float(g["clearance_m"]),
-                   bool(j["checked_against_grid"]))
+                   bool(j["checked_against_grid"]),
+                   Region.from_json(j["region"]) if j.get("region") else None,
+                   PhraseAnswer.from_json(j["query"]) if j.get("query") else None)
 
 
 @dataclass
