@@ -163,19 +163,23 @@ target_compile_definitions(semmap_client_tests PRIVATE
 add_dependencies(semmap_client_tests semmapd semmap)
 
 # The web viewer in Debian's Chromium (headless) against a real semmapd fed a synthetic
-# sequence by the semmap CLI (web/test/viewer.test.mjs). It exits 77, a skip, when Chromium,
-# playwright-core or the bundle is missing; without node the viewer is not built and the test
-# only says so.
-if(SEMMAP_WEB_DIR)
-  add_test(NAME web.viewer COMMAND ${SEMMAP_NODE} ${PROJECT_SOURCE_DIR}/web/test/viewer.test.mjs)
-  set_tests_properties(web.viewer PROPERTIES
-    ENVIRONMENT "SEMMAPD=$<TARGET_FILE:semmapd>;SEMMAP_DATA=$<TARGET_FILE:semmap-data>;SEMMAP_CLI=$<TARGET_FILE:semmap>;SEMMAP_WEB_ROOT=${SEMMAP_WEB_DIR};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
-    LABELS "integration;browser" SKIP_RETURN_CODE 77 TIMEOUT 600)
-else()
-  add_test(NAME web.viewer COMMAND sh -c
-    "echo 'SKIP: node and npm are missing, so the web viewer was not built (scripts/install-deps.sh)'; exit 77")
-  set_tests_properties(web.viewer PROPERTIES LABELS "integration;browser" SKIP_RETURN_CODE 77)
-endif()
+# sequence by the semmap CLI: the map, legend, objects and nearest query
+# (web/test/viewer.test.mjs, web.viewer), and the regions and the ask box (web/test/ask.test.mjs,
+# web.ask). They exit 77, a skip, when Chromium, playwright-core or the bundle is missing;
+# without node the viewer is not built and the tests only say so.
+foreach(web_test viewer ask)
+  if(SEMMAP_WEB_DIR)
+    add_test(NAME web.${web_test}
+      COMMAND ${SEMMAP_NODE} ${PROJECT_SOURCE_DIR}/web/test/${web_test}.test.mjs)
+    set_tests_properties(web.${web_test} PROPERTIES
+      ENVIRONMENT "SEMMAPD=$<TARGET_FILE:semmapd>;SEMMAP_DATA=$<TARGET_FILE:semmap-data>;SEMMAP_CLI=$<TARGET_FILE:semmap>;SEMMAP_WEB_ROOT=${SEMMAP_WEB_DIR};PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1"
+      LABELS "integration;browser" SKIP_RETURN_CODE 77 TIMEOUT 600)
+  else()
+    add_test(NAME web.${web_test} COMMAND sh -c
+      "echo 'SKIP: node and npm are missing, so the web viewer was not built (scripts/install-deps.sh)'; exit 77")
+    set_tests_properties(web.${web_test} PROPERTIES LABELS "integration;browser" SKIP_RETURN_CODE 77)
+  endif()
+endforeach()
 
 # Recorded sequences in every layout the dataset readers take, written from the synthetic scene
 # (the bag with rosbag's own API) and replayed through MappingSession.

@@ -67,11 +67,9 @@ export function parseOutline(parse) {
   return out;
 }
 
-/** The pose of a goal answer: {position: [x, y, z], yaw} (rad). */
+/** The pose of a goal answer (GET .../goal): {position: [x, y, z] (m), yaw (rad)}. */
 export function goalPose(answer) {
-  // The goal route nests the pose under "goal"; a flat answer is read as well.
-  const g = answer.goal && typeof answer.goal === 'object' ? answer.goal : answer;
-  return { position: g.position, yaw: g.yaw ?? g.yaw_rad };
+  return { position: answer.goal.position, yaw: answer.goal.yaw };
 }
 
 /**

@@ -15,8 +15,6 @@ const GREY = '#999999';  // a class whose colour is not known yet
 const ANSWER_COLOUR = '#1f2328';
 const ANSWER_WIDTH_PX = 4;
 const ASK_GOAL_COLOUR = '#bf3989';
-// The regions are fetched again with the objects, at most once a second.
-const REGIONS_EVERY_MS = 1000;
 
 const api = new Api();
 api.askToken = async () => window.prompt('This semmapd needs its access token:');
@@ -107,8 +105,6 @@ class SessionView {
     this.nearest = null;
     this.startPoint = null;
     this.regions = [];
-    this.regionsTimer = null;
-    this.regionsFetched = 0;
     this.answered = new Set();  // the ids of the asked phrase's objects
     this.askSequence = 0;  // an answer to an older question is dropped
     // The rate falls back to 0 when frames stop arriving.
@@ -118,7 +114,6 @@ class SessionView {
   close() {
     this.abort.abort();
     clearInterval(this.rateTimer);
-    clearTimeout(this.regionsTimer);
   }
 
   async open() {
@@ -230,7 +225,6 @@ class SessionView {
         break;
       case 'objects':
         this.setObjects(data.objects, data.sequence);
-        this.refreshRegions();
         break;
       case 'regions':
         if (data.regions) {
@@ -415,22 +409,15 @@ class SessionView {
     if (names.includes(chosen)) select.value = chosen;
   }
 
-  // Regions change by PUT only, which sends no event of its own on older servers: they are
-  // fetched again whenever the objects are, at most once every REGIONS_EVERY_MS.
-  refreshRegions() {
-    if (this.regionsTimer !== null) return;
-    const wait = Math.max(0, this.regionsFetched + REGIONS_EVERY_MS - performance.now());
-    this.regionsTimer = setTimeout(async () => {
-      try {
-        const { regions } = await api.json(`${this.path}/regions`);
-        if (!this.abort.signal.aborted) this.setRegions(regions);
-      } catch (e) {
-        if (!this.abort.signal.aborted) message(`regions: ${e.message}`);
-      } finally {
-        this.regionsFetched = performance.now();
-        this.regionsTimer = null;
-      }
-    }, wait);
+  // The regions come with the session's details (each reload, with the objects) and with the
+  // "regions" event of a PUT; this fetches them when either lacks them.
+  async refreshRegions() {
+    try {
+      const { regions } = await api.json(`${this.path}/regions`);
+      if (!this.abort.signal.aborted) this.setRegions(regions);
+    } catch (e) {
+      if (!this.abort.signal.aborted) message(`regions: ${e.message}`);
+    }
   }
 
   setRegions(regions) {

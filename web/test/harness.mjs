@@ -99,6 +99,23 @@ export async function getJson(url) {
   return res.json();
 }
 
+/** A JSON request of any method: resolves to {status, body} (body null when not JSON). */
+export async function requestJson(method, url, body) {
+  const res = await fetch(url, {
+    method,
+    headers: body === undefined ? {} : { 'Content-Type': 'application/json' },
+    body: body === undefined ? undefined : JSON.stringify(body),
+  });
+  const text = await res.text();
+  let json = null;
+  try {
+    json = JSON.parse(text);
+  } catch (e) {
+    // not JSON: the status says enough
+  }
+  return { status: res.status, body: json };
+}
+
 // ---------------------------------------------------------------------------------------------
 // Feeding a session with the semmap CLI
 
