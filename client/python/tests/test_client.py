@@ -256,7 +256,8 @@ OPERATIONS = {
     "postFrame": "post_frame", "listFrames": "frames", "getFrame": "frame",
     "getTrajectory": "trajectory", "exportMap": "export_map", "importMap": "import_map",
     "listObjects": "objects", "getObject": "object", "nearest": "nearest", "goal": "goal",
-    "at": "at", "events": "events",
+    "at": "at", "events": "events", "putRegions": "put_regions", "getRegions": "regions",
+    "query": "query",
 }
 
 
