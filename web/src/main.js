@@ -519,7 +519,10 @@ class SessionView {
     result.className = 'error';
     const suggestions = failed?.suggestions ?? [];
     const box = $('#ask-suggestions');
-    if (suggestions.length) {
+    if (suggestions.length && !failed.word) {
+      // The phrase stopped short ("go to the"): what may come there, not words to put in place.
+      box.append(`expected: ${suggestions.join('; ')}`);
+    } else if (suggestions.length) {
       box.append(`did you mean (for "${failed.word}"): `);
       for (const word of suggestions) {
         const button = document.createElement('button');

@@ -192,6 +192,15 @@ describe('the viewer\'s regions and ask box', { timeout: 10 * TIMEOUT_MS }, () =
     assert.equal(await page.inputValue('#ask-phrase'), 'the oven');
     assert.deepEqual(await viewer(() => window.semmapViewer.highlighted()),
                      idsOf(await query('the oven')));
+    // A phrase that stops short names what may come next, with no word to put in place.
+    const short = await h.requestJson('GET', `${base()}/query?q=${encodeURIComponent('go to the')}`);
+    assert.equal(short.status, 400, JSON.stringify(short.body));
+    const stopped = await ask('go to the');
+    assert.equal(stopped.status, 400);
+    assert.equal(await viewer(() => window.semmapViewer.askError()), short.body.error.message);
+    assert.deepEqual(await viewer(() => window.semmapViewer.askSuggestions()), []);
+    assert.equal(await page.locator('#ask-suggestions').textContent(),
+                 `expected: ${short.body.error.phrase.suggestions.join('; ')}`);
   });
 
   it('says which part of a phrase found nothing', async () => {
