@@ -226,7 +226,10 @@ Result<proto::PhraseGoal, PhraseFailure> Service::phraseGoal(
   proto::PhraseGoal out;
   out.query = phraseAnswerOf(*a, phrase);
   if (a->region) {
-    auto g = goalInRegion(*a->region, snap->planner.get(), start_xy);
+    std::vector<Aabb> obstacles;
+    for (const SemanticObject& o : snap->objects) obstacles.push_back(o.box);
+    auto g = goalInRegion(*a->region, snap->planner.get(), start_xy, obstacles,
+                          asked->session->settings.nav.robot_radius_m);
     if (!g.ok()) return PhraseFailure(g.error());
     out.goal = goalOf(*g, std::nullopt, *snap);
     out.region = regionOf(*a->region);

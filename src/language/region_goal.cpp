@@ -1,5 +1,6 @@
 #include "semmap/language/region_goal.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -26,14 +27,27 @@ GoalPose poseAt(const Eigen::Vector2d& p, const Eigen::Vector2d& start, double p
   return g;
 }
 
+// Whether p lies at least clearance_m from the x-y footprint of every obstacle.
+bool freeOf(const std::vector<Aabb>& obstacles, double clearance_m, const Eigen::Vector2d& p) {
+  for (const Aabb& b : obstacles) {
+    const double dx = std::max(
+        {static_cast<double>(b.min.x()) - p.x(), 0.0, p.x() - static_cast<double>(b.max.x())});
+    const double dy = std::max(
+        {static_cast<double>(b.min.y()) - p.y(), 0.0, p.y() - static_cast<double>(b.max.y())});
+    if (std::hypot(dx, dy) < clearance_m || (dx == 0.0 && dy == 0.0)) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 Result<GoalPose> goalInRegion(const Region& region, const GridPlanner* planner,
-                              const Eigen::Vector2d& start_map) {
+                              const Eigen::Vector2d& start_map, const std::vector<Aabb>& obstacles,
+                              double clearance_m) {
   if (Status s = validateRegion(region); !s.ok()) return s.error();
   const Eigen::Vector2d centroid = regionCentroid(region);
   if (planner == nullptr) {
-    if (insidePolygon(region, centroid)) {
+    if (insidePolygon(region, centroid) && freeOf(obstacles, clearance_m, centroid)) {
       return poseAt(centroid, start_map, (centroid - start_map).norm());
     }
     Eigen::Vector2d lo = region.polygon.front(), hi = lo;
@@ -47,13 +61,13 @@ Result<GoalPose> goalInRegion(const Region& region, const GridPlanner* planner,
     for (long i = 0; i <= nx; ++i) {
       for (long j = 0; j <= ny; ++j) {
         const Eigen::Vector2d p = lo + Eigen::Vector2d(i * kLatticeM, j * kLatticeM);
-        if (!insidePolygon(region, p)) continue;
+        if (!insidePolygon(region, p) || !freeOf(obstacles, clearance_m, p)) continue;
         if (!best || (p - centroid).squaredNorm() < (*best - centroid).squaredNorm()) best = p;
       }
     }
     if (!best) {
-      return makeError(ErrorCode::kNotFound,
-                       "region \"" + region.name + "\" is thinner than the 5 cm lattice");
+      return makeError(ErrorCode::kNotFound, "no point of region \"" + region.name +
+                                                 "\" on a 5 cm lattice is free of the objects");
     }
     return poseAt(*best, start_map, (*best - start_map).norm());
   }

@@ -1,5 +1,6 @@
 #include "semmap/language/region_goal.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -53,6 +54,35 @@ TEST(RegionGoal, WithoutAGridTheCentroidOrTheNearestPointInside) {
   EXPECT_NEAR(in_u->position.x(), 1.5, 1e-9);
   EXPECT_NEAR(in_u->position.y(), 1.0, 1e-9);
   EXPECT_FALSE(goalInRegion(Region{"x", {{0, 0}, {1, 0}}, {}, {}}, nullptr, {0, 0}).ok());
+}
+
+// Without a grid the goal keeps the robot's radius from the objects' footprints: an object on
+// the centroid moves it to the nearest free lattice point, and a region the objects fill has
+// none.
+TEST(RegionGoal, WithoutAGridTheGoalKeepsClearOfTheObjects) {
+  const Region kitchen = square("kitchen", 1, 1, 3, 2);
+  const Aabb table{Eigen::Vector3f(1.8f, 1.3f, 0.0f), Eigen::Vector3f(2.2f, 1.7f, 0.8f)};
+  auto g = goalInRegion(kitchen, nullptr, {0, 0}, {table}, 0.2);
+  ASSERT_TRUE(g.ok()) << g.error().message;
+  // Free: at least 0.2 m from the table's footprint, inside the kitchen, and as near the
+  // centroid as a 5 cm lattice allows (the free points nearest to it are 0.4 m away, on either
+  // side of the table; float rounding of the box may push it one lattice step further).
+  const double dx = std::max({1.8 - g->position.x(), 0.0, g->position.x() - 2.2});
+  const double dy = std::max({1.3 - g->position.y(), 0.0, g->position.y() - 1.7});
+  EXPECT_GE(std::hypot(dx, dy), 0.2 - 1e-6) << g->position.transpose();
+  EXPECT_TRUE(regionContains(kitchen, g->position)) << g->position.transpose();
+  const double from_centre = std::hypot(g->position.x() - 2.0, g->position.y() - 1.5);
+  EXPECT_GE(from_centre, 0.4 - 1e-6);
+  EXPECT_LE(from_centre, 0.45 + 1e-6);
+  // Without clearance the centroid is refused only where the box covers it.
+  auto touching = goalInRegion(kitchen, nullptr, {0, 0}, {table}, 0.0);
+  ASSERT_TRUE(touching.ok());
+  EXPECT_GT(std::abs(touching->position.x() - 2.0) + std::abs(touching->position.y() - 1.5), 0.1);
+  // A box over the whole region leaves no free point.
+  const Aabb cover{Eigen::Vector3f(0.5f, 0.5f, 0.0f), Eigen::Vector3f(3.5f, 2.5f, 1.0f)};
+  auto none = goalInRegion(kitchen, nullptr, {0, 0}, {cover}, 0.2);
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.error().code, ErrorCode::kNotFound);
 }
 
 TEST(RegionGoal, OnAGridTheFreeReachableCellNearestTheCentroid) {
