@@ -380,7 +380,14 @@ Result<PhraseAnswer, PhraseError> answerPhrase(std::string_view phrase,
   const Lexicon lexicon(std::vector<std::string>(classes.begin(), classes.end()), region_names);
   auto parsed = parsePhrase(phrase, lexicon);
   if (!parsed.ok()) return parsed.error();
-  return answerParsed(parsed.value(), objects, regions, viewpoint, options);
+  auto answer = answerParsed(parsed.value(), objects, regions, viewpoint, options);
+  if (answer.ok() || parsed->corrections.empty()) return answer;
+  // Say how a misspelt word was read: "the tabel" finds no dining table because of that reading.
+  PhraseError e = answer.error();
+  for (const Correction& c : parsed->corrections) {
+    e.message += " (read \"" + c.written + "\" as \"" + c.read_as + "\")";
+  }
+  return e;
 }
 
 }  // namespace semmap

@@ -280,6 +280,12 @@ TEST_F(LanguageRoutes, ErrorsSayWhatFailed) {
   ASSERT_EQ(s3, 404) << none.dump();
   EXPECT_EQ(none["error"]["code"], "not_found");
   EXPECT_FALSE(none["error"]["phrase"]["failed_part"].get<std::string>().empty()) << none.dump();
+  // A corrected word that then finds nothing says how it was read.
+  auto [s4, misread] = get("/query?q=" + encoded("the tabel"));
+  ASSERT_EQ(s4, 404) << misread.dump();
+  EXPECT_NE(misread["error"]["message"].get<std::string>().find(R"(read "tabel" as "table")"),
+            std::string::npos)
+      << misread.dump();
   // A missing phrase, a bad from, an unknown session, a phrase too long.
   EXPECT_EQ(get("/query").first, 400);
   EXPECT_FALSE(get("/query").second["error"].contains("phrase"));
