@@ -16,7 +16,7 @@ target_link_libraries(semmap_geometry PUBLIC semmap_core PRIVATE semmap_options)
 # only, so that the CLI that replays them links no PCL, OpenCV or OctoMap.
 add_library(semmap_recording recording/recording.cpp recording/tum_layout.cpp
   recording/ground_truth.cpp recording/image_io.cpp recording/tum_layout_recording.cpp
-  recording/tum_benchmark_recording.cpp recording/scannet_recording.cpp
+  recording/tum_benchmark_recording.cpp recording/scannet_recording.cpp recording/scannet_labels.cpp
   recording/rosbag_recording.cpp)
 target_link_libraries(semmap_recording
   PUBLIC semmap_geometry
@@ -65,10 +65,12 @@ target_link_libraries(semmap_dataset
   PUBLIC semmap_recording semmap_segmentation semmap_mapping
   PRIVATE semmap_options)
 
-add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp eval/localize_eval.cpp)
+add_library(semmap_eval eval/exp1.cpp eval/map_eval.cpp eval/localize_eval.cpp
+  eval/scannet_truth.cpp)
+# PCL's PLY reader reads ScanNet's meshes (eval/scannet_truth.cpp).
 target_link_libraries(semmap_eval
   PUBLIC semmap_dataset semmap_mapping semmap_localization
-  PRIVATE semmap_options nlohmann_json::nlohmann_json)
+  PRIVATE semmap_options semmap_pcl nlohmann_json::nlohmann_json)
 
 # Goals in words: regions, the phrase grammar and its answers over a session's objects.
 add_library(semmap_language

@@ -179,10 +179,12 @@ endif()
 
 # Recorded sequences in every layout the dataset readers take, written from the synthetic scene
 # (the bag with rosbag's own API) and replayed through MappingSession.
+# exp1 and the map evaluation read them too; PCL writes the ScanNet scene's mesh.
 semmap_add_test(semmap_dataset_tests LABEL unit
   SOURCES unit/dataset/recording_test.cpp unit/recording/image_io_test.cpp
-  LIBS semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
-target_link_libraries(semmap_dataset_tests PRIVATE opencv_core opencv_imgcodecs semmap_rosbag)
+  LIBS semmap_eval semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
+target_link_libraries(semmap_dataset_tests PRIVATE opencv_core opencv_imgcodecs semmap_rosbag
+  semmap_pcl)
 # The recording module's private image codecs are tested against OpenCV's.
 target_include_directories(semmap_dataset_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/recording)
 

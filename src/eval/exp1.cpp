@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -10,6 +11,8 @@
 #include <unordered_set>
 
 #include <nlohmann/json.hpp>
+
+#include "semmap/dataset/replay.h"
 
 namespace semmap::eval {
 
@@ -24,28 +27,44 @@ struct InstanceVoxelHash {
 };
 using VoxelSet = std::unordered_set<InstanceVoxel, InstanceVoxelHash>;
 
-// Truth of one point of instance `k` (index in the mask's instance list).
-// Per-pixel labels when the frame has them, else the instance's box: the box on the same line
-// of truth_objects.txt as the instance's place in masks.json (a single box serves every
-// instance). Instances without a box are never true.
+// The ground-truth boxes of the instances: by instance id, or one box for every instance.
+struct BoxTruth {
+  std::map<std::uint32_t, dataset::GtBox> by_id;
+  std::optional<dataset::GtBox> every;
+
+  bool empty() const { return by_id.empty() && !every; }
+  const dataset::GtBox* boxOf(std::uint32_t id) const {
+    if (every) return &*every;
+    const auto it = by_id.find(id);
+    return it == by_id.end() ? nullptr : &it->second;
+  }
+};
+
+// The TUM layout's boxes: the box on the same line of truth_objects.txt as the instance's place
+// in masks.json (a single box serves every instance).
+BoxTruth sequenceBoxes(const dataset::Sequence& seq) {
+  BoxTruth out;
+  if (seq.gt_boxes.size() == 1) {
+    out.every = seq.gt_boxes[0];
+    return out;
+  }
+  for (std::size_t k = 0; k < seq.instances.size() && k < seq.gt_boxes.size(); ++k) {
+    out.by_id.emplace(seq.instances[k].id, seq.gt_boxes[k]);  // the first of an id counts
+  }
+  return out;
+}
+
+// Truth of one point of instance `id`: per-pixel labels when the frame has them, else the
+// instance's box. Instances without a box are never true.
 struct Truth {
-  const dataset::Sequence& seq;
+  const BoxTruth& boxes;
   const std::vector<std::uint32_t>& gt_ids;
   double margin_m;
 
   bool operator()(std::uint32_t id, std::int32_t pixel, const Eigen::Vector3d& p_W) const {
     if (!gt_ids.empty() && pixel >= 0) return gt_ids[static_cast<std::size_t>(pixel)] == id;
-    const dataset::GtBox* box = boxOf(id);
+    const dataset::GtBox* box = boxes.boxOf(id);
     return box != nullptr && box->contains(p_W, margin_m);
-  }
-
-  const dataset::GtBox* boxOf(std::uint32_t id) const {
-    const auto& boxes = seq.gt_boxes;
-    if (boxes.size() == 1) return &boxes[0];
-    for (std::size_t k = 0; k < seq.instances.size() && k < boxes.size(); ++k) {
-      if (seq.instances[k].id == id) return &boxes[k];
-    }
-    return nullptr;
   }
 };
 
@@ -85,16 +104,23 @@ void scoreFrame(const FrameSegmentation& seg, const Eigen::Isometry3d& T_W_C, co
 
 }  // namespace
 
-Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& options) {
-  if (seq.gt_boxes.empty()) {
-    bool any_labels = false;
-    for (const auto& f : seq.frames) any_labels = any_labels || !f.gt_ids_path.empty();
-    if (!any_labels) {
-      return makeError(
-          ErrorCode::kInvalidArgument,
-          "the sequence has neither truth_objects.txt nor gt_ids/: nothing to score against");
-    }
-  }
+namespace {
+
+// A frame to score: its decoded images, its labels when it has any, and its camera pose.
+struct ScoredFrame {
+  int index = 0;
+  dataset::LoadedFrame data;
+  Eigen::Isometry3d T_W_C = Eigen::Isometry3d::Identity();
+};
+
+// The next frame that passes the source's filters (each one it passes over counted in
+// `skipped`), or nullopt after the last.
+using NextFrame = std::function<Result<std::optional<ScoredFrame>>(std::size_t& skipped)>;
+
+// The experiment's frame loop, whatever the frames come from: every method on every frame,
+// scored against per-pixel labels where the frame has them, else against `boxes`.
+Result<Exp1Report> scoreFrames(const NextFrame& next, const BoxTruth& boxes,
+                               const Exp1Options& options, Exp1Report report) {
   if (options.methods.empty())
     return makeError(ErrorCode::kInvalidArgument, "no method to evaluate");
 
@@ -119,10 +145,6 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
     segmenters[n] = std::move(*s);
   }
 
-  Exp1Report report;
-  report.data_dir = seq.dir;
-  report.masks_dir = seq.masks_dir;
-  report.boxes_dir = options.boxes_dir;
   report.voxel_m = options.voxel_m;
   std::map<std::string, MethodScore> scores;
   std::map<std::string, std::size_t> shared_true;
@@ -133,31 +155,20 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
   const ClassRegistry classes;
   const float vm = static_cast<float>(options.voxel_m);
 
-  for (std::size_t i = 0; i < seq.frames.size(); ++i) {
-    const dataset::SequenceFrame& f = seq.frames[i];
+  for (;;) {
     if (options.max_frames > 0 && report.frames_used >= options.max_frames) break;
-    if (!f.T_world_camera || f.mask_path.empty() ||
-        (f.gt_pose_agreement && *f.gt_pose_agreement < options.min_pose_agreement)) {
-      ++report.frames_skipped;
-      continue;
-    }
-    auto frame = dataset::loadFrame(seq, i);
-    if (!frame) return frame.error();
-    if (!options.boxes_dir.empty()) {
-      auto boxes = dataset::readFrameBoxes(options.boxes_dir, f.index);
-      if (!boxes) return boxes.error();
-      const InstanceInfo first =
-          seq.instances.empty() ? InstanceInfo{1, "object", 1.0f} : seq.instances.front();
-      frame->mask = dataset::boxInstances(*boxes, first.class_name, first.id, frame->cloud.width,
-                                          frame->cloud.height);
-    }
-    if (frame->gt_ids.empty() && seq.gt_boxes.empty()) {  // nothing to score this frame against
+    auto next_frame = next(report.frames_skipped);
+    if (!next_frame) return next_frame.error();
+    if (!*next_frame) break;
+    ScoredFrame& sf = **next_frame;
+    dataset::LoadedFrame* frame = &sf.data;
+    if (frame->gt_ids.empty() && boxes.empty()) {  // nothing to score this frame against
       ++report.frames_skipped;
       continue;
     }
     labels = labels || !frame->gt_ids.empty();
-    const Truth truth{seq, frame->gt_ids, options.truth_margin_m};
-    const Eigen::Isometry3d& T_W_C = *f.T_world_camera;
+    const Truth truth{boxes, frame->gt_ids, options.truth_margin_m};
+    const Eigen::Isometry3d& T_W_C = sf.T_W_C;
     ++report.frames_used;
 
     VoxelSet direct_true;
@@ -171,7 +182,7 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
       VoxelSet all, tv;
       scoreFrame(*seg, T_W_C, truth, options.voxel_truth, vm, all, tv);
       FrameScore fs;
-      fs.frame = f.index;
+      fs.frame = sf.index;
       fs.voxels = all.size();
       fs.true_voxels = tv.size();
       fs.ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
@@ -208,7 +219,7 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
   if (report.frames_used == 0) {
     return makeError(ErrorCode::kInvalidArgument, "no frame of the sequence passed the filters");
   }
-  report.truth = labels ? "labels" : "boxes";
+  if (report.truth.empty()) report.truth = labels ? "labels" : "boxes";
 
   for (const auto& n : options.methods) {
     MethodScore ms = scores[n];
@@ -238,6 +249,151 @@ Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& opti
   return report;
 }
 
+// The pose of `to` in `from` along the frame's edges (each edge's parent to its child).
+Result<Eigen::Isometry3d> chainPose(const std::vector<FrameEdge>& edges, const std::string& from,
+                                    const std::string& to) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  std::string at = from;
+  for (std::size_t step = 0; step <= edges.size() && at != to; ++step) {
+    const auto e = std::find_if(edges.begin(), edges.end(),
+                                [&](const FrameEdge& x) { return x.parent == at; });
+    if (e == edges.end()) break;
+    T = T * e->T_parent_child;
+    at = e->child;
+  }
+  if (at != to) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "the frame's transforms do not chain " + from + " to " + to);
+  }
+  return T;
+}
+
+}  // namespace
+
+Result<Exp1Report> runExp1(const dataset::Sequence& seq, const Exp1Options& options) {
+  if (seq.gt_boxes.empty()) {
+    bool any_labels = false;
+    for (const auto& f : seq.frames) any_labels = any_labels || !f.gt_ids_path.empty();
+    if (!any_labels) {
+      return makeError(
+          ErrorCode::kInvalidArgument,
+          "the sequence has neither truth_objects.txt nor gt_ids/: nothing to score against");
+    }
+  }
+  Exp1Report report;
+  report.format = "tum";
+  report.data_dir = seq.dir;
+  report.masks_dir = seq.masks_dir;
+  report.boxes_dir = options.boxes_dir;
+  const BoxTruth boxes = sequenceBoxes(seq);
+  std::size_t i = 0;
+  const NextFrame next = [&](std::size_t& skipped) -> Result<std::optional<ScoredFrame>> {
+    for (; i < seq.frames.size(); ++i) {
+      const dataset::SequenceFrame& f = seq.frames[i];
+      if (!f.T_world_camera || f.mask_path.empty() ||
+          (f.gt_pose_agreement && *f.gt_pose_agreement < options.min_pose_agreement)) {
+        ++skipped;
+        continue;
+      }
+      auto frame = dataset::loadFrame(seq, i);
+      if (!frame) return frame.error();
+      if (!options.boxes_dir.empty()) {
+        auto detected = dataset::readFrameBoxes(options.boxes_dir, f.index);
+        if (!detected) return detected.error();
+        const InstanceInfo first =
+            seq.instances.empty() ? InstanceInfo{1, "object", 1.0f} : seq.instances.front();
+        frame->mask = dataset::boxInstances(*detected, first.class_name, first.id,
+                                            frame->cloud.width, frame->cloud.height);
+      }
+      ScoredFrame out{f.index, std::move(*frame), *f.T_world_camera};
+      ++i;
+      return std::optional<ScoredFrame>(std::move(out));
+    }
+    return std::optional<ScoredFrame>();
+  };
+  return scoreFrames(next, boxes, options, std::move(report));
+}
+
+Result<Exp1Report> runExp1(recording::Recording& rec, const Exp1Options& options,
+                           const ScanNetTruth* scannet) {
+  const recording::RecordingInfo& info = rec.info();
+  Exp1Report report;
+  report.format = recording::formatName(info.format);
+  report.data_dir = info.path;
+  report.frames_skipped = info.skipped_no_pose + info.skipped_no_depth;
+  BoxTruth boxes;
+  if (scannet != nullptr) {
+    for (const ScanNetInstance& inst : scannet->instances) {
+      dataset::GtBox box;
+      box.centre_W = (0.5f * (inst.box.min + inst.box.max)).cast<double>();
+      box.half_extents_m = (0.5f * (inst.box.max - inst.box.min)).cast<double>();
+      boxes.by_id.emplace(inst.instance_id, box);
+    }
+    report.truth = "scannet-aggregation";
+    report.truth_file = scannet->aggregation_file;
+  } else {
+    report.truth = "masks";
+  }
+  const FrameNames& names = info.frame_names;
+  const NextFrame next = [&](std::size_t& skipped) -> Result<std::optional<ScoredFrame>> {
+    for (;;) {
+      auto recorded = rec.next();
+      if (!recorded) return recorded.error();
+      if (!*recorded) return std::optional<ScoredFrame>();
+      const recording::RecordedFrame& f = **recorded;
+      auto input = dataset::frameInput(f);
+      if (!input) return input.error();
+      if (input->mask.instances.empty()) {  // nothing detected in this frame
+        ++skipped;
+        continue;
+      }
+      auto T_W_C = chainPose(input->transforms, names.map, names.sensor);
+      if (!T_W_C) return makeError(T_W_C.error().code, f.source + ": " + T_W_C.error().message);
+      ScoredFrame out;
+      out.index = static_cast<int>(f.position);
+      out.T_W_C = *T_W_C;
+      out.data.cloud = std::move(input->cloud);
+      out.data.mask = std::move(input->mask);
+      // Without boxes the frame's own masks are its labels, where they have per-pixel ids.
+      const auto& ids = out.data.mask.ids;
+      if (boxes.empty() && std::any_of(ids.begin(), ids.end(), [](auto id) { return id != 0; }))
+        out.data.gt_ids = ids;
+      return std::optional<ScoredFrame>(std::move(out));
+    }
+  };
+  return scoreFrames(next, boxes, options, std::move(report));
+}
+
+Result<Exp1Report> runExp1(const std::string& path, const recording::RecordingOptions& recording,
+                           const Exp1Options& options, const std::string& masks_dir) {
+  auto format = recording.format ? Result<recording::RecordingFormat>(*recording.format)
+                                 : recording::detectFormat(path);
+  if (!format) return format.error();
+  if (*format == recording::RecordingFormat::kTum) {
+    auto seq = dataset::openSequence(path, masks_dir);
+    if (!seq) return seq.error();
+    return runExp1(*seq, options);
+  }
+  if (!options.boxes_dir.empty()) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "Exp1Options::boxes_dir is the TUM layout's; give the recording's boxes "
+                     "as RecordingOptions::boxes_dir");
+  }
+  std::optional<ScanNetTruth> scannet;
+  if (*format == recording::RecordingFormat::kScanNet) {
+    auto t = readScanNetTruth(path, recording.nyu40_labels);
+    if (!t) return t.error();
+    scannet = std::move(*t);
+  }
+  if (!scannet && recording.instances_dir.empty() && !recording.boxes_dir.empty()) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     path + ": box-only instances and no ground truth: nothing to score against");
+  }
+  auto rec = recording::openRecording(path, recording);
+  if (!rec) return rec.error();
+  return runExp1(**rec, options, scannet ? &*scannet : nullptr);
+}
+
 std::string toJson(const Exp1Report& r, bool per_frame) {
   nlohmann::json methods = nlohmann::json::object();
   for (const auto& m : r.methods) {
@@ -259,10 +415,12 @@ std::string toJson(const Exp1Report& r, bool per_frame) {
     }
     methods[m.method] = j;
   }
-  nlohmann::json out = {{"data", r.data_dir},
+  nlohmann::json out = {{"format", r.format},
+                        {"data", r.data_dir},
                         {"masks", r.masks_dir},
                         {"boxes", r.boxes_dir},
                         {"truth", r.truth},
+                        {"truth_file", r.truth_file},
                         {"voxel_m", r.voxel_m},
                         {"frames_used", r.frames_used},
                         {"frames_skipped", r.frames_skipped},
@@ -274,7 +432,8 @@ std::string toTable(const Exp1Report& r) {
   std::ostringstream s;
   char buf[256];
   s << "frames: " << r.frames_used << " used, " << r.frames_skipped
-    << " skipped; truth: " << r.truth << "; voxel " << r.voxel_m * 100.0 << " cm\n\n";
+    << " skipped; truth: " << r.truth << (r.truth_file.empty() ? "" : " (" + r.truth_file + ")")
+    << "; voxel " << r.voxel_m * 100.0 << " cm\n\n";
   const bool gt = !r.methods.empty() && r.methods[0].recall_gt.has_value();
   s << "| method | precision | recall vs direct |" << (gt ? " recall vs labels |" : "")
     << " voxels/frame | ms max | ms mean | ms min |\n";

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "semmap/dataset/replay.h"
 #include "semmap/geometry/transform.h"
 
 namespace semmap::eval {
@@ -126,15 +127,30 @@ Result<MapEvalReport> runMapEval(const dataset::Sequence& sequence, const MapEva
 
   // Boxes are listed in the order of the instances when the sequence names one per box.
   const bool named = sequence.instances.size() == sequence.gt_boxes.size();
+  std::vector<Aabb> boxes;
+  std::vector<std::string> classes;
   for (std::size_t b = 0; b < sequence.gt_boxes.size(); ++b) {
+    boxes.push_back(alignedBox(sequence.gt_boxes[b]));
+    classes.push_back(named ? normalizeClassName(sequence.instances[b].class_name) : "");
+  }
+  if (!boxes.empty()) report.truth_source = sequence.dir + "/truth_objects.txt";
+  report.truth = matchTruth(report.objects, boxes, classes);
+  return report;
+}
+
+std::vector<TruthMatch> matchTruth(const std::vector<SemanticObject>& objects,
+                                   const std::vector<Aabb>& boxes,
+                                   const std::vector<std::string>& classes) {
+  std::vector<TruthMatch> out;
+  for (std::size_t b = 0; b < boxes.size(); ++b) {
     TruthMatch m;
     m.truth_index = b;
-    if (named) m.class_name = normalizeClassName(sequence.instances[b].class_name);
-    const Aabb truth = alignedBox(sequence.gt_boxes[b]);
+    m.class_name = b < classes.size() ? classes[b] : "";
+    const Aabb& truth = boxes[b];
     const Eigen::Vector3f centre = 0.5f * (truth.min + truth.max);
     double best = std::numeric_limits<double>::infinity();
-    for (const SemanticObject& o : report.objects) {
-      if (named && o.class_name != m.class_name) continue;
+    for (const SemanticObject& o : objects) {
+      if (!m.class_name.empty() && o.class_name != m.class_name) continue;
       const double d = (0.5f * (o.box.min + o.box.max) - centre).cast<double>().norm();
       if (d < best) {
         best = d;
@@ -144,9 +160,89 @@ Result<MapEvalReport> runMapEval(const dataset::Sequence& sequence, const MapEva
                                       (o.box.max - truth.max).cwiseAbs().maxCoeff());
       }
     }
-    report.truth.push_back(m);
+    out.push_back(m);
+  }
+  return out;
+}
+
+Result<MapEvalReport> runMapEval(recording::Recording& rec, const MapEvalOptions& options,
+                                 const ScanNetTruth* scannet) {
+  const recording::RecordingInfo& info = rec.info();
+  SessionConfig config = options.session;
+  config.frames = info.frame_names;
+  auto session = MappingSession::create(config);
+  if (!session) return session.error();
+  recording::DeclaredNoise noise;
+  if (options.declared_covariance) {
+    noise.sigma_m = std::sqrt((*options.declared_covariance)(0, 0));
+    noise.sigma_rad = std::sqrt((*options.declared_covariance)(3, 3));
+  }
+  MapEvalReport report;
+  report.data_dir = info.path;
+  report.frames_skipped = info.skipped_no_pose + info.skipped_no_depth;
+  for (;;) {
+    if (options.max_frames > 0 && report.frames >= options.max_frames) break;
+    auto frame = rec.next();
+    if (!frame) return frame.error();
+    if (!*frame) break;
+    auto input = dataset::frameInput(**frame, noise);
+    if (!input) return input.error();
+    auto r = (*session)->ingest(*input);
+    if (!r) return makeError(r.error().code, (*frame)->source + ": " + r.error().message);
+    ++report.frames;
+    report.segmentation_ms_mean += r->times.segmentation_ms;
+    report.fusion_ms_mean += r->times.fusion_ms;
+    report.objects_ms_mean += r->times.objects_ms;
+  }
+  if (report.frames > 0) {
+    report.segmentation_ms_mean /= static_cast<double>(report.frames);
+    report.fusion_ms_mean /= static_cast<double>(report.frames);
+    report.objects_ms_mean /= static_cast<double>(report.frames);
+  }
+  report.objects = (*session)->objects().objects();
+  report.cells = (*session)->map().size();
+  report.memory_bytes = (*session)->map().memoryBytes();
+  report.session = std::move(*session);
+  if (scannet != nullptr) {
+    std::vector<Aabb> boxes;
+    std::vector<std::string> classes;
+    for (const ScanNetInstance& inst : scannet->instances) {
+      boxes.push_back(inst.box);
+      classes.push_back(inst.class_name);
+    }
+    report.truth = matchTruth(report.objects, boxes, classes);
+    for (std::size_t k = 0; k < report.truth.size(); ++k) {
+      report.truth[k].instance_id = scannet->instances[k].instance_id;
+    }
+    report.truth_source = scannet->aggregation_file;
   }
   return report;
+}
+
+Result<MapEvalReport> runMapEval(const std::string& path, recording::RecordingOptions recording,
+                                 const MapEvalOptions& options, const std::string& masks_dir) {
+  auto format = recording.format ? Result<recording::RecordingFormat>(*recording.format)
+                                 : recording::detectFormat(path);
+  if (!format) return format.error();
+  if (*format == recording::RecordingFormat::kTum) {
+    auto seq = dataset::openSequence(path, masks_dir);
+    if (!seq) return seq.error();
+    return runMapEval(*seq, options);
+  }
+  if (options.pose_noise_m > 0 || options.pose_noise_rad > 0) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "pose noise (--pose-noise-m/-rad) is added for the TUM layout only");
+  }
+  std::optional<ScanNetTruth> scannet;
+  if (*format == recording::RecordingFormat::kScanNet) {
+    auto t = readScanNetTruth(path, recording.nyu40_labels);
+    if (!t) return t.error();
+    scannet = std::move(*t);
+  }
+  recording.allow_empty = recording.allow_empty || !recording.instances_dir.empty();
+  auto rec = recording::openRecording(path, recording);
+  if (!rec) return rec.error();
+  return runMapEval(**rec, options, scannet ? &*scannet : nullptr);
 }
 
 std::string toJson(const MapEvalReport& report) {
@@ -164,6 +260,7 @@ std::string toJson(const MapEvalReport& report) {
   json truth = json::array();
   for (const TruthMatch& m : report.truth) {
     json t = {{"index", m.truth_index}, {"class", m.class_name}};
+    if (m.instance_id != 0) t["instance"] = m.instance_id;
     if (m.object) {
       t["object"] = *m.object;
       t["centre_error_m"] = m.centre_error_m;
@@ -183,6 +280,7 @@ std::string toJson(const MapEvalReport& report) {
                 {"fusion", report.fusion_ms_mean},
                 {"objects", report.objects_ms_mean}}},
               {"objects", objects},
+              {"truth_source", report.truth_source},
               {"truth", truth}}
       .dump(2);
 }
@@ -207,6 +305,7 @@ std::string toTable(const MapEvalReport& report) {
         << o.voxels << " |\n";
   }
   if (!report.truth.empty()) {
+    out << "\ntruth: " << report.truth_source << "\n";
     out << "\n| truth | class | object | centre error (m) | largest side error (m) |\n"
            "| --- | --- | --- | --- | --- |\n";
     for (const TruthMatch& m : report.truth) {

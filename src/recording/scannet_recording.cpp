@@ -14,6 +14,7 @@
 #include "recording_impl.h"
 #include "semmap/core/class_registry.h"
 #include "semmap/core/image_size.h"
+#include "semmap/recording/scannet_labels.h"
 
 namespace semmap::recording::detail {
 
@@ -73,91 +74,6 @@ Result<PinholeIntrinsics> readIntrinsics(const fs::path& path) {
     return makeError(ErrorCode::kInvalidArgument, path.string() + ": no pinhole intrinsics");
   }
   return K;
-}
-
-// The COCO name of a ScanNet category where COCO has one.
-std::string cocoName(const std::string& category) {
-  static const std::map<std::string, std::string> kAlias = {{"sofa", "couch"},
-                                                            {"sofa chair", "chair"},
-                                                            {"office chair", "chair"},
-                                                            {"armchair", "chair"},
-                                                            {"television", "tv"},
-                                                            {"monitor", "tv"},
-                                                            {"refridgerator", "refrigerator"},
-                                                            {"fridge", "refrigerator"},
-                                                            {"table", "dining table"},
-                                                            {"dining table", "dining table"},
-                                                            {"books", "book"},
-                                                            {"mug", "cup"},
-                                                            {"plant", "potted plant"},
-                                                            {"potted plant", "potted plant"},
-                                                            {"bathroom sink", "sink"},
-                                                            {"kitchen sink", "sink"},
-                                                            {"stove", "oven"},
-                                                            {"phone", "cell phone"},
-                                                            {"computer keyboard", "keyboard"},
-                                                            {"bag", "backpack"},
-                                                            {"luggage", "suitcase"},
-                                                            {"bicycle", "bicycle"},
-                                                            {"toilet", "toilet"},
-                                                            {"bed", "bed"}};
-  const std::string name = normalizeClassName(category);
-  if (auto it = kAlias.find(name); it != kAlias.end()) return it->second;
-  const auto& coco = cocoClassNames();
-  if (std::find(coco.begin(), coco.end(), name) != coco.end()) return name;
-  return name;
-}
-
-// id -> class name of scannetv2-labels.combined.tsv: its "id" and "category" columns, or for
-// NYU40 ids its "nyu40id" and "nyu40class".
-Result<std::map<int, std::string>> readLabelTsv(const fs::path& path, bool nyu40) {
-  auto text = readFile(path.string());
-  if (!text) return text.error();
-  std::istringstream in(*text);
-  std::string line;
-  auto split = [](const std::string& l) {
-    std::vector<std::string> cells;
-    std::string cell;
-    std::istringstream ls(l);
-    while (std::getline(ls, cell, '\t')) {
-      if (!cell.empty() && cell.back() == '\r') cell.pop_back();
-      cells.push_back(cell);
-    }
-    return cells;
-  };
-  if (!std::getline(in, line)) {
-    return makeError(ErrorCode::kInvalidArgument, path.string() + " is empty");
-  }
-  const auto header = split(line);
-  const auto col = [&](const char* name) {
-    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-  };
-  const char* id_name = nyu40 ? "nyu40id" : "id";
-  const char* class_name = nyu40 ? "nyu40class" : "category";
-  const std::size_t id_col = col(id_name);
-  const std::size_t name_col = col(class_name);
-  if (id_col >= header.size() || name_col >= header.size()) {
-    return makeError(ErrorCode::kInvalidArgument, path.string() + ": its header has no \"" +
-                                                      id_name + "\" and \"" + class_name +
-                                                      "\" columns");
-  }
-  std::map<int, std::string> out;
-  for (int n = 2; std::getline(in, line); ++n) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto cells = split(line);
-    if (cells.size() <= std::max(id_col, name_col) || cells[name_col].empty()) {
-      return makeError(ErrorCode::kInvalidArgument,
-                       path.string() + ":" + std::to_string(n) + ": too few columns");
-    }
-    char* end = nullptr;
-    const long id = std::strtol(cells[id_col].c_str(), &end, 10);
-    if (end == cells[id_col].c_str() || id < 1 || id > 65535) {
-      return makeError(ErrorCode::kInvalidArgument,
-                       path.string() + ":" + std::to_string(n) + ": bad id " + cells[id_col]);
-    }
-    out[static_cast<int>(id)] = cocoName(cells[name_col]);
-  }
-  return out;
 }
 
 // For each pixel of the depth grid, the pixel of an image of size w x h whose intrinsics are
@@ -339,16 +255,15 @@ Result<std::unique_ptr<Recording>> openScanNet(const std::string& dir,
   const bool masks = fs::is_directory(root / "instance-filt", ec);
   std::map<int, std::string> labels;
   if (masks) {
-    fs::path tsv = root / "scannetv2-labels.combined.tsv";
-    if (!fs::exists(tsv, ec)) tsv = root.parent_path() / "scannetv2-labels.combined.tsv";
-    if (!fs::exists(tsv, ec)) {
+    const std::string tsv = findScanNetLabelTsv(dir);
+    if (tsv.empty()) {
       return makeError(ErrorCode::kNotFound,
                        "instance-filt/ needs its label map scannetv2-labels.combined.tsv, in " +
                            dir + " or beside it");
     }
-    auto l = readLabelTsv(tsv, options.nyu40_labels);
+    auto l = readScanNetLabels(tsv, options.nyu40_labels);
     if (!l) return l.error();
-    labels = std::move(*l);
+    labels = std::move(l->by_id);
   } else if (!options.allow_empty) {
     return makeError(ErrorCode::kInvalidArgument,
                      dir +

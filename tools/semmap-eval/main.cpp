@@ -29,7 +29,16 @@ constexpr const char* kUsage =
 constexpr const char* kExp1Usage =
     "usage: semmap-eval exp1 --data DIR [options]\n"
     "  --data DIR          recorded sequence in the TUM layout (rgb.txt, depth.txt, TUM3.yaml, "
-    "...)\n"
+    "...),\n"
+    "                      scored against its truth_objects.txt or gt_ids/; or a ScanNet scene,\n"
+    "                      against its aggregated instances (<scene>_vh_clean.aggregation.json,\n"
+    "                      _vh_clean_2.0.010000.segs.json, _vh_clean_2.ply) when it has them;\n"
+    "                      or a TUM-benchmark folder, a ROS bag or a ScanNet scene without them,\n"
+    "                      against its own instance masks. The output names the truth used.\n"
+    "  --format F          tum, tum-benchmark, scannet or rosbag (default: detected)\n"
+    "  --instances DIR     tum-benchmark, rosbag: <stamp>.png + <stamp>.json per frame\n"
+    "  --every N           every N-th frame of a tum-benchmark, scannet or rosbag recording\n"
+    "  --labels L          scannet: label-filt/ holds scannet (default) or nyu40 ids\n"
     "  --masks DIR         mask folder (NNNN_mask.png + masks.json), default DIR/masks\n"
     "  --boxes DIR         box-only instances instead of the masks: NNNN_*.txt files of\n"
     "                      `x y w h score` lines (e.g. DIR/bbox_2d_yolov2)\n"
@@ -54,12 +63,15 @@ constexpr const char* kExp1Usage =
 
 constexpr const char* kMapUsage =
     "usage: semmap-eval map --data DIR [options]\n"
-    "  --data DIR            recorded sequence in the TUM layout, with ground-truth poses; or\n"
-    "                        a TUM-benchmark folder, a ScanNet scene or a ROS bag (fused and\n"
-    "                        listed; ground-truth boxes and pose noise are the TUM layout's)\n"
+    "  --data DIR            recorded sequence in the TUM layout, with ground-truth poses and\n"
+    "                        truth_objects.txt; or a TUM-benchmark folder, a ScanNet scene or a\n"
+    "                        ROS bag, fused at its own poses; a ScanNet scene's objects are\n"
+    "                        compared with its aggregated instances when it has them (pose\n"
+    "                        noise is the TUM layout's)\n"
     "  --format F            tum, tum-benchmark, scannet or rosbag (default: detected)\n"
     "  --instances DIR       tum-benchmark, rosbag: <stamp>.png + <stamp>.json per frame\n"
     "  --every N             every N-th frame of a tum-benchmark, scannet or rosbag recording\n"
+    "  --labels L            scannet: label-filt/ holds scannet (default) or nyu40 ids\n"
     "  --masks DIR           mask folder, default DIR/masks\n"
     "  --voxel-m M           map voxel edge (default 0.05)\n"
     "  --segment-voxel-m M   3D segmentation voxel edge (default 0.02)\n"
@@ -168,14 +180,57 @@ Parsed parseCommon(const std::vector<std::string>& args, std::size_t& i, bool pe
   return Parsed::kTaken;
 }
 
+// The options of the recording formats other than the TUM layout, shared by exp1 and map.
+Parsed parseRecording(const std::vector<std::string>& args, std::size_t& i,
+                      semmap::recording::RecordingOptions& recording, std::string& error) {
+  const std::string& a = args[i];
+  std::string v;
+  double x = 0.0;
+  if (a == "--format") {
+    if (!nextValue(args, i, v)) {
+      error = "--format needs a name";
+      return Parsed::kBad;
+    }
+    auto f = semmap::recording::parseFormat(v);
+    if (!f) {
+      error = f.error().message;
+      return Parsed::kBad;
+    }
+    recording.format = *f;
+  } else if (a == "--instances") {
+    if (!nextValue(args, i, recording.instances_dir)) {
+      error = "--instances needs a folder";
+      return Parsed::kBad;
+    }
+  } else if (a == "--every") {
+    if (!nextNumber(args, i, x) || x < 1 || x != std::floor(x)) {
+      error = "--every needs a count >= 1";
+      return Parsed::kBad;
+    }
+    recording.every = static_cast<std::size_t>(x);
+  } else if (a == "--labels") {
+    if (!nextValue(args, i, v) || (v != "nyu40" && v != "scannet")) {
+      error = "--labels needs scannet or nyu40";
+      return Parsed::kBad;
+    }
+    recording.nyu40_labels = v == "nyu40";
+  } else {
+    return Parsed::kOther;
+  }
+  return Parsed::kTaken;
+}
+
 int runExp1(const std::vector<std::string>& args) {
   semmap::eval::Exp1Options options;
   CommonOptions common;
   std::string error;
+  semmap::recording::RecordingOptions recording;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](std::string& out) { return nextValue(args, i, out); };
-    switch (parseCommon(args, i, true, common, error)) {
+    Parsed parsed = parseCommon(args, i, true, common, error);
+    if (parsed == Parsed::kOther) parsed = parseRecording(args, i, recording, error);
+    switch (parsed) {
       case Parsed::kTaken:
         continue;
       case Parsed::kBad:
@@ -245,9 +300,16 @@ int runExp1(const std::vector<std::string>& args) {
   }
   if (common.data.empty()) return fail("--data is required\n" + std::string(kExp1Usage));
   options.max_frames = common.max_frames;
-  auto seq = semmap::dataset::openSequence(common.data, common.masks);
-  if (!seq) return fail(seq.error().message);
-  auto report = semmap::eval::runExp1(*seq, options);
+  auto format = recording.format
+                    ? semmap::Result<semmap::recording::RecordingFormat>(*recording.format)
+                    : semmap::recording::detectFormat(common.data);
+  if (!format) return fail(format.error().message);
+  if (*format != semmap::recording::RecordingFormat::kTum) {
+    // The recording's boxes are read by the recording, by frame position.
+    recording.boxes_dir = options.boxes_dir;
+    options.boxes_dir.clear();
+  }
+  auto report = semmap::eval::runExp1(common.data, recording, options, common.masks);
   if (!report) return fail(report.error().message);
   if (common.json) {
     std::cout << semmap::eval::toJson(*report, common.per_frame) << "\n";
@@ -255,53 +317,6 @@ int runExp1(const std::vector<std::string>& args) {
     std::cout << semmap::eval::toTable(*report);
   }
   return 0;
-}
-
-// The map of a recording in another layout than the cabinet's: every frame fused in order, the
-// times measured per frame as runMapEval measures them; no ground truth to compare with.
-semmap::Result<semmap::eval::MapEvalReport> mapOfRecording(
-    const std::string& path, semmap::recording::RecordingOptions recording,
-    const semmap::eval::MapEvalOptions& options) {
-  recording.allow_empty = recording.allow_empty || !recording.instances_dir.empty();
-  auto rec = semmap::recording::openRecording(path, recording);
-  if (!rec) return rec.error();
-  const semmap::recording::RecordingInfo& info = (*rec)->info();
-  semmap::SessionConfig config = options.session;
-  config.frames = info.frame_names;
-  auto session = semmap::MappingSession::create(config);
-  if (!session) return session.error();
-  semmap::recording::DeclaredNoise noise;
-  if (options.declared_covariance) {
-    noise.sigma_m = std::sqrt((*options.declared_covariance)(0, 0));
-    noise.sigma_rad = std::sqrt((*options.declared_covariance)(3, 3));
-  }
-  semmap::eval::MapEvalReport report;
-  report.data_dir = path;
-  report.frames_skipped = info.skipped_no_pose + info.skipped_no_depth;
-  for (;;) {
-    if (options.max_frames > 0 && report.frames >= options.max_frames) break;
-    auto frame = (*rec)->next();
-    if (!frame) return frame.error();
-    if (!*frame) break;
-    auto input = semmap::dataset::frameInput(**frame, noise);
-    if (!input) return input.error();
-    auto r = (*session)->ingest(*input);
-    if (!r) return semmap::makeError(r.error().code, (*frame)->source + ": " + r.error().message);
-    ++report.frames;
-    report.segmentation_ms_mean += r->times.segmentation_ms;
-    report.fusion_ms_mean += r->times.fusion_ms;
-    report.objects_ms_mean += r->times.objects_ms;
-  }
-  if (report.frames > 0) {
-    report.segmentation_ms_mean /= static_cast<double>(report.frames);
-    report.fusion_ms_mean /= static_cast<double>(report.frames);
-    report.objects_ms_mean /= static_cast<double>(report.frames);
-  }
-  report.objects = (*session)->objects().objects();
-  report.cells = (*session)->map().size();
-  report.memory_bytes = (*session)->map().memoryBytes();
-  report.session = std::move(*session);
-  return report;
 }
 
 int runMap(const std::vector<std::string>& args) {
@@ -313,7 +328,9 @@ int runMap(const std::vector<std::string>& args) {
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](std::string& out) { return nextValue(args, i, out); };
-    switch (parseCommon(args, i, false, common, error)) {
+    Parsed parsed = parseCommon(args, i, false, common, error);
+    if (parsed == Parsed::kOther) parsed = parseRecording(args, i, recording, error);
+    switch (parsed) {
       case Parsed::kTaken:
         continue;
       case Parsed::kBad:
@@ -374,16 +391,6 @@ int runMap(const std::vector<std::string>& args) {
       options.noise_seed = static_cast<std::uint64_t>(x);
     } else if (a == "--min-agreement") {
       if (!number(options.min_pose_agreement)) return fail("--min-agreement needs a number");
-    } else if (a == "--format") {
-      if (!value(v)) return fail("--format needs a name");
-      auto f = semmap::recording::parseFormat(v);
-      if (!f) return fail(f.error().message);
-      recording.format = *f;
-    } else if (a == "--instances") {
-      if (!value(recording.instances_dir)) return fail("--instances needs a folder");
-    } else if (a == "--every") {
-      if (!number(x) || x < 1 || x != std::floor(x)) return fail("--every needs a count >= 1");
-      recording.every = static_cast<std::size_t>(x);
     } else if (a == "--export") {
       if (!value(export_path)) return fail("--export needs a file name");
     } else {
@@ -395,21 +402,7 @@ int runMap(const std::vector<std::string>& args) {
   if (options.pose_noise_m < 0 || options.pose_noise_rad < 0) {
     return fail("pose noise must not be negative");
   }
-  semmap::Result<semmap::eval::MapEvalReport> report = semmap::eval::MapEvalReport{};
-  auto format = recording.format
-                    ? semmap::Result<semmap::recording::RecordingFormat>(*recording.format)
-                    : semmap::recording::detectFormat(common.data);
-  if (!format) return fail(format.error().message);
-  if (*format == semmap::recording::RecordingFormat::kTum) {
-    auto seq = semmap::dataset::openSequence(common.data, common.masks);
-    if (!seq) return fail(seq.error().message);
-    report = semmap::eval::runMapEval(*seq, options);
-  } else {
-    if (options.pose_noise_m > 0 || options.pose_noise_rad > 0) {
-      return fail("--pose-noise-m/-rad are read for the TUM layout only");
-    }
-    report = mapOfRecording(common.data, recording, options);
-  }
+  auto report = semmap::eval::runMapEval(common.data, recording, options, common.masks);
   if (!report) return fail(report.error().message);
   if (!export_path.empty()) {
     const semmap::SemanticMap& map = report->session->map();

@@ -1,7 +1,10 @@
 #pragma once
 // The paper's experiment 4.1 on a recorded sequence: per 3D segmentation method, the voxels it
 // keeps per frame, their precision against ground truth, their recall relative to the true voxels
-// of `direct`, and the time per frame.
+// of `direct`, and the time per frame. The sequence is the TUM layout's (dataset::Sequence, with
+// its truth_objects.txt boxes or gt_ids/ labels) or any recording (recording/recording.h),
+// scored against ScanNet's aggregated instances where the scene has them, else against the
+// recording's own instance masks; the report says which.
 
 #include <optional>
 #include <string>
@@ -9,6 +12,8 @@
 
 #include "semmap/core/result.h"
 #include "semmap/dataset/tum_sequence.h"
+#include "semmap/eval/scannet_truth.h"
+#include "semmap/recording/recording.h"
 #include "semmap/segmentation/segmenter.h"
 
 namespace semmap::eval {
@@ -64,10 +69,16 @@ struct MethodScore {
 };
 
 struct Exp1Report {
+  std::string format;  ///< the recording's format (recording::formatName)
   std::string data_dir;
   std::string masks_dir;
   std::string boxes_dir;  ///< empty when the masks were used
-  std::string truth;      ///< "labels" (per-pixel ids) or "boxes"
+  /// What the voxels were scored against: "labels" (the TUM layout's gt_ids/), "boxes" (its
+  /// truth_objects.txt), "scannet-aggregation" (ScanNet's aggregated instances, one box per
+  /// instance id) or "masks" (the recording's own instance masks as per-pixel labels: what the
+  /// 3D step keeps off an instance's pixels, so direct's precision is 1 by construction).
+  std::string truth;
+  std::string truth_file;  ///< the aggregation file, for "scannet-aggregation"
   double voxel_m = 0.0;
   std::size_t frames_used = 0;
   std::size_t frames_skipped = 0;
@@ -77,6 +88,19 @@ struct Exp1Report {
 /// Runs the experiment. Fails on an unknown method, a sequence without ground truth, or an
 /// unreadable frame.
 Result<Exp1Report> runExp1(const dataset::Sequence& sequence, const Exp1Options& options);
+
+/// Runs the experiment on the frames of `recording` that have instances, at the poses of their
+/// transforms (the chain from info().frame_names.map to .sensor): against the boxes of
+/// `scannet` by instance id when given, else against each frame's own instance masks.
+/// Exp1Options::boxes_dir and min_pose_agreement are the TUM layout's and are not read.
+Result<Exp1Report> runExp1(recording::Recording& recording, const Exp1Options& options,
+                           const ScanNetTruth* scannet = nullptr);
+
+/// Runs the experiment on the recording at `path` in whichever format it has: the TUM layout as
+/// a dataset::Sequence (masks from `masks_dir`), a ScanNet scene against its aggregated
+/// instances when it has them (readScanNetTruth), any other recording against its masks.
+Result<Exp1Report> runExp1(const std::string& path, const recording::RecordingOptions& recording,
+                           const Exp1Options& options, const std::string& masks_dir = "");
 
 /// The report as one JSON object: {"methods": {"direct": {"precision": ..., ...}, ...}, ...}.
 std::string toJson(const Exp1Report& report, bool per_frame);

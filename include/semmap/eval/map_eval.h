@@ -1,7 +1,9 @@
 #pragma once
 // `semmap-eval map`: fuses a recorded sequence (TUM layout: the cabinet data or a synthetic one)
 // into a session map, optionally with pose noise added to the ground-truth poses and a
-// covariance declared for it, and compares the objects with the ground-truth boxes.
+// covariance declared for it, and compares the objects with the ground-truth boxes. Any other
+// recording (recording/recording.h) is fused at its own poses; a ScanNet scene's objects are
+// compared with its aggregated instances (scannet_truth.h) when it has them.
 
 #include <cstdint>
 #include <memory>
@@ -11,6 +13,7 @@
 
 #include "semmap/core/result.h"
 #include "semmap/dataset/tum_sequence.h"
+#include "semmap/eval/scannet_truth.h"
 #include "semmap/mapping/session.h"
 
 namespace semmap::eval {
@@ -38,6 +41,7 @@ struct TruthMatch {
   std::optional<std::uint32_t> object;
   double centre_error_m = 0.0;    ///< between the box centres
   double max_side_error_m = 0.0;  ///< largest of the six face offsets (axis-aligned boxes)
+  std::uint32_t instance_id = 0;  ///< ScanNet's instance id (objectId + 1); 0 otherwise
 };
 
 struct MapEvalReport {
@@ -46,6 +50,8 @@ struct MapEvalReport {
   std::size_t frames_skipped = 0;
   std::vector<SemanticObject> objects;
   std::vector<TruthMatch> truth;
+  /// The file the truth came from (truth_objects.txt, a ScanNet aggregation); empty: none.
+  std::string truth_source;
   std::size_t cells = 0;
   std::size_t memory_bytes = 0;
   double segmentation_ms_mean = 0.0;
@@ -56,6 +62,23 @@ struct MapEvalReport {
 
 /// Fuses the sequence; fails on unreadable frames or frames without a pose.
 Result<MapEvalReport> runMapEval(const dataset::Sequence& sequence, const MapEvalOptions& options);
+
+/// Fuses every frame of `recording` in order at its own poses (no pose noise: the declared
+/// covariance only) and compares the objects with the boxes of `scannet` when given.
+Result<MapEvalReport> runMapEval(recording::Recording& recording, const MapEvalOptions& options,
+                                 const ScanNetTruth* scannet = nullptr);
+
+/// Fuses the recording at `path` in whichever format it has: the TUM layout as a
+/// dataset::Sequence (masks from `masks_dir`), a ScanNet scene compared with its aggregated
+/// instances when it has them, any other recording without truth. Pose noise is for the TUM
+/// layout only; instances_dir implies allow_empty (frames without a file have no instance).
+Result<MapEvalReport> runMapEval(const std::string& path, recording::RecordingOptions recording,
+                                 const MapEvalOptions& options, const std::string& masks_dir = "");
+
+/// Per box, the object nearest its centre (of classes[b] when that is not empty).
+std::vector<TruthMatch> matchTruth(const std::vector<SemanticObject>& objects,
+                                   const std::vector<Aabb>& boxes,
+                                   const std::vector<std::string>& classes);
 
 /// The axis-aligned box of a ground-truth box (yaw applied).
 Aabb alignedBox(const dataset::GtBox& box);

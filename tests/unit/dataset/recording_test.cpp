@@ -14,6 +14,10 @@
 
 #include <geometry_msgs/TransformStamped.h>
 #include <gtest/gtest.h>
+#include <pcl/PolygonMesh.h>
+#include <pcl/conversions.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/point_types.h>
 #include <rosbag/bag.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/CompressedImage.h>
@@ -22,6 +26,9 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "semmap/eval/exp1.h"
+#include "semmap/eval/map_eval.h"
+#include "semmap/eval/scannet_truth.h"
 #include "semmap/segmentation/decode.h"
 #include "semmap/sim/scene.h"
 #include "test_util.h"
@@ -400,7 +407,9 @@ class RecordingTest : public ::testing::Test {
       tsv += std::to_string(label.first) + "\t" + label.second + "s\t" + label.second + "\t10\t" +
              std::to_string(label.first) + "\totherprop\n";
     }
+    tsv += "101\twall\twall\t10\t1\twall\n102\tfloor\tfloor\t10\t2\tfloor\n";
     writeText(dir / "scannetv2-labels.combined.tsv", tsv);
+    writeScanNetAnnotation(dir, labels);
     std::map<std::uint32_t, int> label_of;
     for (const auto& o : scene_->objects) label_of[o.id] = labels.at(o.class_name).first;
     int n = 0;
@@ -433,6 +442,107 @@ class RecordingTest : public ::testing::Test {
       cv::imwrite((dir / "label-filt" / (name + ".png")).string(),
                   idsOf(label_ids, K_colour.width, K_colour.height, CV_16UC1));
     }
+  }
+
+  // The true axis-aligned box of a scene object: its bounding box's corners in the world.
+  static Aabb trueBox(const sim::SceneObject& o) {
+    Aabb box;
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(o.yaw_rad, Eigen::Vector3d::UnitZ()).matrix();
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d h((c & 1) ? o.half_extents_m.x() : -o.half_extents_m.x(),
+                              (c & 2) ? o.half_extents_m.y() : -o.half_extents_m.y(),
+                              (c & 4) ? o.half_extents_m.z() : -o.half_extents_m.z());
+      box.extend((o.centre_W + R * (o.box_centre_m + h)).cast<float>());
+    }
+    return box;
+  }
+
+  // ScanNet's annotation of the scene: the mesh <scene>_vh_clean_2.ply (binary, vertices on
+  // every object's bounding box and on the floor, triangles between them, written by PCL),
+  // its over-segmentation <scene>_vh_clean_2.0.010000.segs.json (a segment per box face, two
+  // for the floor, one for an unannotated patch of wall) and <scene>_vh_clean.aggregation.json,
+  // whose segGroups name each instance (objectId = the mask id - 1) by its raw label.
+  static void writeScanNetAnnotation(
+      const fs::path& dir, const std::map<std::string, std::pair<int, std::string>>& labels) {
+    const std::string scene = dir.filename().string();
+    pcl::PointCloud<pcl::PointXYZRGB> vertices;
+    pcl::PolygonMesh mesh;
+    std::vector<int> seg_indices;
+    constexpr int kGrid = 5;
+    // A kGrid x kGrid patch of vertices from `origin` along u and v, its triangles, one segment.
+    auto patch = [&](const Eigen::Vector3d& origin, const Eigen::Vector3d& u,
+                     const Eigen::Vector3d& v, int segment) {
+      const auto first = static_cast<pcl::index_t>(vertices.size());
+      for (int j = 0; j < kGrid; ++j) {
+        for (int i = 0; i < kGrid; ++i) {
+          const Eigen::Vector3d p = origin + u * (i / (kGrid - 1.0)) + v * (j / (kGrid - 1.0));
+          pcl::PointXYZRGB q;
+          q.x = static_cast<float>(p.x());
+          q.y = static_cast<float>(p.y());
+          q.z = static_cast<float>(p.z());
+          q.r = q.g = q.b = 128;
+          vertices.push_back(q);
+          seg_indices.push_back(segment);
+        }
+      }
+      for (pcl::index_t j = 0; j + 1 < kGrid; ++j) {
+        for (pcl::index_t i = 0; i + 1 < kGrid; ++i) {
+          const pcl::index_t a = first + j * kGrid + i;
+          pcl::Vertices t1, t2;
+          t1.vertices = {a, a + 1, a + kGrid};
+          t2.vertices = {a + 1, a + kGrid + 1, a + kGrid};
+          mesh.polygons.push_back(t1);
+          mesh.polygons.push_back(t2);
+        }
+      }
+    };
+    json groups = json::array();
+    int group_id = 0;
+    for (const sim::SceneObject& o : scene_->objects) {
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(o.yaw_rad, Eigen::Vector3d::UnitZ()).matrix();
+      const Eigen::Vector3d c = o.centre_W + R * o.box_centre_m;
+      const Eigen::Vector3d h = o.half_extents_m;
+      json segments = json::array();
+      for (int axis = 0; axis < 3; ++axis) {
+        const int a1 = (axis + 1) % 3;
+        const int a2 = (axis + 2) % 3;
+        for (int side : {-1, 1}) {
+          const int segment = 1000 * static_cast<int>(o.id) + 2 * axis + (side > 0 ? 1 : 0);
+          Eigen::Vector3d n = Eigen::Vector3d::Zero(), u = Eigen::Vector3d::Zero(),
+                          v = Eigen::Vector3d::Zero();
+          n[axis] = side * h[axis];
+          u[a1] = 2 * h[a1];
+          v[a2] = 2 * h[a2];
+          patch(c + R * (n - 0.5 * u - 0.5 * v), R * u, R * v, segment);
+          segments.push_back(segment);
+        }
+      }
+      groups.push_back({{"id", group_id++},
+                        {"objectId", o.id - 1},
+                        {"segments", segments},
+                        {"label", labels.at(o.class_name).second + "s"}});
+    }
+    // The floor in two segments, and a patch of the wall that nobody annotated.
+    const double hx = scene_->half_x_m, hy = scene_->half_y_m;
+    patch({-hx, -hy, 0}, {hx, 0, 0}, {0, 2 * hy, 0}, 7);
+    patch({0, -hy, 0}, {hx, 0, 0}, {0, 2 * hy, 0}, 3);
+    patch({-1, hy, 0}, {2, 0, 0}, {0, 0, 2}, 11);
+    groups.push_back({{"id", group_id++},
+                      {"objectId", static_cast<int>(scene_->objects.size())},
+                      {"segments", {7, 3}},
+                      {"label", "floor"}});
+    pcl::toPCLPointCloud2(vertices, mesh.cloud);
+    ASSERT_EQ(pcl::io::savePLYFileBinary((dir / (scene + "_vh_clean_2.ply")).string(), mesh), 0);
+    const json segs = {{"params", {{"kThresh", "0.0001"}, {"segMinVerts", "20"}}},
+                       {"sceneId", scene},
+                       {"segIndices", seg_indices}};
+    writeText(dir / (scene + "_vh_clean_2.0.010000.segs.json"), segs.dump());
+    const json aggregation = {
+        {"sceneId", "scannet." + scene},
+        {"appId", "Aggregator.v2"},
+        {"segGroups", groups},
+        {"segmentsFile", "scannet." + scene + "_vh_clean_2.0.010000.segs.json"}};
+    writeText(dir / (scene + "_vh_clean.aggregation.json"), aggregation.dump());
   }
 
   static recording::RecordingOptions withInstances() {
@@ -748,4 +858,181 @@ TEST_F(RecordingTest, RefusalsSayWhatIsWrongAndIngestNothing) {
       << no_pose.error().message;
   EXPECT_NE(no_pose.error().message.find("pose/1.txt"), std::string::npos);
   EXPECT_EQ((*session)->frames(), 0u);
+}
+
+TEST_F(RecordingTest, ScanNetAggregationGivesEachInstanceItsBox) {
+  const std::string dir = scanNetDir();
+  auto truth = eval::readScanNetTruth(dir);
+  ASSERT_TRUE(truth.ok()) << truth.error().message;
+  ASSERT_TRUE(truth->has_value());
+  const eval::ScanNetTruth& t = **truth;
+  EXPECT_NE(t.aggregation_file.find("scene0000_00_vh_clean.aggregation.json"), std::string::npos);
+  ASSERT_EQ(t.instances.size(), scene_->objects.size() + 1);  // the objects and the floor
+  double worst = 0.0;
+  for (const sim::SceneObject& o : scene_->objects) {
+    const auto inst = std::find_if(t.instances.begin(), t.instances.end(),
+                                   [&](const auto& i) { return i.instance_id == o.id; });
+    ASSERT_NE(inst, t.instances.end()) << "no instance " << o.id;
+    EXPECT_EQ(inst->object_id + 1, o.id);
+    // The raw label (e.g. "stoves") through the tsv's category ("stove") to COCO's "oven".
+    EXPECT_EQ(inst->class_name, o.class_name) << inst->label;
+    EXPECT_EQ(inst->vertices, 6u * 25u);
+    const Aabb want = trueBox(o);
+    const double off = std::max((inst->box.min - want.min).cwiseAbs().maxCoeff(),
+                                (inst->box.max - want.max).cwiseAbs().maxCoeff());
+    worst = std::max(worst, off);
+    EXPECT_LT(off, 0.02) << o.class_name << ": within a 2 cm voxel of the true box";
+  }
+  const auto& floor = t.instances.back();
+  EXPECT_EQ(floor.class_name, "floor");
+  EXPECT_EQ(floor.vertices, 50u);  // two segments; the wall patch is in no group
+  EXPECT_NEAR(floor.box.max.z(), 0.0f, 1e-6f);
+  std::cout << "  largest box offset " << worst * 1000.0 << " mm\n";
+}
+
+TEST_F(RecordingTest, MapEvalScoresScanNetObjectsAgainstTheAggregatedInstances) {
+  const std::string dir = scanNetDir();
+  auto truth = eval::readScanNetTruth(dir);
+  ASSERT_TRUE(truth.ok() && truth->has_value());
+  auto report = eval::runMapEval(dir, {}, eval::MapEvalOptions{});
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  EXPECT_EQ(report->truth_source, (*truth)->aggregation_file);
+  EXPECT_EQ(report->frames, static_cast<std::size_t>(kFrames));
+  EXPECT_EQ(report->frames_skipped, 1u);  // the -inf pose
+  ASSERT_EQ(report->truth.size(), scene_->objects.size() + 1);
+  std::size_t matched = 0;
+  double worst = 0.0;
+  for (const eval::TruthMatch& m : report->truth) {
+    const auto& inst = (*truth)->instances[m.truth_index];
+    EXPECT_EQ(m.instance_id, inst.instance_id);
+    EXPECT_EQ(m.class_name, inst.class_name);
+    if (inst.class_name == "floor") {
+      EXPECT_FALSE(m.object.has_value()) << "no object is a floor";
+      continue;
+    }
+    ASSERT_TRUE(m.object.has_value()) << inst.class_name;
+    const auto o = std::find_if(report->objects.begin(), report->objects.end(),
+                                [&](const SemanticObject& x) { return x.id == *m.object; });
+    ASSERT_NE(o, report->objects.end());
+    EXPECT_EQ(o->class_name, inst.class_name);
+    ++matched;
+    worst = std::max(worst, m.centre_error_m);
+    // The map sees each object from one side of the arc: its box is the visible part's, in 5 cm
+    // cells.
+    EXPECT_LT(m.centre_error_m, 0.15) << inst.class_name;
+  }
+  EXPECT_EQ(matched, scene_->objects.size());
+  const auto j = json::parse(eval::toJson(*report));
+  EXPECT_EQ(j["truth_source"], (*truth)->aggregation_file);
+  EXPECT_TRUE(j["truth"][0].contains("instance"));
+  std::cout << "  " << matched << " objects matched, largest box centre error " << worst * 100.0
+            << " cm\n";
+}
+
+TEST_F(RecordingTest, Exp1RunsOnScanNetAgainstTheAggregatedInstances) {
+  const std::string dir = scanNetDir();
+  eval::Exp1Options o;
+  o.methods = {"direct", "erosion", "expansion"};
+  auto r = eval::runExp1(dir, {}, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->format, "scannet");
+  EXPECT_EQ(r->truth, "scannet-aggregation");
+  EXPECT_NE(r->truth_file.find("_vh_clean.aggregation.json"), std::string::npos);
+  EXPECT_NE(eval::toTable(*r).find("truth: scannet-aggregation ("), std::string::npos);
+  EXPECT_EQ(r->frames_used, static_cast<std::size_t>(kFrames));
+  EXPECT_EQ(r->frames_skipped, 1u);
+  ASSERT_EQ(r->methods.size(), 3u);
+  EXPECT_FALSE(r->methods[0].recall_gt.has_value());  // boxes, not labels
+  // Exact masks resampled from the colour grid: nearly every kept voxel is in its box.
+  for (const auto& m : r->methods) EXPECT_GT(m.precision, 0.9) << m.method;
+  EXPECT_GT(r->methods[2].recall, 0.9);
+  std::cout << eval::toTable(*r);
+}
+
+TEST_F(RecordingTest, Exp1RunsOnTheBenchmarkAgainstItsMasksAsTheTumLayoutDoes) {
+  eval::Exp1Options o;
+  o.methods = {"direct", "erosion", "expansion"};
+  auto bench = eval::runExp1(benchmarkDir(), withInstances(), o);
+  ASSERT_TRUE(bench.ok()) << bench.error().message;
+  EXPECT_EQ(bench->format, "tum-benchmark");
+  EXPECT_EQ(bench->truth, "masks");
+  EXPECT_EQ(bench->frames_used, static_cast<std::size_t>(kFrames));
+  ASSERT_EQ(bench->methods.size(), 3u);
+  // The masks are the labels: whatever direct keeps is on its instance's pixels.
+  EXPECT_DOUBLE_EQ(bench->methods[0].precision, 1.0);
+  ASSERT_TRUE(bench->methods[2].recall_gt.has_value());
+  // The same frames in the cabinet layout, whose exact masks are its gt_ids labels: the same
+  // scores up to the interpolated poses and the stamps of the associated depth.
+  auto tum = eval::runExp1(tumDir(), {}, o);
+  ASSERT_TRUE(tum.ok()) << tum.error().message;
+  EXPECT_EQ(tum->format, "tum");
+  EXPECT_EQ(tum->truth, "labels");
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_NEAR(bench->methods[k].precision, tum->methods[k].precision, 0.01)
+        << bench->methods[k].method;
+    EXPECT_NEAR(*bench->methods[k].recall_gt, *tum->methods[k].recall_gt, 0.01);
+  }
+  std::cout << eval::toTable(*bench) << eval::toTable(*tum);
+
+  // Box-only frames carry no pixel ids, and the benchmark has no other truth.
+  recording::RecordingOptions boxes;
+  boxes.boxes_dir = (*root_ / "instances").string();
+  auto none = eval::runExp1(benchmarkDir(), boxes, o);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().message.find("nothing to score against"), std::string::npos)
+      << none.error().message;
+}
+
+TEST_F(RecordingTest, MalformedScanNetAnnotationsAreRefusedNamingTheFile) {
+  const fs::path source = scanNetDir();
+  const fs::path scene = *root_ / "scene0002_00";
+  fs::create_directories(scene);
+  fs::copy_file(source / "scannetv2-labels.combined.tsv", scene / "scannetv2-labels.combined.tsv");
+  fs::copy_file(source / "scene0000_00_vh_clean_2.ply", scene / "scene0002_00_vh_clean_2.ply");
+  fs::copy_file(source / "scene0000_00_vh_clean_2.0.010000.segs.json",
+                scene / "scene0002_00_vh_clean_2.0.010000.segs.json");
+  const std::string agg = (scene / "scene0002_00_vh_clean.aggregation.json").string();
+  const std::pair<std::string, std::string> cases[] = {
+      {"{\"segGroups\": [", "is not JSON"},
+      {"{\"sceneId\": \"x\"}", "has no \"segGroups\" list"},
+      {"{\"segGroups\": [{\"id\": 0, \"segments\": [3], \"label\": \"floor\"}]}",
+       "segGroups[0] has no \"objectId\""},
+      {"{\"segGroups\": [{\"objectId\": 0, \"segments\": [4], \"label\": \"floor\"}]}",
+       "segment 4 has no vertex in"},
+      {"{\"segGroups\": [{\"objectId\": 0, \"segments\": [3], \"label\": \"lamps\"}]}",
+       "label \"lamps\" is not a raw_category"}};
+  for (const auto& [text, why] : cases) {
+    writeText(agg, text);
+    auto t = eval::readScanNetTruth(scene.string());
+    ASSERT_FALSE(t.ok()) << text;
+    EXPECT_NE(t.error().message.find(agg), std::string::npos) << t.error().message;
+    EXPECT_NE(t.error().message.find(why), std::string::npos) << t.error().message;
+  }
+  // A well-formed one reads; without its mesh it is refused, naming both files.
+  writeText(agg, "{\"segGroups\": [{\"objectId\": 0, \"segments\": [3], \"label\": \"floor\"}]}");
+  auto ok = eval::readScanNetTruth(scene.string());
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
+  ASSERT_TRUE(ok->has_value());
+  EXPECT_EQ((*ok)->instances.size(), 1u);
+  fs::remove(scene / "scene0002_00_vh_clean_2.ply");
+  auto no_mesh = eval::readScanNetTruth(scene.string());
+  ASSERT_FALSE(no_mesh.ok());
+  EXPECT_NE(no_mesh.error().message.find("scene0002_00_vh_clean_2.ply"), std::string::npos);
+  EXPECT_NE(no_mesh.error().message.find(agg), std::string::npos);
+  // exp1 and map refuse the scene the same way before reading any frame.
+  fs::copy_file(source / "scene0000_00_vh_clean_2.ply", scene / "scene0002_00_vh_clean_2.ply");
+  writeText(agg, "{\"segGroups\": 3}");
+  recording::RecordingOptions scannet;
+  scannet.format = recording::RecordingFormat::kScanNet;
+  auto exp1 = eval::runExp1(scene.string(), scannet, eval::Exp1Options{});
+  ASSERT_FALSE(exp1.ok());
+  EXPECT_NE(exp1.error().message.find(agg), std::string::npos) << exp1.error().message;
+  auto map = eval::runMapEval(scene.string(), scannet, eval::MapEvalOptions{});
+  ASSERT_FALSE(map.ok());
+  EXPECT_NE(map.error().message.find(agg), std::string::npos) << map.error().message;
+  // No aggregation at all: no truth, and no error.
+  fs::remove(agg);
+  auto none = eval::readScanNetTruth(scene.string());
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->has_value());
 }
