@@ -407,7 +407,7 @@ class RecordingTest : public ::testing::Test {
       tsv += std::to_string(label.first) + "\t" + label.second + "s\t" + label.second + "\t10\t" +
              std::to_string(label.first) + "\totherprop\n";
     }
-    tsv += "101\twall\twall\t10\t1\twall\n102\tfloor\tfloor\t10\t2\tfloor\n";
+    tsv += "101\twall\twall\t10\t101\twall\n102\tfloor\tfloor\t10\t102\tfloor\n";
     writeText(dir / "scannetv2-labels.combined.tsv", tsv);
     writeScanNetAnnotation(dir, labels);
     std::map<std::uint32_t, int> label_of;
