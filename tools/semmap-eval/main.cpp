@@ -305,6 +305,7 @@ int runExp1(const std::vector<std::string>& args) {
                     : semmap::recording::detectFormat(common.data);
   if (!format) return fail(format.error().message);
   if (*format != semmap::recording::RecordingFormat::kTum) {
+    if (!common.masks.empty()) return fail("--masks is the TUM layout's; give --instances DIR");
     // The recording's boxes are read by the recording, by frame position.
     recording.boxes_dir = options.boxes_dir;
     options.boxes_dir.clear();
@@ -401,6 +402,10 @@ int runMap(const std::vector<std::string>& args) {
   options.max_frames = common.max_frames;
   if (options.pose_noise_m < 0 || options.pose_noise_rad < 0) {
     return fail("pose noise must not be negative");
+  }
+  if (!common.masks.empty() && recording.format &&
+      *recording.format != semmap::recording::RecordingFormat::kTum) {
+    return fail("--masks is the TUM layout's; give --instances DIR");
   }
   auto report = semmap::eval::runMapEval(common.data, recording, options, common.masks);
   if (!report) return fail(report.error().message);
