@@ -185,6 +185,8 @@ semmap_add_test(semmap_dataset_tests LABEL unit
   LIBS semmap_eval semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
 target_link_libraries(semmap_dataset_tests PRIVATE opencv_core opencv_imgcodecs semmap_rosbag
   semmap_pcl)
+target_compile_definitions(semmap_dataset_tests PRIVATE SEMMAP_EVAL_PATH="$<TARGET_FILE:semmap-eval>")
+add_dependencies(semmap_dataset_tests semmap-eval)
 # The recording module's private image codecs are tested against OpenCV's.
 target_include_directories(semmap_dataset_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/recording)
 

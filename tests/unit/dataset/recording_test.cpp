@@ -11,6 +11,11 @@
 #include <map>
 #include <random>
 #include <set>
+#include <sstream>
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <geometry_msgs/TransformStamped.h>
 #include <gtest/gtest.h>
@@ -114,6 +119,46 @@ std::string instanceList(const sim::Scene& scene) {
   for (const auto& o : scene.objects)
     list.push_back({{"id", o.id}, {"class", o.class_name}, {"score", 0.9}});
   return list.dump();
+}
+
+// What a run of the semmap-eval program gave.
+struct EvalRun {
+  int code = -1;
+  std::string out, err;
+};
+
+// Runs `semmap-eval args...` to its end, its output into files of a folder of its own.
+EvalRun runSemmapEval(const std::vector<std::string>& args) {
+  const fs::path dir = test::uniqueTempDir("semmap-eval-run");
+  fs::create_directories(dir);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::vector<std::string> argv = {SEMMAP_EVAL_PATH};
+    argv.insert(argv.end(), args.begin(), args.end());
+    std::vector<char*> c;
+    for (auto& a : argv) c.push_back(a.data());
+    c.push_back(nullptr);
+    const int out = ::open((dir / "out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = ::open((dir / "err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(out, 1);
+    ::dup2(err, 2);
+    ::execv(c[0], c.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  EvalRun r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  auto slurp = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  };
+  r.out = slurp(dir / "out");
+  r.err = slurp(dir / "err");
+  fs::remove_all(dir);
+  return r;
 }
 
 // The objects of a map: class and centroid.
@@ -927,6 +972,16 @@ TEST_F(RecordingTest, MapEvalScoresScanNetObjectsAgainstTheAggregatedInstances) 
   EXPECT_TRUE(j["truth"][0].contains("instance"));
   std::cout << "  " << matched << " objects matched, largest box centre error " << worst * 100.0
             << " cm\n";
+
+  // The program says the same.
+  const EvalRun run = runSemmapEval({"map", "--data", dir, "--json"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  const auto out = json::parse(run.out);
+  EXPECT_EQ(out["truth_source"], (*truth)->aggregation_file);
+  ASSERT_EQ(out["truth"].size(), report->truth.size());
+  for (std::size_t k = 0; k < report->truth.size(); ++k) {
+    EXPECT_EQ(out["truth"][k]["object"].is_null(), !report->truth[k].object.has_value());
+  }
 }
 
 TEST_F(RecordingTest, Exp1RunsOnScanNetAgainstTheAggregatedInstances) {
@@ -947,6 +1002,19 @@ TEST_F(RecordingTest, Exp1RunsOnScanNetAgainstTheAggregatedInstances) {
   for (const auto& m : r->methods) EXPECT_GT(m.precision, 0.9) << m.method;
   EXPECT_GT(r->methods[2].recall, 0.9);
   std::cout << eval::toTable(*r);
+
+  // The program names the truth in its table and its JSON.
+  const EvalRun table = runSemmapEval({"exp1", "--data", dir, "--methods", "direct"});
+  ASSERT_EQ(table.code, 0) << table.err;
+  EXPECT_NE(table.out.find("truth: scannet-aggregation (" + r->truth_file + ")"), std::string::npos)
+      << table.out;
+  const EvalRun run = runSemmapEval({"exp1", "--data", dir, "--methods", "direct", "--json"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  const auto out = json::parse(run.out);
+  EXPECT_EQ(out["truth"], "scannet-aggregation");
+  EXPECT_EQ(out["truth_file"], r->truth_file);
+  EXPECT_EQ(out["format"], "scannet");
+  EXPECT_DOUBLE_EQ(out["methods"]["direct"]["precision"].get<double>(), r->methods[0].precision);
 }
 
 TEST_F(RecordingTest, Exp1RunsOnTheBenchmarkAgainstItsMasksAsTheTumLayoutDoes) {
