@@ -249,19 +249,20 @@ Result<Exp1Report> scoreFrames(const NextFrame& next, const BoxTruth& boxes,
   return report;
 }
 
-// The pose of `to` in `from` along the frame's edges (each edge's parent to its child).
+// The pose of `to` in `from` along the frame's edges (each edge's parent to its child), walked
+// from `to` up to `from`: in a tree each frame has one parent.
 Result<Eigen::Isometry3d> chainPose(const std::vector<FrameEdge>& edges, const std::string& from,
                                     const std::string& to) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  std::string at = from;
-  for (std::size_t step = 0; step <= edges.size() && at != to; ++step) {
-    const auto e = std::find_if(edges.begin(), edges.end(),
-                                [&](const FrameEdge& x) { return x.parent == at; });
+  std::string at = to;
+  for (std::size_t step = 0; step <= edges.size() && at != from; ++step) {
+    const auto e =
+        std::find_if(edges.begin(), edges.end(), [&](const FrameEdge& x) { return x.child == at; });
     if (e == edges.end()) break;
-    T = T * e->T_parent_child;
-    at = e->child;
+    T = e->T_parent_child * T;
+    at = e->parent;
   }
-  if (at != to) {
+  if (at != from) {
     return makeError(ErrorCode::kInvalidArgument,
                      "the frame's transforms do not chain " + from + " to " + to);
   }

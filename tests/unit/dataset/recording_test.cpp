@@ -1017,7 +1017,7 @@ TEST_F(RecordingTest, Exp1RunsOnScanNetAgainstTheAggregatedInstances) {
   EXPECT_DOUBLE_EQ(out["methods"]["direct"]["precision"].get<double>(), r->methods[0].precision);
 }
 
-TEST_F(RecordingTest, Exp1RunsOnTheBenchmarkAgainstItsMasksAsTheTumLayoutDoes) {
+TEST_F(RecordingTest, Exp1RunsOnTheBenchmarkAndTheBagAgainstTheirMasksAsTheTumLayoutDoes) {
   eval::Exp1Options o;
   o.methods = {"direct", "erosion", "expansion"};
   auto bench = eval::runExp1(benchmarkDir(), withInstances(), o);
@@ -1041,6 +1041,16 @@ TEST_F(RecordingTest, Exp1RunsOnTheBenchmarkAgainstItsMasksAsTheTumLayoutDoes) {
     EXPECT_NEAR(*bench->methods[k].recall_gt, *tum->methods[k].recall_gt, 0.01);
   }
   std::cout << eval::toTable(*bench) << eval::toTable(*tum);
+  // The bag's frames at the poses of its /tf chain score the same.
+  auto bag = eval::runExp1(bagPath(), withInstances(), o);
+  ASSERT_TRUE(bag.ok()) << bag.error().message;
+  EXPECT_EQ(bag->format, "rosbag");
+  EXPECT_EQ(bag->truth, "masks");
+  EXPECT_EQ(bag->frames_used, static_cast<std::size_t>(kFrames));
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_NEAR(bag->methods[k].precision, tum->methods[k].precision, 0.01);
+    EXPECT_NEAR(*bag->methods[k].recall_gt, *tum->methods[k].recall_gt, 0.01);
+  }
 
   // Box-only frames carry no pixel ids, and the benchmark has no other truth.
   recording::RecordingOptions boxes;
