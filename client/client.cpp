@@ -361,6 +361,20 @@ Reply<FrameAck> Client::postFrame(const std::string& id, const FrameParts& parts
   return as<FrameAck>(std::move(r), "a posted frame");
 }
 
+Reply<proto::Localization> Client::localize(const std::string& id, const FrameParts& parts,
+                                            const std::optional<proto::LocalizePrior>& prior) {
+  const std::string path = sessionPath(id, "/localize");
+  auto items = frameItems(parts);
+  if (prior)
+    items.push_back({"prior", proto::toJson(*prior).dump(), "prior.json", "application/json"});
+  // Changes nothing, but costs the server a segmentation and ICP: retried only when it was
+  // refused (503) or never sent, not after a lost answer.
+  auto r = Calls::toJson(send(*impl_, options_, Retry::kUnsentOnly,
+                              [&](httplib::Client& c) { return c.Post(path, {}, items); }),
+                         "POST " + path);
+  return as<proto::Localization>(std::move(r), "a localization");
+}
+
 Reply<std::vector<FrameLogEntry>> Client::frames(const std::string& id, std::uint32_t after,
                                                  std::uint32_t limit) {
   Calls calls{*impl_, options_};

@@ -4,7 +4,7 @@
 # or OctoMap.
 add_library(semmap_proto
   src/json.cpp src/error.cpp src/session.cpp src/frame.cpp src/query.cpp src/event.cpp
-  src/segment.cpp src/language.cpp)
+  src/segment.cpp src/language.cpp src/localize.cpp)
 target_include_directories(semmap_proto PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(semmap_proto

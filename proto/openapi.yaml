@@ -508,6 +508,58 @@ paths:
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
         '500': {$ref: '#/components/responses/ServerError'}
+  /v1/sessions/{id}/localize:
+    parameters:
+      - {$ref: '#/components/parameters/SessionId'}
+    post:
+      tags: [frames]
+      summary: where a frame was taken in the session's map, from the objects it sees
+      description: >
+        Semantic relocalization (README, "Semantic relocalization"). The parts are those of
+        POST .../frames, plus an optional prior. The frame is segmented in 3D with the
+        session's method, its detections are paired with the map's objects of their class,
+        pairs (a ground robot with a known mounting: x, y, yaw) or triples (6 DoF) give pose
+        hypotheses, each scored by how every detection agrees with the map, and the best are
+        refined by ICP against the objects' cells, which gives the covariance. The answer is
+        base_footprint's pose when the mounting base_footprint -> sensor is known (the session's
+        static transforms or the frame's own), else the sensor's. The frame's transforms from
+        the map or odom frame (the pose it believes) are not used: give a prior instead. The map
+        is not changed. 422 when too few detections match an object of their class (2 planar,
+        3 in 6 DoF, 1 with a prior) or no pose agrees with them, saying how many matched and
+        how many are needed; 400 for a prior whose covariance is not symmetric positive definite
+        in the estimated axes. It takes a place in the frame queue (503 when it is full).
+      operationId: localize
+      requestBody:
+        required: true
+        content:
+          multipart/form-data:
+            schema:
+              type: object
+              required: [meta]
+              properties:
+                meta: {$ref: '#/components/schemas/FrameMeta'}
+                color: {type: string, format: binary, description: 'PNG or JPEG colour image'}
+                colour: {type: string, format: binary, description: 'the same as color (color wins)'}
+                depth: {type: string, format: binary, description: 'as for POST .../frames'}
+                cloud: {type: string, format: binary, description: 'as for POST .../frames'}
+                masks: {type: string, format: binary, description: 'as for POST .../frames'}
+                prior: {$ref: '#/components/schemas/LocalizePrior'}
+            encoding:
+              meta: {contentType: application/json}
+              prior: {contentType: application/json}
+      responses:
+        '200':
+          description: the hypotheses, best first
+          content:
+            application/json:
+              schema: {$ref: '#/components/schemas/Localization'}
+        '400': {$ref: '#/components/responses/BadRequest'}
+        '401': {$ref: '#/components/responses/Unauthorized'}
+        '404': {$ref: '#/components/responses/NotFound'}
+        '413': {$ref: '#/components/responses/TooLarge'}
+        '415': {$ref: '#/components/responses/Unsupported'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
+        '503': {$ref: '#/components/responses/Unavailable'}
   /v1/sessions/{id}/frames/{sequence}:
     parameters:
       - {$ref: '#/components/parameters/SessionId'}
@@ -1009,6 +1061,11 @@ components:
           schema: {$ref: '#/components/schemas/Error'}
     Unsupported:
       description: the body's media type (or an OctoMap tree type) is not supported (unsupported)
+      content:
+        application/json:
+          schema: {$ref: '#/components/schemas/Error'}
+    Unprocessable:
+      description: well-formed input the request cannot be answered from (unprocessable)
       content:
         application/json:
           schema: {$ref: '#/components/schemas/Error'}
@@ -1856,6 +1913,62 @@ components:
           description: the closest known words, closest first
           items: {type: string}
         failed_part: {type: string, description: '404: the part of the parse that found nothing'}
+    Covariance6:
+      type: array
+      description: a 6 x 6 covariance, row-major, ROS order x, y, z, roll, pitch, yaw (m^2, rad^2)
+      items: {type: number}
+      minItems: 36
+      maxItems: 36
+    LocalizePrior:
+      type: object
+      description: the pose the robot believes (base_footprint, or the sensor without a mounting) and its covariance
+      required: [pose, covariance]
+      additionalProperties: false
+      properties:
+        pose: {$ref: '#/components/schemas/Transform'}
+        covariance: {$ref: '#/components/schemas/Covariance6'}
+    Localization:
+      type: object
+      required: [frame_id, frame, planar, accepted, ambiguous, detections, matched, hypotheses, times_ms]
+      additionalProperties: false
+      properties:
+        frame_id: {type: string, enum: [map]}
+        frame: {type: string, description: 'the frame whose pose is answered: base_footprint, or the sensor'}
+        planar: {type: boolean, description: 'x, y, yaw estimated; z, roll and pitch from the mounting'}
+        accepted: {type: boolean, description: 'the best hypothesis reaches the acceptance score and its covariance is tight'}
+        ambiguous: {type: boolean, description: 'a distinct hypothesis scores close to the best'}
+        detections: {type: integer, description: 'detections the 3D segmentation kept'}
+        matched: {type: integer, description: 'detections with an object of their class in reach'}
+        hypotheses:
+          type: array
+          items:
+            type: object
+            required: [pose, covariance, score, fitness_m, converged, matches]
+            additionalProperties: false
+            properties:
+              pose: {$ref: '#/components/schemas/Transform'}
+              covariance: {$ref: '#/components/schemas/Covariance6'}
+              score: {type: number, minimum: 0, maximum: 1}
+              fitness_m: {type: number, description: 'RMS distance of the aligned points to the cells'}
+              converged: {type: boolean, description: 'the ICP refinement converged'}
+              matches:
+                type: array
+                items:
+                  type: object
+                  required: [instance, class, object, residual_m]
+                  additionalProperties: false
+                  properties:
+                    instance: {type: integer, description: 'the detection''s id in the frame''s mask'}
+                    class: {type: string}
+                    object: {type: integer, description: 'the map object''s id'}
+                    residual_m: {type: number}
+        times_ms:
+          type: object
+          required: [segmentation, total]
+          additionalProperties: false
+          properties:
+            segmentation: {type: number}
+            total: {type: number}
     PointAnswer:
       type: object
       required: [frame_id, point, key, occupied, classes, object]

@@ -19,7 +19,7 @@ add_library(semmap_app
   app/session_settings.cpp app/wire.cpp)
 target_include_directories(semmap_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_app
-  PUBLIC semmap_store semmap_proto semmap_mapping semmap_sim Threads::Threads
+  PUBLIC semmap_store semmap_proto semmap_mapping semmap_sim semmap_localization Threads::Threads
          nlohmann_json::nlohmann_json
   PRIVATE semmap_options)
 

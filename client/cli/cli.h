@@ -82,6 +82,7 @@ std::optional<double> parseNumber(const std::string& text);
 // The commands; each returns its exit code.
 int sessionCommand(Context& ctx);
 int replayCommand(Context& ctx);
+int localizeCommand(Context& ctx);  // replay.cpp: it reads a recording as replay does
 int objectsCommand(Context& ctx);
 int nearestCommand(Context& ctx);
 int goalCommand(Context& ctx);     // language.cpp

@@ -27,6 +27,7 @@ const char* kGlobalHelp =
     "commands:\n"
     "  session create|list|show|delete   manage mapping sessions\n"
     "  replay DIR                        post a recorded sequence (TUM layout) into a session\n"
+    "  localize DIR --frame N            where a recorded frame was taken in a session's map\n"
     "  objects                           the objects of a session's map\n"
     "  nearest CLASS                     the nearest object of a class\n"
     "  ask PHRASE                        the objects a phrase denotes (\"the cup on the table\")\n"
@@ -99,6 +100,30 @@ const std::vector<Command>& commands() {
        "  --limit N      the first N frames only\n"
        "  --keep-going   go on after a frame the server refuses (exit 1 at the end)\n"
        "Ctrl-C stops after the frame in flight; a second Ctrl-C stops at once.\n"},
+      {"localize",
+       localizeCommand,
+       {{"frame", true},
+        {"prior-offset", true},
+        {"format", true},
+        {"masks", true},
+        {"instances", true},
+        {"boxes", true},
+        {"box-class", true},
+        {"camera", true},
+        {"association", true},
+        {"color", true},
+        {"depth", true},
+        {"camera-info", true},
+        {"map-frame", true},
+        {"ground-truth", true},
+        {"labels", true}},
+       "usage: semmap localize DIR|FILE.bag --frame N [--session S] [--prior-offset M[,DEG]]\n"
+       "                       [the recording options of replay: --format, --instances, ...]\n"
+       "Posts frame N (0 = the first) of a recording to POST .../localize without its pose, and\n"
+       "prints where the server found it in the session's map, the error against the\n"
+       "recording's own pose, and the matched objects. --prior-offset gives the server the\n"
+       "recorded pose moved M metres along x and turned DEG degrees, as a prior with sigmas of\n"
+       "the offset. Exit 0 when the answer is accepted, 1 when not (or 422: too few objects).\n"},
       {"objects",
        objectsCommand,
        {{"class", true}, {"min-confidence", true}},

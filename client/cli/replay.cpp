@@ -375,4 +375,115 @@ int replayCommand(Context& ctx) {
   return failed > 0 ? kFailed : kOk;
 }
 
+namespace {
+
+// The pose of every frame of a recorded frame's chain of edges, in the first edge's parent.
+std::map<std::string, Eigen::Isometry3d> chainPoses(const std::vector<FrameEdge>& edges) {
+  std::map<std::string, Eigen::Isometry3d> poses;
+  if (edges.empty()) return poses;
+  poses[edges.front().parent] = Eigen::Isometry3d::Identity();
+  for (const FrameEdge& e : edges) {
+    const auto parent = poses.find(e.parent);
+    if (parent != poses.end()) poses[e.child] = parent->second * e.T_parent_child;
+  }
+  return poses;
+}
+
+double yawOf(const Eigen::Isometry3d& T) {
+  const Eigen::Vector3d x = T.linear().col(0);
+  return std::atan2(x.y(), x.x());
+}
+
+}  // namespace
+
+int localizeCommand(Context& ctx) {
+  const Args& a = ctx.args;
+  if (a.positional.size() != 1 || !a.has("frame")) {
+    return fail(kUsage, "usage: semmap localize DIR|FILE.bag --frame N (see --help)");
+  }
+  const auto n = parseNumber(a.get("frame"));
+  if (!n || *n != std::floor(*n) || *n > 1e9) return fail(kUsage, "--frame needs a frame number");
+  std::optional<std::pair<double, double>> offset;  // metres, degrees
+  if (a.has("prior-offset")) {
+    const std::string text = a.get("prior-offset");
+    const auto comma = text.find(',');
+    const auto m = parseNumber(text.substr(0, comma));
+    const auto deg = comma == std::string::npos ? std::optional<double>(0.0)
+                                                : parseNumber(text.substr(comma + 1));
+    if (!m || !deg) return fail(kUsage, "--prior-offset needs METRES[,DEGREES]");
+    offset = std::make_pair(*m, *deg);
+  }
+  auto options = recordingOptions(a, 30.0);
+  if (!options.ok()) return fail(kUsage, options.error().message);
+  options->allow_empty = true;  // a session with a 2D segmenter finds the frame's objects
+  auto rec = recording::openRecording(a.positional[0], *options);
+  if (!rec.ok()) return fail(kBadInput, rec.error().message);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(*n); ++i) {
+    auto skipped = (*rec)->skip();
+    if (!skipped.ok()) return fail(kBadInput, skipped.error().message);
+    if (!*skipped)
+      return fail(kBadInput, "the recording has only " + std::to_string(i) + " frames");
+  }
+  auto frame = (*rec)->next();
+  if (!frame.ok()) return fail(kBadInput, frame.error().message);
+  if (!*frame) return fail(kBadInput, "the recording has only " + a.get("frame") + " frames");
+  auto m = recording::frameMessage(**frame);
+  if (!m.ok()) return fail(kBadInput, m.error().message);
+  const auto truth = chainPoses((*frame)->transforms);
+  const FrameNames names;
+  std::optional<proto::LocalizePrior> prior;
+  if (offset) {
+    // The recording's pose of base_footprint, moved by the offset along x and turned by it.
+    const auto base = truth.find(names.base_footprint);
+    if (base == truth.end())
+      return fail(kBadInput, "the frame has no recorded base pose to offset");
+    prior.emplace();
+    prior->pose = base->second;
+    prior->pose.translation().x() += offset->first;
+    prior->pose.linear() =
+        Eigen::AngleAxisd(offset->second * M_PI / 180.0, Eigen::Vector3d::UnitZ()) *
+        base->second.linear();
+    const double s_m = std::max(offset->first, 0.05);
+    const double s_rad = std::max(offset->second, 2.0) * M_PI / 180.0;
+    for (int i = 0; i < 6; ++i) {
+      prior->covariance[static_cast<std::size_t>(i * 7)] = i < 3 ? s_m * s_m : s_rad * s_rad;
+    }
+  }
+  Target t = target(ctx);
+  if (!t.client) return t.exit_code;
+  client::FrameParts parts{m->meta, m->colour, m->depth, "", m->masks};
+  auto l = t.client->localize(t.id, parts, prior);
+  if (!l.ok()) return fail(l.error(), "localize");
+  if (ctx.json) {
+    printJson(proto::toJson(*l));
+    return kOk;
+  }
+  if (l->hypotheses.empty()) {
+    std::cout << "no hypothesis (" << l->matched << " of " << l->detections
+              << " detections matched an object)\n";
+    return kFailed;
+  }
+  const proto::LocalizeHypothesis& best = l->hypotheses[0];
+  std::cout << l->frame << " at " << vec3(best.pose.translation().cast<float>()) << " yaw "
+            << fixed(yawOf(best.pose) * 180.0 / M_PI, 1) << " deg, score " << fixed(best.score, 2)
+            << (l->accepted ? ", accepted" : ", not accepted")
+            << (l->ambiguous ? ", ambiguous" : "") << " (" << l->hypotheses.size()
+            << " hypotheses, " << fixed(l->total_ms, 0) << " ms)\n";
+  if (const auto known = truth.find(l->frame); known != truth.end()) {
+    const double e_m = (best.pose.translation() - known->second.translation()).norm();
+    const double e_deg =
+        Eigen::AngleAxisd(best.pose.linear().transpose() * known->second.linear()).angle() * 180.0 /
+        M_PI;
+    std::cout << "error against the recording's pose: " << fixed(e_m * 100.0, 1) << " cm, "
+              << fixed(e_deg, 2) << " deg\n";
+  }
+  std::vector<std::vector<std::string>> rows;
+  for (const proto::LocalizeMatch& match : best.matches) {
+    rows.push_back({std::to_string(match.instance), match.class_name, std::to_string(match.object),
+                    fixed(match.residual_m * 100.0, 1)});
+  }
+  printTable(std::cout, {"detection", "class", "object", "residual_cm"}, rows);
+  return l->accepted ? kOk : kFailed;
+}
+
 }  // namespace semmap::cli

@@ -364,4 +364,40 @@ Result<proto::Trajectory> Service::trajectory(const std::string& id) const {
   return out;
 }
 
+Result<proto::Localization> Service::localize(const std::string& id, const proto::FrameParts& parts,
+                                              const std::string& prior_part) {
+  auto s = find(id);
+  if (!s.ok()) return s.error();
+  std::optional<PosePrior> prior;
+  if (!prior_part.empty()) {
+    proto::LocalizePrior p;
+    if (Status st = proto::fromJson(proto::parseRequestJson(prior_part), p); !st.ok()) {
+      return st.error();
+    }
+    prior = priorOf(p);
+  }
+  // As heavy as a frame (a segmentation and ICP), so it takes a place in the frame queue.
+  if (Status st = admitFrame(); !st.ok()) return st.error();
+  InFlight in_flight{in_flight_};
+  FrameJob job{**s, parts, Clock::now(), nullptr, {}, std::nullopt, {}, {}, {}};
+  if (Status st = decodeStage(job); !st.ok()) return st.error();
+  if (Status st = segment2dStage(job); !st.ok()) return st.error();
+  Session& session = **s;
+  // The pose the robot believes (an edge from the map or odom frame) is what is sought: it
+  // comes as the prior, not as a transform. The mounting stays.
+  auto& edges = job.decoded.input.transforms;
+  const FrameNames& names = session.settings.config.frames;
+  edges.erase(std::remove_if(edges.begin(), edges.end(),
+                             [&](const FrameEdge& e) {
+                               return e.parent == names.map || e.parent == names.odom;
+                             }),
+              edges.end());
+  std::shared_lock lock(session.map_mutex);
+  auto answer = semmap::localize(*session.mapping, job.decoded.input, prior);
+  lock.unlock();
+  metrics_.add("semmap_localize_total", answer.ok() ? "result=\"ok\"" : "result=\"refused\"");
+  if (!answer.ok()) return answer.error();
+  return localizationOf(*answer);
+}
+
 }  // namespace semmap::server

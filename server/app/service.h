@@ -27,6 +27,7 @@
 #include "semmap/mapping/map_io.h"
 #include "semmap/proto/event.h"
 #include "semmap/proto/frame.h"
+#include "semmap/proto/localize.h"
 #include "semmap/proto/query.h"
 #include "semmap/proto/session.h"
 #include "semmap/segmentation/image_segmenter.h"
@@ -93,6 +94,10 @@ class Service {
   Result<proto::FrameLog> frames(const std::string& id, std::uint32_t after,
                                  std::uint32_t limit) const;
   Result<proto::FrameRecord> frame(const std::string& id, std::uint32_t sequence) const;
+  /// Where a frame (the parts /frames takes) was taken in the session's map, from the objects
+  /// it sees; `prior` is the JSON of a LocalizePrior, or empty. The map is not changed.
+  Result<proto::Localization> localize(const std::string& id, const proto::FrameParts& parts,
+                                       const std::string& prior);
   /// The robot's poses, one per frame.
   Result<proto::Trajectory> trajectory(const std::string& id) const;
 

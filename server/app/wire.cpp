@@ -114,4 +114,51 @@ proto::PhraseProblem phraseProblemOf(const PhraseError& e) {
   return {e.word, e.position, e.offset, e.suggestions, e.failed_part};
 }
 
+namespace {
+
+std::array<double, 36> rowMajor(const Covariance6d& c) {
+  std::array<double, 36> out{};
+  for (int r = 0; r < 6; ++r) {
+    for (int k = 0; k < 6; ++k) out[static_cast<std::size_t>(r * 6 + k)] = c(r, k);
+  }
+  return out;
+}
+
+}  // namespace
+
+proto::Localization localizationOf(const LocalizeAnswer& a) {
+  proto::Localization w;
+  w.frame = a.frame;
+  w.planar = a.planar;
+  w.accepted = a.accepted;
+  w.ambiguous = a.ambiguous;
+  w.detections = a.detections;
+  w.matched = a.matched;
+  w.segmentation_ms = a.segmentation_ms;
+  w.total_ms = a.total_ms;
+  for (const LocalizeHypothesis& h : a.hypotheses) {
+    proto::LocalizeHypothesis x;
+    x.pose = h.T_map_pose;
+    x.covariance = rowMajor(h.covariance);
+    x.score = h.score;
+    x.fitness_m = h.fitness_m;
+    x.converged = h.converged;
+    for (const LocalizeMatch& m : h.matches) {
+      x.matches.push_back({m.instance, m.class_name, m.object, m.residual_m});
+    }
+    w.hypotheses.push_back(std::move(x));
+  }
+  return w;
+}
+
+PosePrior priorOf(const proto::LocalizePrior& p) {
+  PosePrior out;
+  out.T_map_pose = p.pose;
+  for (int r = 0; r < 6; ++r) {
+    for (int k = 0; k < 6; ++k)
+      out.covariance(r, k) = p.covariance[static_cast<std::size_t>(r * 6 + k)];
+  }
+  return out;
+}
+
 }  // namespace semmap::server

@@ -6,10 +6,12 @@
 
 #include "semmap/language/answer.h"
 #include "semmap/language/region.h"
+#include "semmap/localization/localize.h"
 #include "semmap/mapping/objects.h"
 #include "semmap/mapping/session.h"
 #include "semmap/proto/frame.h"
 #include "semmap/proto/language.h"
+#include "semmap/proto/localize.h"
 #include "semmap/proto/query.h"
 
 namespace semmap::server {
@@ -27,5 +29,9 @@ std::vector<proto::Region> regionsOf(const std::vector<Region>& regions);
 proto::PhraseAnswer phraseAnswerOf(const PhraseAnswer& a, const std::string& phrase);
 /// What the error says about the phrase's words, or the part that found nothing.
 proto::PhraseProblem phraseProblemOf(const PhraseError& e);
+
+proto::Localization localizationOf(const LocalizeAnswer& a);
+/// The prior of the `prior` part.
+PosePrior priorOf(const proto::LocalizePrior& p);
 
 }  // namespace semmap::server

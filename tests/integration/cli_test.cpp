@@ -445,6 +445,26 @@ TEST_F(CliTest, RegionsAskAndGoalInWords) {
   fs::remove_all(d);
 }
 
+// localize: a frame of the recording that the session was not built from is found within the
+// issue's bounds, printed with its error against the recording's pose.
+TEST_F(CliTest, LocalizeFindsARecordedFrameInTheMap) {
+  const fs::path& seq = syntheticDir(24);
+  cliJson({"replay", seq.string(), "--name", "located", "--limit", "12"});
+  // One call: on the sanitized build a localization without a prior takes about a minute.
+  const CliRun table =
+      cli({"-s", "located", "--timeout", "600", "localize", seq.string(), "--frame", "18"});
+  EXPECT_EQ(table.code, 0) << table.out << table.err;
+  EXPECT_NE(table.out.find("base_footprint at"), std::string::npos) << table.out;
+  const auto at = table.out.find("error against the recording's pose: ");
+  ASSERT_NE(at, std::string::npos) << table.out;
+  const double error_cm = std::stod(table.out.substr(at + 36));
+  EXPECT_LE(error_cm, 5.0) << table.out;
+  EXPECT_EQ(cli({"-s", "located", "localize", seq.string(), "--frame", "999"}).code, 5);
+  EXPECT_EQ(cli({"-s", "located", "localize", seq.string()}).code, 2);
+  // The map is unchanged: still the 12 frames replayed.
+  EXPECT_EQ(cliJson({"session", "show", "located"})["frames"], 12);
+}
+
 TEST_F(CliTest, AnInterruptedReplayResumesWithoutPostingAnyFrameTwice) {
   const fs::path& seq = syntheticDir(48);
   const fs::path d = test::uniqueTempDir("semmap-cli-resume");

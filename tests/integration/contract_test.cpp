@@ -596,6 +596,30 @@ class ContractSession : public ::testing::Test {
     return c.Post(("/v1/sessions/" + session + "/frames").c_str(), test::frameForm(m));
   }
 
+  // The next recorded frame to localize, with its true pose (the meta's map -> base_footprint
+  // edge, which the server does not use) as a tight prior checked against the document; with
+  // `bad_prior`, a covariance that is not positive definite.
+  httplib::Result localizeFrame(httplib::Client& c, const std::string& session,
+                                bool bad_prior = false) {
+    const auto& m = frames_.at(next_frame_);
+    const json meta = json::parse(m.meta);
+    json covariance = json::array();
+    for (int i = 0; i < 36; ++i)
+      covariance.push_back(i % 7 == 0 ? (bad_prior ? -0.01 : 0.01) : 0.0);
+    json prior = {{"covariance", covariance}};
+    for (const json& e : meta["transforms"]) {
+      if (e["parent"] == "map") {
+        prior["pose"] = {{"translation", e["translation"]}, {"rotation", e["rotation"]}};
+      }
+    }
+    const auto problems =
+        Contract::get().validator().problems(Contract::get().schema("LocalizePrior"), prior);
+    EXPECT_TRUE(problems.empty()) << "the prior breaks LocalizePrior:\n" << joined(problems);
+    auto items = test::frameForm(m);
+    items.push_back({"prior", prior.dump(), "prior.json", "application/json"});
+    return c.Post(("/v1/sessions/" + session + "/localize").c_str(), items);
+  }
+
   // A JSON request whose body is first checked against the documented request schema.
   httplib::Result sendJson(httplib::Client& c, const std::string& method, const std::string& path,
                            const std::string& filled, const json& body) {
@@ -832,6 +856,7 @@ TEST_F(ContractSession, EveryRouteAnswersAsDocumented) {
        }},
       {"GET /v1/sessions/{id}/grid", [&] { return replyOf(c.Get(s + "/grid")); }},
       {"POST /v1/sessions/{id}/frames", [&] { return replyOf(postFrame(c, id_)); }},
+      {"POST /v1/sessions/{id}/localize", [&] { return replyOf(localizeFrame(c, id_)); }},
       {"GET /v1/sessions/{id}/frames",
        [&] { return replyOf(c.Get(s + "/frames?after=1&limit=3")); }},
       {"GET /v1/sessions/{id}/frames/{sequence}", [&] { return replyOf(c.Get(s + "/frames/2")); }},
@@ -1043,6 +1068,22 @@ TEST_F(ContractSession, QueriesAndErrorsMatchTheDocument) {
            [&] { return c.Post((s + "/frames").c_str(), "{}", "application/json"); }},
           {"POST", "/v1/sessions/{id}/frames", 404,
            [&] { return c.Post("/v1/sessions/ffffffffffff/frames", test::frameForm(frames_[0])); }},
+          {"POST", "/v1/sessions/{id}/localize", 400, [&] { return localizeFrame(c, id_, true); }},
+          {"POST", "/v1/sessions/{id}/localize", 404,
+           [&] { return localizeFrame(c, "ffffffffffff"); }},
+          {"POST", "/v1/sessions/{id}/localize", 415,
+           [&] { return c.Post((s + "/localize").c_str(), "{}", "application/json"); }},
+          {"POST", "/v1/sessions/{id}/localize", 422,
+           [&] {
+             // No detection, no prior: nothing to localize from.
+             json meta = json::parse(frames_[next_frame_].meta);
+             meta["instances"] = json::array();
+             auto items = test::frameForm(frames_[next_frame_]);
+             items = test::withPart(items, "masks", nullptr);
+             const std::string text = meta.dump();
+             items = test::withPart(items, "meta", &text);
+             return c.Post((s + "/localize").c_str(), items);
+           }},
           {"GET", "/v1/sessions/{id}/frames", 400, [&] { return c.Get(s + "/frames?limit=-1"); }},
           {"GET", "/v1/sessions/{id}/frames/{sequence}", 400,
            [&] { return c.Get(s + "/frames/first"); }},

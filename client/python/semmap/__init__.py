@@ -24,7 +24,8 @@ from .errors import (ApiError, Conflict, InvalidArgument, NotFound, PhraseProble
 from .frames import Instance, png, rle
 from .replay import ReplayResult, read_intrinsics, replay, split_camera_pose
 from .types import (Box, ClassInfo, Correction, Detection, Event, FrameAnswer, FrameEdge,
-                    FrameLogEntry, FrameRecord, Goal, GridInfo, ImportAnswer, Intrinsics, Nearest,
+                    FrameLogEntry, FrameRecord, Goal, GridInfo, ImportAnswer, Intrinsics,
+                    Localization, LocalizeHypothesis, LocalizeMatch, Nearest,
                     NounPhrase, Object, ObjectList, PhraseAnswer, PhraseParse, PointAnswer,
                     RankedObject, Region, Relation, SegmentedDetection, Segmentation,
                     SessionDetails, SessionSummary, Transform, TrajectoryPose)
@@ -32,7 +33,8 @@ from .types import (Box, ClassInfo, Correction, Detection, Event, FrameAnswer, F
 __all__ = [
     "ApiError", "Box", "ClassInfo", "Client", "Conflict", "Correction", "Detection", "Event",
     "FrameAnswer", "FrameEdge", "FrameLogEntry", "FrameRecord", "Goal", "GridInfo",
-    "ImportAnswer", "Instance", "Intrinsics", "InvalidArgument", "Nearest", "NotFound",
+    "ImportAnswer", "Instance", "Intrinsics", "InvalidArgument", "Localization",
+    "LocalizeHypothesis", "LocalizeMatch", "Nearest", "NotFound",
     "NounPhrase", "Object", "ObjectList", "PhraseAnswer", "PhraseParse", "PhraseProblem",
     "PointAnswer", "RankedObject", "Region", "Relation", "ReplayResult", "SegmentedDetection",
     "Segmentation", "ServerError", "SessionDetails", "SessionSummary", "TooLarge", "Transform",

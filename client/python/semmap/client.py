@@ -12,9 +12,9 @@ import urllib3
 from . import frames as _frames
 from .errors import ApiError, TransportError, error_for
 from .types import (Box, ClassInfo, Event, FrameAnswer, FrameEdge, FrameLogEntry, FrameRecord,
-                    Goal, GridInfo, ImportAnswer, Intrinsics, Nearest, Object, ObjectList,
-                    PhraseAnswer, PointAnswer, Region, Segmentation, SessionDetails,
-                    SessionSummary, TrajectoryPose)
+                    Goal, GridInfo, ImportAnswer, Intrinsics, Localization, Nearest, Object,
+                    ObjectList, PhraseAnswer, PointAnswer, Region, Segmentation, SessionDetails,
+                    SessionSummary, Transform, TrajectoryPose)
 
 Point = Sequence[float]
 _IDEMPOTENT, _UNSENT_ONLY = "idempotent", "unsent-only"
@@ -280,30 +280,39 @@ class Client:
         the map. ``covariance``: 6 x 6 of the robot's pose in the map, order x y z roll pitch
         yaw (m^2, rad^2).
         """
-        meta: Dict[str, Any] = {"stamp": float(stamp), "depth_scale": float(depth_scale)}
-        if intrinsics is not None:
-            meta["intrinsics"] = (intrinsics.to_json() if isinstance(intrinsics, Intrinsics)
-                                  else dict(intrinsics))
-        if transforms:
-            meta["transforms"] = [e.to_json() for e in transforms]
-        if covariance is not None:
-            meta["covariance"] = [float(v) for v in np.asarray(covariance, float).ravel()]
-        if instances is not None:
-            meta["instances"] = _frames.instances_json(instances)
-        files: List[Any] = [("meta", (None, json.dumps(meta), "application/json"))]
-        if colour is not None:
-            files.append(("color", ("color", _frames.colour_part(colour),
-                                    "application/octet-stream")))
-        if depth is not None:
-            files.append(("depth", ("depth", _frames.depth_part(depth, depth_scale),
-                                    "application/octet-stream")))
-        if cloud is not None:
-            files.append(("cloud", ("cloud.pcd", _frames.read_bytes(cloud),
-                                    "application/octet-stream")))
-        if instance_ids is not None:
-            files.append(("masks", ("masks.png", _frames.ids_part(instance_ids), "image/png")))
+        files = _frame_files(stamp, intrinsics, depth, depth_scale, colour, instance_ids,
+                             instances, transforms, covariance, cloud)
         return FrameAnswer.from_json(
             self._json("POST", self._path(session, "/frames"), _UNSENT_ONLY, files=files))
+
+    def localize(self, session: Union[str, SessionSummary], stamp: float, *,
+                 intrinsics: Union[Intrinsics, Dict[str, Any], None] = None,
+                 depth: Optional[_frames.ImageLike] = None, depth_scale: float = 5000.0,
+                 colour: Optional[_frames.ImageLike] = None,
+                 instance_ids: Optional[_frames.ImageLike] = None,
+                 instances: Optional[Sequence[Union[_frames.Instance, Dict[str, Any]]]] = None,
+                 transforms: Sequence[FrameEdge] = (),
+                 cloud: Optional[_frames.ImageLike] = None,
+                 prior: Optional[Transform] = None,
+                 prior_covariance: Optional[Union[np.ndarray, Sequence[float]]] = None
+                 ) -> Localization:
+        """POST .../localize: where a frame (the parts :meth:`post_frame` takes) was taken in
+        the session's map, from the objects it sees; the map is not changed. ``transforms``
+        from the map or odom frame are not used: give the pose the robot believes as ``prior``
+        (of base_footprint, or of the sensor without a mounting) with its 6 x 6
+        ``prior_covariance`` (x y z roll pitch yaw). Too few objects is an ApiError with status
+        422."""
+        files = _frame_files(stamp, intrinsics, depth, depth_scale, colour, instance_ids,
+                             instances, transforms, None, cloud)
+        if prior is not None:
+            cov = [float(v) for v in np.asarray(
+                prior_covariance if prior_covariance is not None else np.eye(6) * 0.01,
+                float).ravel()]
+            body = {"pose": {"translation": list(prior.translation),
+                             "rotation": list(prior.rotation)}, "covariance": cov}
+            files.append(("prior", ("prior.json", json.dumps(body), "application/json")))
+        return Localization.from_json(
+            self._json("POST", self._path(session, "/localize"), files=files))
 
     def frames(self, session: Union[str, SessionSummary], after: int = 0,
                limit: int = 1000) -> List[FrameLogEntry]:
@@ -535,6 +544,39 @@ class Client:
             if not reconnect:
                 return
             time.sleep(min(retry_s, self.backoff_max_s))
+
+
+def _frame_files(stamp: float, intrinsics: Union[Intrinsics, Dict[str, Any], None],
+                 depth: Optional[_frames.ImageLike], depth_scale: float,
+                 colour: Optional[_frames.ImageLike], instance_ids: Optional[_frames.ImageLike],
+                 instances: Optional[Sequence[Union[_frames.Instance, Dict[str, Any]]]],
+                 transforms: Sequence[FrameEdge],
+                 covariance: Optional[Union[np.ndarray, Sequence[float]]],
+                 cloud: Optional[_frames.ImageLike]) -> List[Any]:
+    """The multipart parts of a frame (POST .../frames and .../localize)."""
+    meta: Dict[str, Any] = {"stamp": float(stamp), "depth_scale": float(depth_scale)}
+    if intrinsics is not None:
+        meta["intrinsics"] = (intrinsics.to_json() if isinstance(intrinsics, Intrinsics)
+                              else dict(intrinsics))
+    if transforms:
+        meta["transforms"] = [e.to_json() for e in transforms]
+    if covariance is not None:
+        meta["covariance"] = [float(v) for v in np.asarray(covariance, float).ravel()]
+    if instances is not None:
+        meta["instances"] = _frames.instances_json(instances)
+    files: List[Any] = [("meta", (None, json.dumps(meta), "application/json"))]
+    if colour is not None:
+        files.append(("color", ("color", _frames.colour_part(colour),
+                                "application/octet-stream")))
+    if depth is not None:
+        files.append(("depth", ("depth", _frames.depth_part(depth, depth_scale),
+                                "application/octet-stream")))
+    if cloud is not None:
+        files.append(("cloud", ("cloud.pcd", _frames.read_bytes(cloud),
+                                "application/octet-stream")))
+    if instance_ids is not None:
+        files.append(("masks", ("masks.png", _frames.ids_part(instance_ids), "image/png")))
+    return files
 
 
 def _parse_sse(r: requests.Response) -> Iterator[Any]:

@@ -597,3 +597,57 @@ class Event:
     id: str
     type: str
     data: Dict[str, Any]
+
+
+@dataclass
+class LocalizeMatch:
+    """A detection of the localized frame paired with a map object, and the RMS residual (m)
+    of its points against the object's cells."""
+
+    instance: int
+    class_name: str
+    object: int
+    residual_m: float
+
+
+@dataclass
+class LocalizeHypothesis:
+    """One pose of the answer's frame in the map, its 6 x 6 covariance (x y z roll pitch yaw),
+    its score in [0, 1], the ICP fitness (m), whether ICP converged, and the matches."""
+
+    pose: Transform
+    covariance: np.ndarray
+    score: float
+    fitness_m: float
+    converged: bool
+    matches: List[LocalizeMatch]
+
+
+@dataclass
+class Localization:
+    """The answer of POST .../localize: the frame whose pose it is (base_footprint, or the
+    sensor without a mounting), whether it is planar, accepted and ambiguous, the detections
+    kept and matched, the hypotheses best first and the times (ms)."""
+
+    frame: str
+    planar: bool
+    accepted: bool
+    ambiguous: bool
+    detections: int
+    matched: int
+    hypotheses: List[LocalizeHypothesis]
+    times_ms: Dict[str, float]
+    raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def from_json(cls, j: Dict[str, Any]) -> "Localization":
+        hypotheses = [
+            LocalizeHypothesis(
+                Transform.from_json(h["pose"]),  # type: ignore[arg-type]
+                np.asarray(h["covariance"], float).reshape(6, 6), float(h["score"]),
+                float(h["fitness_m"]), bool(h["converged"]),
+                [LocalizeMatch(int(m["instance"]), m["class"], int(m["object"]),
+                               float(m["residual_m"])) for m in h["matches"]])
+            for h in j["hypotheses"]]
+        return cls(j["frame"], bool(j["planar"]), bool(j["accepted"]), bool(j["ambiguous"]),
+                   int(j["detections"]), int(j["matched"]), hypotheses, dict(j["times_ms"]), j)

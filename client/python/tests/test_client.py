@@ -209,6 +209,31 @@ def test_queries_map_and_frame_log(client, name):
     assert imported.cells == len(cells["voxels"]) and imported.objects == 1
     assert client.objects(copy).objects[0].class_name == "chair"
 
+    # Localizing a frame of the board: one flat object without a prior is a 422 that says how
+    # many objects are needed, and the map does not change. (A found pose is parsed below, from
+    # the answer's documented form; the C++ tests localize frames through the API.)
+    with pytest.raises(semmap.ApiError) as refused:
+        client.localize(s, 9.0, intrinsics=scene.K, depth=scene.depth_m(),
+                        transforms=[scene.CAMERA],
+                        instances=[semmap.Instance("chair", 0.9, mask=scene.board_mask())])
+    assert refused.value.status == 422 and "too few objects" in refused.value.message
+    assert client.session(s).frames == 4
+    with pytest.raises(semmap.NotFound):
+        client.localize("ffffffffffff", 9.0, intrinsics=scene.K, depth=scene.depth_m())
+    found = semmap.Localization.from_json({
+        "frame_id": "map", "frame": "base_footprint", "planar": True, "accepted": True,
+        "ambiguous": False, "detections": 1, "matched": 1,
+        "hypotheses": [{"pose": {"translation": [0.1, 0.2, 0.0], "rotation": [0, 0, 0, 1]},
+                        "covariance": [0.01 if i % 7 == 0 else 0.0 for i in range(36)],
+                        "score": 0.9, "fitness_m": 0.004, "converged": True,
+                        "matches": [{"instance": 1, "class": "chair", "object": chair.id,
+                                     "residual_m": 0.003}]}],
+        "times_ms": {"segmentation": 5.0, "total": 20.0}})
+    assert found.hypotheses[0].pose.translation == (0.1, 0.2, 0.0)
+    assert found.hypotheses[0].covariance.shape == (6, 6)
+    assert found.hypotheses[0].covariance[5, 5] == 0.01
+    assert found.hypotheses[0].matches[0].object == chair.id
+
     again = client.replay_session(s, name + "-again", **scene.SPEC)
     assert again.replayed_from == s.id and again.replayed_frames == 4 and again.frames == 4
     assert client.objects(again).objects[0].class_name == "chair"
@@ -253,7 +278,7 @@ OPERATIONS = {
     "replaySession": "replay_session", "getSession": "session",
     "deleteSession": "delete_session", "putTransforms": "put_transforms",
     "getTransforms": "transforms", "putGrid": "put_grid", "getGrid": "grid_yaml",
-    "postFrame": "post_frame", "listFrames": "frames", "getFrame": "frame",
+    "postFrame": "post_frame", "localize": "localize", "listFrames": "frames", "getFrame": "frame",
     "getTrajectory": "trajectory", "exportMap": "export_map", "importMap": "import_map",
     "listObjects": "objects", "getObject": "object", "nearest": "nearest", "goal": "goal",
     "at": "at", "events": "events", "putRegions": "put_regions", "getRegions": "regions",

@@ -28,6 +28,7 @@
 #include "semmap/proto/event.h"
 #include "semmap/proto/frame.h"
 #include "semmap/proto/language.h"
+#include "semmap/proto/localize.h"
 #include "semmap/proto/query.h"
 #include "semmap/proto/segment.h"
 #include "semmap/proto/session.h"
@@ -149,6 +150,11 @@ class Client {
 
   // Frames
   Reply<FrameAck> postFrame(const std::string& id, const FrameParts& parts);
+  /// Where the frame was taken in the session's map, from the objects it sees (the map is not
+  /// changed); the frame's own pose edges are not used, a prior is. 422 when too few objects
+  /// match.
+  Reply<proto::Localization> localize(const std::string& id, const FrameParts& parts,
+                                      const std::optional<proto::LocalizePrior>& prior = {});
   Reply<std::vector<FrameLogEntry>> frames(const std::string& id, std::uint32_t after = 0,
                                            std::uint32_t limit = 1000);
   /// The frame log's record of one frame.
