@@ -6,7 +6,7 @@
 #                           function; the only place that includes httplib
 add_library(semmap_store
   store/open_store.cpp store/sqlite_store.cpp store/sqlite_schema.cpp store/pg_store.cpp
-  store/pg_schema.cpp store/pg_util.cpp store/copy_store.cpp store/settings_rows.cpp)
+  store/pg_schema.cpp store/pg_map_rows.cpp store/pg_util.cpp store/copy_store.cpp store/settings_rows.cpp)
 target_include_directories(semmap_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_store
   PUBLIC semmap_mapping semmap_language

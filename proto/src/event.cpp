@@ -4,8 +4,10 @@
 
 namespace semmap::proto {
 
+using detail::arrayOf;
 using detail::boxAt;
 using detail::pointAt;
+using detail::readEach;
 using detail::reading;
 using detail::transformAt;
 
@@ -72,19 +74,13 @@ Status fromJson(const json& j, MapEvent& out) {
 }
 
 json toJson(const ObjectsEvent& e) {
-  json list = json::array();
-  for (const Object& o : e.objects) list.push_back(toJson(o));
-  return {{"sequence", e.sequence}, {"objects", list}};
+  return {{"sequence", e.sequence}, {"objects", arrayOf(e.objects)}};
 }
 
 Status fromJson(const json& j, ObjectsEvent& out) {
   return reading("an objects event", [&]() -> Status {
     out.sequence = j.at("sequence").get<std::uint32_t>();
-    out.objects.clear();
-    for (const json& o : j.at("objects")) {
-      if (Status st = fromJson(o, out.objects.emplace_back()); !st.ok()) return st;
-    }
-    return {};
+    return readEach(j.at("objects"), out.objects);
   });
 }
 

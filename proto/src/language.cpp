@@ -6,6 +6,7 @@
 
 namespace semmap::proto {
 
+using detail::arrayOf;
 using detail::objectAt;
 using detail::reading;
 
@@ -172,11 +173,7 @@ Status fromJson(const json& j, Region& out) {
   });
 }
 
-json toJson(const RegionList& l) {
-  json list = json::array();
-  for (const Region& r : l.regions) list.push_back(toJson(r));
-  return {{"frame_id", "map"}, {"regions", list}};
-}
+json toJson(const RegionList& l) { return {{"frame_id", "map"}, {"regions", arrayOf(l.regions)}}; }
 
 Status fromJson(const json& j, RegionList& out) {
   return reading("the regions", [&]() -> Status {

@@ -5,6 +5,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "semmap/proto/json.h"
 #include "semmap/proto/query.h"
@@ -27,6 +28,25 @@ inline Eigen::Vector3f pointAt(const json& j, const char* what) {
 
 /// An object (query.cpp's reader, shared by the answers that hold objects).
 Object objectAt(const json& j);
+
+/// The items as a JSON array, each written by its toJson.
+template <typename T>
+json arrayOf(const std::vector<T>& items) {
+  json list = json::array();
+  for (const T& x : items) list.push_back(toJson(x));
+  return list;
+}
+
+/// Reads every element of the array `list` into `out` (cleared first) with its fromJson; the
+/// first failure stops.
+template <typename T>
+Status readEach(const json& list, std::vector<T>& out) {
+  out.clear();
+  for (const json& x : list) {
+    if (Status st = fromJson(x, out.emplace_back()); !st.ok()) return st;
+  }
+  return {};
+}
 
 template <typename F>
 Status reading(const std::string& what, F&& parse) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <initializer_list>
 
+#include "reading.h"
 #include "semmap/core/class_registry.h"
 #include "semmap/core/names.h"
 
@@ -353,27 +354,14 @@ Status fromJson(const json& j, SessionDetails& d) {
   });
 }
 
-json toJson(const SessionList& l) {
-  json list = json::array();
-  for (const SessionSummary& s : l.sessions) list.push_back(toJson(s));
-  return {{"sessions", list}};
-}
+json toJson(const SessionList& l) { return {{"sessions", detail::arrayOf(l.sessions)}}; }
 
 Status fromJson(const json& j, SessionList& out) {
-  return readingJson("the session list", [&]() -> Status {
-    out.sessions.clear();
-    for (const json& s : j.at("sessions")) {
-      if (Status st = fromJson(s, out.sessions.emplace_back()); !st.ok()) return st;
-    }
-    return {};
-  });
+  return readingJson("the session list",
+                     [&]() -> Status { return detail::readEach(j.at("sessions"), out.sessions); });
 }
 
-json toJson(const Transforms& t) {
-  json list = json::array();
-  for (const FrameEdge& e : t.transforms) list.push_back(toJson(e));
-  return {{"transforms", list}};
-}
+json toJson(const Transforms& t) { return {{"transforms", detail::arrayOf(t.transforms)}}; }
 
 Status fromJson(const json& j, Transforms& out) {
   if (!j.is_object() || !j.contains("transforms") || !j["transforms"].is_array()) {

@@ -5,6 +5,7 @@
 #include <mutex>
 #include <unordered_map>
 
+#include "pg_map_rows.h"
 #include "pg_util.h"
 #include "pose_bytes.h"
 #include "semmap/mapping/block_codec.h"
@@ -24,11 +25,6 @@ using store::polygonOf;
 using store::poseBytes;
 using store::poseOf;
 
-// Text is ordered byte by byte, as SQLite does, whatever the database's collation.
-constexpr const char* kObjectColumns =
-    "id, class, cx, cy, cz, min_x, min_y, min_z, max_x, max_y, max_z, confidence, voxels, "
-    "observations, first_seen, last_seen";
-
 class PgStore final : public SessionStore {
  public:
   PgStore(const std::string& uri, int connections) : pool_(uri, connections) {}
@@ -40,6 +36,32 @@ class PgStore final : public SessionStore {
     auto c = conn();
     if (!c.ok()) return c.error();
     return (*c)->exec(what, sql, Params().text(session));
+  }
+
+  // The rows of a query about one session ($1), each made a T by of(rows, i).
+  template <class T, class F>
+  Result<std::vector<T>> collect(const char* what, const char* sql, const std::string& session,
+                                 F&& of) {
+    auto r = query(what, sql, session);
+    if (!r.ok()) return r.error();
+    std::vector<T> out;
+    for (int i = 0; i < r->size(); ++i) {
+      Result<T> v = of(*r, i);
+      if (!v.ok()) return v.error();
+      out.push_back(std::move(*v));
+    }
+    return out;
+  }
+
+  // Runs body(conn) in one transaction on a connection of the pool; committed when it succeeds.
+  template <class F>
+  Status transact(F&& body) {
+    auto c = conn();
+    if (!c.ok()) return c.error();
+    Transaction t(**c);
+    if (Status s = t.begun(); !s.ok()) return s;
+    if (Status s = body(**c); !s.ok()) return s;
+    return t.commit();
   }
 
   Status createSession(const SessionRow& row) override {
@@ -117,84 +139,75 @@ class PgStore final : public SessionStore {
   }
 
   Status putStatics(const std::string& session, const std::vector<FrameEdge>& edges) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
-    Transaction t(**c);
-    if (Status s = t.begun(); !s.ok()) return s;
-    for (const FrameEdge& edge : edges) {
-      // A transform set again moves to the end of the order, as SQLite's INSERT OR REPLACE does.
-      auto r = (*c)->exec(
-          "storing a static transform",
-          "INSERT INTO static_edges(session, child, parent, pose) VALUES($1, $2, $3, $4) "
-          "ON CONFLICT (session, child) DO UPDATE SET parent = EXCLUDED.parent, "
-          "pose = EXCLUDED.pose, ord = nextval(pg_get_serial_sequence('static_edges', 'ord'))",
-          Params()
-              .text(session)
-              .text(edge.child)
-              .text(edge.parent)
-              .bytes(poseBytes(edge.T_parent_child)));
-      if (!r.ok()) return r.error();
-    }
-    return t.commit();
+    return transact([&](Conn& db) -> Status {
+      for (const FrameEdge& edge : edges) {
+        // A transform set again moves to the end of the order, as SQLite's INSERT OR REPLACE does.
+        auto r = db.exec(
+            "storing a static transform",
+            "INSERT INTO static_edges(session, child, parent, pose) VALUES($1, $2, $3, $4) "
+            "ON CONFLICT (session, child) DO UPDATE SET parent = EXCLUDED.parent, "
+            "pose = EXCLUDED.pose, ord = nextval(pg_get_serial_sequence('static_edges', 'ord'))",
+            Params()
+                .text(session)
+                .text(edge.child)
+                .text(edge.parent)
+                .bytes(poseBytes(edge.T_parent_child)));
+        if (!r.ok()) return r.error();
+      }
+      return {};
+    });
   }
 
   Result<std::vector<FrameEdge>> statics(const std::string& session) override {
-    auto r = query("reading static transforms",
-                   "SELECT parent, child, pose FROM static_edges WHERE session = $1 "
-                   "ORDER BY ord",
-                   session);
-    if (!r.ok()) return r.error();
-    std::vector<FrameEdge> out;
-    for (int i = 0; i < r->size(); ++i) {
-      auto T = poseOf(r->bytes(i, 2));
-      if (!T.ok()) return T.error();
-      out.push_back(FrameEdge{r->text(i, 0), r->text(i, 1), *T, true});
-    }
-    return out;
+    return collect<FrameEdge>(
+        "reading static transforms",
+        "SELECT parent, child, pose FROM static_edges WHERE session = $1 ORDER BY ord", session,
+        [](const Rows& r, int i) -> Result<FrameEdge> {
+          auto T = poseOf(r.bytes(i, 2));
+          if (!T.ok()) return T.error();
+          return FrameEdge{r.text(i, 0), r.text(i, 1), *T, true};
+        });
   }
 
   Status putRegions(const std::string& session, const std::vector<Region>& regions) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
-    Transaction t(**c);
-    if (Status s = t.begun(); !s.ok()) return s;
-    if (Status s = statusOf((*c)->exec(
-            "replacing regions", "DELETE FROM regions WHERE session = $1", Params().text(session)));
-        !s.ok()) {
-      return s;
-    }
-    for (std::size_t i = 0; i < regions.size(); ++i) {
-      const Region& r = regions[i];
-      Params p;
-      p.text(session).integer(static_cast<std::int64_t>(i)).text(r.name);
-      p.bytes(polygonBytes(r.polygon));
-      r.floor_z_m ? p.real(*r.floor_z_m) : p.null();
-      r.ceiling_z_m ? p.real(*r.ceiling_z_m) : p.null();
-      auto w = (*c)->exec("storing a region",
-                          "INSERT INTO regions(session, ord, name, polygon, floor_z, ceiling_z) "
-                          "VALUES($1, $2, $3, $4, $5, $6)",
-                          p);
-      if (!w.ok()) return w.error();
-    }
-    return t.commit();
+    return transact([&](Conn& db) -> Status {
+      if (Status s = statusOf(db.exec("replacing regions", "DELETE FROM regions WHERE session = $1",
+                                      Params().text(session)));
+          !s.ok()) {
+        return s;
+      }
+      for (std::size_t i = 0; i < regions.size(); ++i) {
+        const Region& r = regions[i];
+        Params p;
+        p.text(session).integer(static_cast<std::int64_t>(i)).text(r.name);
+        p.bytes(polygonBytes(r.polygon));
+        r.floor_z_m ? p.real(*r.floor_z_m) : p.null();
+        r.ceiling_z_m ? p.real(*r.ceiling_z_m) : p.null();
+        if (Status s = statusOf(
+                db.exec("storing a region",
+                        "INSERT INTO regions(session, ord, name, polygon, floor_z, ceiling_z) "
+                        "VALUES($1, $2, $3, $4, $5, $6)",
+                        p));
+            !s.ok()) {
+          return s;
+        }
+      }
+      return {};
+    });
   }
 
   Result<std::vector<Region>> regions(const std::string& session) override {
-    auto r = query("reading regions",
-                   "SELECT name, polygon, floor_z, ceiling_z FROM regions WHERE session = $1 "
-                   "ORDER BY ord",
-                   session);
-    if (!r.ok()) return r.error();
-    std::vector<Region> out;
-    for (int i = 0; i < r->size(); ++i) {
-      auto polygon = polygonOf(r->bytes(i, 1));
-      if (!polygon.ok()) return polygon.error();
-      Region region{r->text(i, 0), std::move(*polygon), std::nullopt, std::nullopt};
-      if (!r->null(i, 2)) region.floor_z_m = r->real(i, 2);
-      if (!r->null(i, 3)) region.ceiling_z_m = r->real(i, 3);
-      out.push_back(std::move(region));
-    }
-    return out;
+    return collect<Region>(
+        "reading regions",
+        "SELECT name, polygon, floor_z, ceiling_z FROM regions WHERE session = $1 ORDER BY ord",
+        session, [](const Rows& r, int i) -> Result<Region> {
+          auto polygon = polygonOf(r.bytes(i, 1));
+          if (!polygon.ok()) return polygon.error();
+          Region region{r.text(i, 0), std::move(*polygon), std::nullopt, std::nullopt};
+          if (!r.null(i, 2)) region.floor_z_m = r.real(i, 2);
+          if (!r.null(i, 3)) region.ceiling_z_m = r.real(i, 3);
+          return region;
+        });
   }
 
   Status putGrid(const std::string& session, const GridRow& grid) override {
@@ -218,122 +231,88 @@ class PgStore final : public SessionStore {
                      const SemanticMap::Touched& touched,
                      const std::vector<SemanticObject>& objects,
                      std::uint32_t next_object_id) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
-    Conn& db = **c;
-    Transaction t(db);
-    if (Status s = t.begun(); !s.ok()) return s;
     const std::string pose = poseBytes(frame.T_map_base);
-    if (Status s = statusOf(
-            db.exec("writing the frame log",
-                    "INSERT INTO frames(session, sequence, stamp, received, meta, result, pose) "
-                    "VALUES($1, $2, $3, $4, $5, $6, $7)",
-                    Params()
-                        .text(session)
-                        .integer(frame.sequence)
-                        .real(frame.stamp_s)
-                        .real(frame.received_s)
-                        .text(frame.meta)
-                        .text(frame.result)
-                        .bytes(pose)));
-        !s.ok()) {
-      return s;
-    }
-    for (const auto& [name, bytes] : frame.raw_parts) {
-      if (Status s = statusOf(db.exec(
-              "writing a raw frame",
-              "INSERT INTO raw_parts(session, sequence, name, bytes) VALUES($1, $2, $3, $4)",
-              Params().text(session).integer(frame.sequence).text(name).bytes(bytes)));
+    const Status written = transact([&](Conn& db) -> Status {
+      if (Status s = statusOf(
+              db.exec("writing the frame log",
+                      "INSERT INTO frames(session, sequence, stamp, received, meta, result, pose) "
+                      "VALUES($1, $2, $3, $4, $5, $6, $7)",
+                      Params()
+                          .text(session)
+                          .integer(frame.sequence)
+                          .real(frame.stamp_s)
+                          .real(frame.received_s)
+                          .text(frame.meta)
+                          .text(frame.result)
+                          .bytes(pose)));
           !s.ok()) {
         return s;
       }
-    }
-    const std::size_t classes_before = storedClasses(session);
-    if (Status s = writeClasses(db, session, map, classes_before); !s.ok()) return s;
-    if (touched.all) {
-      if (Status s = rewriteBlocks(db, session, map); !s.ok()) return s;
-    } else {
-      std::vector<std::uint64_t> blocks;
-      blocks.reserve(touched.keys.size());
-      for (std::uint64_t k : touched.keys) blocks.push_back(blockOf(unpackVoxelKey(k)));
-      if (Status s = writeBlocks(db, session, map, std::move(blocks)); !s.ok()) return s;
-    }
-    if (Status s = writeObjects(db, session, objects); !s.ok()) return s;
-    if (Status s = statusOf(db.exec(
-            "updating the session",
-            "UPDATE sessions SET frames = $1, next_object_id = $2, pose = $3 WHERE id = $4",
-            Params().integer(frame.sequence).integer(next_object_id).bytes(pose).text(session)));
-        !s.ok()) {
-      return s;
-    }
-    if (Status s = t.commit(); !s.ok()) return s;
+      for (const auto& [name, bytes] : frame.raw_parts) {
+        if (Status s = statusOf(db.exec(
+                "writing a raw frame",
+                "INSERT INTO raw_parts(session, sequence, name, bytes) VALUES($1, $2, $3, $4)",
+                Params().text(session).integer(frame.sequence).text(name).bytes(bytes)));
+            !s.ok()) {
+          return s;
+        }
+      }
+      if (Status s = pg::writeClasses(db, session, map, storedClasses(session)); !s.ok()) return s;
+      if (touched.all) {
+        if (Status s = pg::rewriteBlocks(db, session, map); !s.ok()) return s;
+      } else {
+        std::vector<std::uint64_t> blocks;
+        blocks.reserve(touched.keys.size());
+        for (std::uint64_t k : touched.keys) blocks.push_back(blockOf(unpackVoxelKey(k)));
+        if (Status s = pg::writeBlocks(db, session, map, std::move(blocks)); !s.ok()) return s;
+      }
+      if (Status s = pg::writeObjects(db, session, objects); !s.ok()) return s;
+      return statusOf(db.exec(
+          "updating the session",
+          "UPDATE sessions SET frames = $1, next_object_id = $2, pose = $3 WHERE id = $4",
+          Params().integer(frame.sequence).integer(next_object_id).bytes(pose).text(session)));
+    });
     // Only a committed frame's classes count as stored: a failed one writes them anew.
-    setStoredClasses(session, map.classNames().size());
-    return {};
+    if (written.ok()) setStoredClasses(session, map.classNames().size());
+    return written;
   }
 
   Status replaceMap(const std::string& session, const SemanticMap& map,
                     const std::vector<SemanticObject>& objects,
                     std::uint32_t next_object_id) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
-    Conn& db = **c;
-    Transaction t(db);
-    if (Status s = t.begun(); !s.ok()) return s;
-    if (Status s = statusOf(db.exec("clearing classes", "DELETE FROM classes WHERE session = $1",
-                                    Params().text(session)));
-        !s.ok()) {
-      return s;
-    }
-    if (Status s = writeClasses(db, session, map, 0); !s.ok()) return s;
-    if (Status s = rewriteBlocks(db, session, map); !s.ok()) return s;
-    if (Status s = writeObjects(db, session, objects); !s.ok()) return s;
-    if (Status s = statusOf(db.exec("updating the session",
-                                    "UPDATE sessions SET next_object_id = $1 WHERE id = $2",
-                                    Params().integer(next_object_id).text(session)));
-        !s.ok()) {
-      return s;
-    }
-    if (Status s = t.commit(); !s.ok()) return s;
-    setStoredClasses(session, map.classNames().size());
-    return {};
-  }
-
-  Status loadMap(const std::string& session, SemanticMap& map) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
-    // One snapshot for both reads: a commit between them would mix two frames.
-    Transaction t(**c);
-    if (Status s = t.begun(); !s.ok()) return s;
-    if (Status s = (*c)->run("taking a snapshot",
-                             "SET TRANSACTION ISOLATION LEVEL REPEATABLE READ READ ONLY");
-        !s.ok()) {
-      return s;
-    }
-    auto classes =
-        (*c)->exec("reading classes", "SELECT id, name FROM classes WHERE session = $1 ORDER BY id",
-                   Params().text(session));
-    if (!classes.ok()) return classes.error();
-    for (int i = 0; i < classes->size(); ++i) {
-      if (classes->integer(i, 0) != i ||
-          map.classId(classes->text(i, 1)) != static_cast<ClassId>(i)) {
-        return makeError(ErrorCode::kIo,
-                         "the stored classes of session " + session + " do not form a sequence");
-      }
-    }
-    auto blocks = (*c)->exec("reading map blocks",
-                             "SELECT block, cells FROM blocks WHERE session = $1 ORDER BY block",
-                             Params().text(session));
-    if (!blocks.ok()) return blocks.error();
-    for (int i = 0; i < blocks->size(); ++i) {
-      if (Status s = decodeBlock(static_cast<std::uint64_t>(blocks->integer(i, 0)),
-                                 blocks->bytes(i, 1), map);
+    const Status written = transact([&](Conn& db) -> Status {
+      if (Status s = statusOf(db.exec("clearing classes", "DELETE FROM classes WHERE session = $1",
+                                      Params().text(session)));
           !s.ok()) {
         return s;
       }
-    }
-    if (Status s = t.commit(); !s.ok()) return s;
-    setStoredClasses(session, static_cast<std::size_t>(classes->size()));
+      if (Status s = pg::writeClasses(db, session, map, 0); !s.ok()) return s;
+      if (Status s = pg::rewriteBlocks(db, session, map); !s.ok()) return s;
+      if (Status s = pg::writeObjects(db, session, objects); !s.ok()) return s;
+      return statusOf(db.exec("updating the session",
+                              "UPDATE sessions SET next_object_id = $1 WHERE id = $2",
+                              Params().integer(next_object_id).text(session)));
+    });
+    if (written.ok()) setStoredClasses(session, map.classNames().size());
+    return written;
+  }
+
+  Status loadMap(const std::string& session, SemanticMap& map) override {
+    std::size_t classes = 0;
+    const Status read = transact([&](Conn& db) -> Status {
+      // One snapshot for both reads: a commit between them would mix two frames.
+      if (Status s = db.run("taking a snapshot",
+                            "SET TRANSACTION ISOLATION LEVEL REPEATABLE READ READ ONLY");
+          !s.ok()) {
+        return s;
+      }
+      auto n = pg::readMap(db, session, map);
+      if (!n.ok()) return n.error();
+      classes = *n;
+      return {};
+    });
+    if (!read.ok()) return read;
+    setStoredClasses(session, classes);
     map.takeTouched();
     return {};
   }
@@ -341,28 +320,7 @@ class PgStore final : public SessionStore {
   Result<std::vector<SemanticObject>> objects(const std::string& session) override {
     auto c = conn();
     if (!c.ok()) return c.error();
-    const std::string sql = std::string("SELECT ") + kObjectColumns +
-                            " FROM object_rows WHERE session = $1 ORDER BY id";
-    auto r = (*c)->exec("reading objects", sql.c_str(), Params().text(session));
-    if (!r.ok()) return r.error();
-    std::vector<SemanticObject> out;
-    for (int i = 0; i < r->size(); ++i) {
-      SemanticObject o;
-      o.id = static_cast<std::uint32_t>(r->integer(i, 0));
-      o.class_name = r->text(i, 1);
-      for (int k = 0; k < 3; ++k) {
-        o.centroid[k] = static_cast<float>(r->real(i, 2 + k));
-        o.box.min[k] = static_cast<float>(r->real(i, 5 + k));
-        o.box.max[k] = static_cast<float>(r->real(i, 8 + k));
-      }
-      o.confidence = static_cast<float>(r->real(i, 11));
-      o.voxels = static_cast<std::size_t>(r->integer(i, 12));
-      o.observations = static_cast<std::uint32_t>(r->integer(i, 13));
-      o.first_seen = r->real(i, 14);
-      o.last_seen = r->real(i, 15);
-      out.push_back(std::move(o));
-    }
-    return out;
+    return pg::readObjects(**c, session);
   }
 
   Result<std::vector<FrameLogRow>> frames(const std::string& session, std::uint32_t after,
@@ -394,18 +352,14 @@ class PgStore final : public SessionStore {
   }
 
   Result<std::vector<PoseRow>> trajectory(const std::string& session) override {
-    auto r = query("reading the trajectory",
-                   "SELECT sequence, stamp, pose FROM frames WHERE session = $1 "
-                   "ORDER BY sequence",
-                   session);
-    if (!r.ok()) return r.error();
-    std::vector<PoseRow> out;
-    for (int i = 0; i < r->size(); ++i) {
-      auto T = poseOf(r->bytes(i, 2));
-      if (!T.ok()) return T.error();
-      out.push_back({static_cast<std::uint32_t>(r->integer(i, 0)), r->real(i, 1), *T});
-    }
-    return out;
+    return collect<PoseRow>(
+        "reading the trajectory",
+        "SELECT sequence, stamp, pose FROM frames WHERE session = $1 ORDER BY sequence", session,
+        [](const Rows& r, int i) -> Result<PoseRow> {
+          auto T = poseOf(r.bytes(i, 2));
+          if (!T.ok()) return T.error();
+          return PoseRow{static_cast<std::uint32_t>(r.integer(i, 0)), r.real(i, 1), *T};
+        });
   }
 
   Result<std::vector<std::pair<std::string, std::string>>> rawParts(
@@ -456,112 +410,6 @@ class PgStore final : public SessionStore {
   void setStoredClasses(const std::string& session, std::size_t n) {
     std::lock_guard lock(classes_mutex_);
     stored_classes_[session] = n;
-  }
-
-  // Rows per statement: a frame's blocks and objects go in a few multi-row statements, not one
-  // round trip each.
-  static constexpr std::size_t kRowsPerStatement = 500;
-
-  static Status writeBlocks(Conn& db, const std::string& session, const SemanticMap& map,
-                            std::vector<std::uint64_t> blocks) {
-    std::sort(blocks.begin(), blocks.end());
-    blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
-    std::vector<std::pair<std::uint64_t, std::string>> puts;
-    std::string drops;  // an array literal of the emptied blocks: {1,2,3}
-    for (std::uint64_t b : blocks) {
-      std::string cells = encodeBlock(map, b);
-      if (cells.empty()) {
-        drops += (drops.empty() ? "{" : ",") + std::to_string(static_cast<std::int64_t>(b));
-      } else {
-        puts.emplace_back(b, std::move(cells));
-      }
-    }
-    if (!drops.empty()) {
-      if (Status s = statusOf(db.exec("writing map blocks",
-                                      "DELETE FROM blocks WHERE session = $1 AND "
-                                      "block = ANY($2::bigint[])",
-                                      Params().text(session).text(drops + "}")));
-          !s.ok()) {
-        return s;
-      }
-    }
-    for (std::size_t from = 0; from < puts.size(); from += kRowsPerStatement) {
-      const std::size_t to = std::min(puts.size(), from + kRowsPerStatement);
-      std::string sql = "INSERT INTO blocks(session, block, cells) VALUES ";
-      Params p;
-      p.text(session);
-      int n = 1;
-      for (std::size_t k = from; k < to; ++k) {
-        sql += (k == from ? "" : ",") + std::string("($1, $") + std::to_string(n + 1) + ", $" +
-               std::to_string(n + 2) + ")";
-        n += 2;
-        p.integer(static_cast<std::int64_t>(puts[k].first)).bytes(std::move(puts[k].second));
-      }
-      sql += " ON CONFLICT (session, block) DO UPDATE SET cells = EXCLUDED.cells";
-      if (Status s = statusOf(db.exec("writing map blocks", sql.c_str(), p)); !s.ok()) return s;
-    }
-    return {};
-  }
-
-  static Status rewriteBlocks(Conn& db, const std::string& session, const SemanticMap& map) {
-    if (Status s = statusOf(db.exec("clearing map blocks", "DELETE FROM blocks WHERE session = $1",
-                                    Params().text(session)));
-        !s.ok()) {
-      return s;
-    }
-    std::vector<std::uint64_t> blocks;
-    map.forEach([&](const VoxelKey& k, const MapCell&) { blocks.push_back(blockOf(k)); });
-    return writeBlocks(db, session, map, std::move(blocks));
-  }
-
-  static Status writeClasses(Conn& db, const std::string& session, const SemanticMap& map,
-                             std::size_t stored) {
-    for (std::size_t i = stored; i < map.classNames().size(); ++i) {
-      if (Status s = statusOf(db.exec("writing classes",
-                                      "INSERT INTO classes(session, id, name) VALUES($1, $2, $3) "
-                                      "ON CONFLICT (session, id) DO UPDATE SET name = "
-                                      "EXCLUDED.name",
-                                      Params()
-                                          .text(session)
-                                          .integer(static_cast<std::int64_t>(i))
-                                          .text(map.classNames()[i])));
-          !s.ok()) {
-        return s;
-      }
-    }
-    return {};
-  }
-
-  static Status writeObjects(Conn& db, const std::string& session,
-                             const std::vector<SemanticObject>& objects) {
-    if (Status s = statusOf(db.exec("writing objects", "DELETE FROM object_rows WHERE session = $1",
-                                    Params().text(session)));
-        !s.ok()) {
-      return s;
-    }
-    constexpr int kColumns = 17;
-    for (std::size_t from = 0; from < objects.size(); from += kRowsPerStatement) {
-      const std::size_t to = std::min(objects.size(), from + kRowsPerStatement);
-      std::string sql =
-          "INSERT INTO object_rows(session, id, class, cx, cy, cz, min_x, min_y, min_z, max_x, "
-          "max_y, max_z, confidence, voxels, observations, first_seen, last_seen) VALUES ";
-      Params p;
-      int n = 0;
-      for (std::size_t k = from; k < to; ++k) {
-        sql += k == from ? "(" : ",(";
-        for (int c = 0; c < kColumns; ++c) sql += (c ? ", $" : "$") + std::to_string(++n);
-        sql += ")";
-        const SemanticObject& o = objects[k];
-        p.text(session).integer(o.id).text(o.class_name);
-        for (int i = 0; i < 3; ++i) p.real(o.centroid[i]);
-        for (int i = 0; i < 3; ++i) p.real(o.box.min[i]);
-        for (int i = 0; i < 3; ++i) p.real(o.box.max[i]);
-        p.real(o.confidence).integer(static_cast<std::int64_t>(o.voxels));
-        p.integer(o.observations).real(o.first_seen).real(o.last_seen);
-      }
-      if (Status s = statusOf(db.exec("writing objects", sql.c_str(), p)); !s.ok()) return s;
-    }
-    return {};
   }
 
   pg::Pool pool_;

@@ -197,67 +197,54 @@ class SqliteStore final : public SessionStore {
                      const std::vector<SemanticObject>& objects,
                      std::uint32_t next_object_id) override {
     std::lock_guard lock(mutex_);
-    // The classes are counted again inside the transaction: a rolled-back frame writes them
-    // anew.
-    const std::size_t classes_before = stored_classes_[session];
-    Transaction t(db_);
-    if (Status s = t.begun(); !s.ok()) return s;
-    auto fail = [&](Status s) {
-      stored_classes_[session] = classes_before;
-      return s;
-    };
     const std::string pose = poseBytes(frame.T_map_base);
-    Stmt log(db_,
-             "INSERT INTO frames(session, sequence, stamp, received, meta, result, pose) "
-             "VALUES(?, ?, ?, ?, ?, ?, ?)");
-    log.bind(1, session).bind(2, std::int64_t{frame.sequence}).bind(3, frame.stamp_s);
-    log.bind(4, frame.received_s).bind(5, frame.meta).bind(6, frame.result).blob(7, pose);
-    if (Status s = log.run("writing the frame log"); !s.ok()) return fail(s);
-    Stmt raw(db_, "INSERT INTO raw_parts(session, sequence, name, bytes) VALUES(?, ?, ?, ?)");
-    for (const auto& [name, bytes] : frame.raw_parts) {
-      raw.bind(1, session).bind(2, std::int64_t{frame.sequence}).bind(3, name).blob(4, bytes);
-      if (Status s = raw.run("writing a raw frame"); !s.ok()) return fail(s);
-    }
-    if (Status s = writeClasses(session, map); !s.ok()) return fail(s);
-    if (touched.all) {
-      if (Status s = rewriteBlocks(session, map); !s.ok()) return fail(s);
-    } else {
-      std::vector<std::uint64_t> blocks;
-      blocks.reserve(touched.keys.size());
-      for (std::uint64_t k : touched.keys) blocks.push_back(blockOf(unpackVoxelKey(k)));
-      if (Status s = writeBlocks(session, map, std::move(blocks)); !s.ok()) return fail(s);
-    }
-    if (Status s = writeObjects(session, objects); !s.ok()) return fail(s);
-    Stmt counters(db_, "UPDATE sessions SET frames = ?, next_object_id = ?, pose = ? WHERE id = ?");
-    counters.bind(1, std::int64_t{frame.sequence}).bind(2, std::int64_t{next_object_id});
-    counters.blob(3, pose).bind(4, session);
-    if (Status s = counters.run("updating the session"); !s.ok()) return fail(s);
-    if (Status s = t.commit(); !s.ok()) return fail(s);
-    return {};
+    return mapTransaction(session, [&]() -> Status {
+      Stmt log(db_,
+               "INSERT INTO frames(session, sequence, stamp, received, meta, result, pose) "
+               "VALUES(?, ?, ?, ?, ?, ?, ?)");
+      log.bind(1, session).bind(2, std::int64_t{frame.sequence}).bind(3, frame.stamp_s);
+      log.bind(4, frame.received_s).bind(5, frame.meta).bind(6, frame.result).blob(7, pose);
+      if (Status s = log.run("writing the frame log"); !s.ok()) return s;
+      Stmt raw(db_, "INSERT INTO raw_parts(session, sequence, name, bytes) VALUES(?, ?, ?, ?)");
+      for (const auto& [name, bytes] : frame.raw_parts) {
+        raw.bind(1, session).bind(2, std::int64_t{frame.sequence}).bind(3, name).blob(4, bytes);
+        if (Status s = raw.run("writing a raw frame"); !s.ok()) return s;
+      }
+      if (Status s = writeClasses(session, map); !s.ok()) return s;
+      if (touched.all) {
+        if (Status s = rewriteBlocks(session, map); !s.ok()) return s;
+      } else {
+        std::vector<std::uint64_t> blocks;
+        blocks.reserve(touched.keys.size());
+        for (std::uint64_t k : touched.keys) blocks.push_back(blockOf(unpackVoxelKey(k)));
+        if (Status s = writeBlocks(session, map, std::move(blocks)); !s.ok()) return s;
+      }
+      if (Status s = writeObjects(session, objects); !s.ok()) return s;
+      Stmt counters(db_,
+                    "UPDATE sessions SET frames = ?, next_object_id = ?, pose = ? WHERE id = ?");
+      counters.bind(1, std::int64_t{frame.sequence}).bind(2, std::int64_t{next_object_id});
+      counters.blob(3, pose).bind(4, session);
+      if (Status s = counters.run("updating the session"); !s.ok()) return s;
+      return {};
+    });
   }
 
   Status replaceMap(const std::string& session, const SemanticMap& map,
                     const std::vector<SemanticObject>& objects,
                     std::uint32_t next_object_id) override {
     std::lock_guard lock(mutex_);
-    const std::size_t classes_before = stored_classes_[session];
-    Transaction t(db_);
-    if (Status s = t.begun(); !s.ok()) return s;
-    auto fail = [&](Status s) {
-      stored_classes_[session] = classes_before;
-      return s;
-    };
-    Stmt forget(db_, "DELETE FROM classes WHERE session = ?");
-    forget.bind(1, session);
-    if (Status s = forget.run("clearing classes"); !s.ok()) return fail(s);
-    stored_classes_[session] = 0;
-    if (Status s = writeClasses(session, map); !s.ok()) return fail(s);
-    if (Status s = rewriteBlocks(session, map); !s.ok()) return fail(s);
-    if (Status s = writeObjects(session, objects); !s.ok()) return fail(s);
-    Stmt counters(db_, "UPDATE sessions SET next_object_id = ? WHERE id = ?");
-    counters.bind(1, std::int64_t{next_object_id}).bind(2, session);
-    if (Status s = counters.run("updating the session"); !s.ok()) return fail(s);
-    return t.commit().ok() ? Status{} : fail(dbError(db_, "committing"));
+    return mapTransaction(session, [&]() -> Status {
+      Stmt forget(db_, "DELETE FROM classes WHERE session = ?");
+      forget.bind(1, session);
+      if (Status s = forget.run("clearing classes"); !s.ok()) return s;
+      stored_classes_[session] = 0;
+      if (Status s = writeClasses(session, map); !s.ok()) return s;
+      if (Status s = rewriteBlocks(session, map); !s.ok()) return s;
+      if (Status s = writeObjects(session, objects); !s.ok()) return s;
+      Stmt counters(db_, "UPDATE sessions SET next_object_id = ? WHERE id = ?");
+      counters.bind(1, std::int64_t{next_object_id}).bind(2, session);
+      return counters.run("updating the session");
+    });
   }
 
   Status loadMap(const std::string& session, SemanticMap& map) override {
@@ -388,6 +375,19 @@ class SqliteStore final : public SessionStore {
   }
 
  private:
+  // Runs body() in one transaction, the mutex held. The count of stored classes is the
+  // transaction's too: a rolled-back change writes its classes anew.
+  template <class F>
+  Status mapTransaction(const std::string& session, F&& body) {
+    const std::size_t classes_before = stored_classes_[session];
+    Transaction t(db_);
+    Status s = t.begun();
+    if (s.ok()) s = body();
+    if (s.ok()) s = t.commit();
+    if (!s.ok()) stored_classes_[session] = classes_before;
+    return s;
+  }
+
   Status writeBlocks(const std::string& session, const SemanticMap& map,
                      std::vector<std::uint64_t> blocks) {
     std::sort(blocks.begin(), blocks.end());

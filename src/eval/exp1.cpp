@@ -367,8 +367,7 @@ Result<Exp1Report> runExp1(recording::Recording& rec, const Exp1Options& options
 
 Result<Exp1Report> runExp1(const std::string& path, const recording::RecordingOptions& recording,
                            const Exp1Options& options, const std::string& masks_dir) {
-  auto format = recording.format ? Result<recording::RecordingFormat>(*recording.format)
-                                 : recording::detectFormat(path);
+  auto format = recording::formatOf(path, recording);
   if (!format) return format.error();
   if (*format == recording::RecordingFormat::kTum) {
     auto seq = dataset::openSequence(path, masks_dir);

@@ -18,6 +18,26 @@ using nlohmann::json;
 
 json vec(const Eigen::Vector3f& v) { return json::array({v.x(), v.y(), v.z()}); }
 
+// Adds one frame's stage times to the report's sums.
+void addTimes(MapEvalReport& report, const StageTimes& times) {
+  ++report.frames;
+  report.segmentation_ms_mean += times.segmentation_ms;
+  report.fusion_ms_mean += times.fusion_ms;
+  report.objects_ms_mean += times.objects_ms;
+}
+
+// Turns the sums into means and takes the finished map's objects and size.
+void finish(MapEvalReport& report, const MappingSession& session) {
+  if (report.frames > 0) {
+    report.segmentation_ms_mean /= static_cast<double>(report.frames);
+    report.fusion_ms_mean /= static_cast<double>(report.frames);
+    report.objects_ms_mean /= static_cast<double>(report.frames);
+  }
+  report.objects = session.objects().objects();
+  report.cells = session.map().size();
+  report.memory_bytes = session.map().memoryBytes();
+}
+
 }  // namespace
 
 SessionConfig MapEvalOptions::defaultSession() {
@@ -110,19 +130,9 @@ Result<MapEvalReport> runMapEval(const dataset::Sequence& sequence, const MapEva
       return makeError(r.error().code,
                        "frame " + std::to_string(f.index) + ": " + r.error().message);
     }
-    ++report.frames;
-    report.segmentation_ms_mean += r->times.segmentation_ms;
-    report.fusion_ms_mean += r->times.fusion_ms;
-    report.objects_ms_mean += r->times.objects_ms;
+    addTimes(report, r->times);
   }
-  if (report.frames > 0) {
-    report.segmentation_ms_mean /= static_cast<double>(report.frames);
-    report.fusion_ms_mean /= static_cast<double>(report.frames);
-    report.objects_ms_mean /= static_cast<double>(report.frames);
-  }
-  report.objects = s.objects().objects();
-  report.cells = s.map().size();
-  report.memory_bytes = s.map().memoryBytes();
+  finish(report, s);
   report.session = std::move(*session);
 
   // Boxes are listed in the order of the instances when the sequence names one per box.
@@ -189,19 +199,9 @@ Result<MapEvalReport> runMapEval(recording::Recording& rec, const MapEvalOptions
     if (!input) return input.error();
     auto r = (*session)->ingest(*input);
     if (!r) return makeError(r.error().code, (*frame)->source + ": " + r.error().message);
-    ++report.frames;
-    report.segmentation_ms_mean += r->times.segmentation_ms;
-    report.fusion_ms_mean += r->times.fusion_ms;
-    report.objects_ms_mean += r->times.objects_ms;
+    addTimes(report, r->times);
   }
-  if (report.frames > 0) {
-    report.segmentation_ms_mean /= static_cast<double>(report.frames);
-    report.fusion_ms_mean /= static_cast<double>(report.frames);
-    report.objects_ms_mean /= static_cast<double>(report.frames);
-  }
-  report.objects = (*session)->objects().objects();
-  report.cells = (*session)->map().size();
-  report.memory_bytes = (*session)->map().memoryBytes();
+  finish(report, **session);
   report.session = std::move(*session);
   if (scannet != nullptr) {
     std::vector<Aabb> boxes;
@@ -221,8 +221,7 @@ Result<MapEvalReport> runMapEval(recording::Recording& rec, const MapEvalOptions
 
 Result<MapEvalReport> runMapEval(const std::string& path, recording::RecordingOptions recording,
                                  const MapEvalOptions& options, const std::string& masks_dir) {
-  auto format = recording.format ? Result<recording::RecordingFormat>(*recording.format)
-                                 : recording::detectFormat(path);
+  auto format = recording::formatOf(path, recording);
   if (!format) return format.error();
   if (*format == recording::RecordingFormat::kTum) {
     auto seq = dataset::openSequence(path, masks_dir);

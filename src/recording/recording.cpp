@@ -66,16 +66,16 @@ Result<RecordingFormat> detectFormat(const std::string& path) {
                        "intrinsic/ (scannet)");
 }
 
+Result<RecordingFormat> formatOf(const std::string& path, const RecordingOptions& options) {
+  if (options.format) return *options.format;
+  return detectFormat(path);
+}
+
 Result<std::unique_ptr<Recording>> openRecording(const std::string& path,
                                                  const RecordingOptions& options) {
-  RecordingFormat format = RecordingFormat::kTum;
-  if (options.format) {
-    format = *options.format;
-  } else {
-    auto f = detectFormat(path);
-    if (!f) return f.error();
-    format = *f;
-  }
+  auto known = formatOf(path, options);
+  if (!known) return known.error();
+  const RecordingFormat format = *known;
   if (options.every < 1) return makeError(ErrorCode::kInvalidArgument, "every must be >= 1");
   if (!(options.max_stamp_gap_s >= 0.0)) {
     return makeError(ErrorCode::kInvalidArgument, "the stamp gap must be >= 0");

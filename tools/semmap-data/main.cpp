@@ -12,6 +12,7 @@
 
 #include "semmap/mapping/map_io.h"
 #include "semmap/sim/scene.h"
+#include "tool_args.h"
 
 namespace {
 
@@ -28,9 +29,18 @@ constexpr const char* kUsage =
     "(default 8, at most 8) as solid blocks side by side on the floor, to load the exports\n"
     "and the web viewer (import it with semmap import FILE.ot).\n";
 
-int fail(const std::string& m) {
-  std::cerr << "semmap-data: " << m << "\n";
-  return 2;
+using semmap::tools::nextNumber;
+using semmap::tools::nextValue;
+
+int fail(const std::string& m) { return semmap::tools::fail("semmap-data", m); }
+
+// The whole number after option args[i], within [lo, hi].
+bool nextCount(const std::vector<std::string>& args, std::size_t& i, double lo, double hi,
+               long& out) {
+  double x = 0.0;
+  if (!nextNumber(args, i, x) || x != std::floor(x) || x < lo || x > hi) return false;
+  out = static_cast<long>(x);
+  return true;
 }
 
 // A map of `cells` cells in `classes` solid blocks, each a column of layers of a square.
@@ -41,22 +51,21 @@ int bigMap(const std::vector<std::string>& args) {
   double voxel_m = 0.05;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
-    const bool has = i + 1 < args.size();
-    if (a == "--out" && has) {
-      out = args[++i];
-    } else if (a == "--cells" && has) {
-      cells = std::atol(args[++i].c_str());
-    } else if (a == "--classes" && has) {
-      classes = std::atoi(args[++i].c_str());
-    } else if (a == "--voxel-m" && has) {
-      voxel_m = std::atof(args[++i].c_str());
+    long n = 0;
+    if (a == "--out") {
+      if (!nextValue(args, i, out)) return fail("--out needs a file name");
+    } else if (a == "--cells") {
+      if (!nextCount(args, i, 1, 1 << 24, cells)) return fail("--cells must be in [1, 16777216]");
+    } else if (a == "--classes") {
+      if (!nextCount(args, i, 1, 8, n)) return fail("--classes must be in [1, 8]");
+      classes = static_cast<int>(n);
+    } else if (a == "--voxel-m") {
+      if (!nextNumber(args, i, voxel_m)) return fail("--voxel-m needs a number");
     } else {
-      return fail("unknown or incomplete option \"" + a + "\"\n" + kUsage);
+      return fail("unknown option \"" + a + "\"\n" + kUsage);
     }
   }
   if (out.empty()) return fail("--out is required");
-  if (cells < 1 || cells > (1L << 24)) return fail("--cells must be in [1, 16777216]");
-  if (classes < 1 || classes > 8) return fail("--classes must be in [1, 8]");
   semmap::FusionOptions options;
   options.voxel_m = voxel_m;
   if (semmap::Status s = semmap::validate(options); !s) return fail(s.error().message);
@@ -87,54 +96,46 @@ int bigMap(const std::vector<std::string>& args) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
-    std::cout << kUsage;
-    return args.empty() ? 2 : 0;
-  }
-  const std::string cmd = args[0];
-  if (cmd == "bigmap") return bigMap(args);
-  if (cmd != "synth" && cmd != "degrade") return fail("unknown command \"" + cmd + "\"\n" + kUsage);
+// synth and degrade: a rendered sequence, or a folder of masks degraded further.
+int sequenceOrMasks(const std::vector<std::string>& args) {
+  const std::string& cmd = args[0];
   std::string out, masks;
-  int frames = 24;
+  long frames = 24;
   bool noise = true;
   std::uint64_t seed = 1;
   semmap::sim::MaskDegradation g;
   g.dilate_px = cmd == "synth" ? 4 : 0;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
-    const bool has = i + 1 < args.size();
-    if (a == "--out" && has) {
-      out = args[++i];
-    } else if (a == "--masks" && has) {
-      masks = args[++i];
-    } else if (a == "--frames" && has) {
-      frames = std::atoi(args[++i].c_str());
-    } else if (a == "--dilate" && has) {
-      g.dilate_px = std::atoi(args[++i].c_str());
-    } else if (a == "--holes" && has) {
-      g.holes = std::atoi(args[++i].c_str());
-    } else if (a == "--seed" && has) {
-      seed = std::strtoull(args[++i].c_str(), nullptr, 10);
-    } else if (a == "--shift" && has) {
-      const std::string v = args[++i];
-      const auto comma = v.find(',');
-      if (comma == std::string::npos) return fail("--shift needs U,V");
-      g.shift_u_px = std::atoi(v.substr(0, comma).c_str());
-      g.shift_v_px = std::atoi(v.substr(comma + 1).c_str());
+    long n = 0;
+    std::string v;
+    if (a == "--out" || a == "--masks") {
+      if (!nextValue(args, i, a == "--out" ? out : masks)) return fail(a + " needs a folder");
+    } else if (a == "--frames") {
+      if (!nextCount(args, i, 1, 10000, frames)) return fail("--frames must be in [1, 10000]");
+    } else if (a == "--dilate" || a == "--holes") {
+      if (!nextCount(args, i, 0, 100, n)) return fail(a + " must be in [0, 100]");
+      (a == "--dilate" ? g.dilate_px : g.holes) = static_cast<int>(n);
+    } else if (a == "--seed") {
+      if (!nextCount(args, i, 0, 1e12, n)) return fail("--seed needs a whole number >= 0");
+      seed = static_cast<std::uint64_t>(n);
+    } else if (a == "--shift") {
+      double u = 0.0, w = 0.0;
+      const auto comma = nextValue(args, i, v) ? v.find(',') : std::string::npos;
+      if (comma == std::string::npos || !semmap::tools::parseDouble(v.substr(0, comma), u) ||
+          !semmap::tools::parseDouble(v.substr(comma + 1), w) || std::fabs(u) > 1000 ||
+          std::fabs(w) > 1000) {
+        return fail("--shift needs U,V in pixels");
+      }
+      g.shift_u_px = static_cast<int>(u);
+      g.shift_v_px = static_cast<int>(w);
     } else if (a == "--no-noise") {
       noise = false;
     } else {
-      return fail("unknown or incomplete option \"" + a + "\"\n" + kUsage);
+      return fail("unknown option \"" + a + "\"\n" + kUsage);
     }
   }
   if (out.empty()) return fail("--out is required");
-  if (g.dilate_px < 0 || g.dilate_px > 100 || g.holes < 0 || g.holes > 100) {
-    return fail("--dilate and --holes must be in [0, 100]");
-  }
   if (cmd == "degrade") {
     if (masks.empty()) return fail("--masks is required");
     if (semmap::Status s = semmap::sim::degradeMaskFolder(masks, out, g, seed); !s)
@@ -142,15 +143,22 @@ int main(int argc, char** argv) {
     std::cout << "wrote degraded masks to " << out << "\n";
     return 0;
   }
-  if (frames < 1 || frames > 10000) return fail("--frames must be in [1, 10000]");
   const semmap::sim::Scene scene = semmap::sim::demoScene();
   semmap::sim::RenderOptions render;
   render.depth_noise = noise;
   if (!noise) render.flying_pixel_share = 0.0;
-  const auto poses = semmap::sim::demoTrajectory(frames);
+  const auto poses = semmap::sim::demoTrajectory(static_cast<int>(frames));
   if (semmap::Status s = semmap::sim::writeSequence(out, scene, poses, render, g, seed); !s) {
     return fail(s.error().message);
   }
   std::cout << "wrote " << frames << " frames to " << out << "\n";
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return semmap::tools::dispatch(
+      argc, argv, "semmap-data", kUsage,
+      {{"synth", sequenceOrMasks}, {"degrade", sequenceOrMasks}, {"bigmap", bigMap}});
 }

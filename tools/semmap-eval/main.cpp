@@ -17,6 +17,7 @@
 #include "semmap/eval/localize_eval.h"
 #include "semmap/eval/map_eval.h"
 #include "semmap/mapping/map_io.h"
+#include "tool_args.h"
 
 namespace {
 
@@ -117,29 +118,11 @@ constexpr const char* kLocalizeUsage =
     "  --per-frame         a row per frame\n"
     "  --json              one JSON object on stdout\n";
 
-int fail(const std::string& message) {
-  std::cerr << "semmap-eval: " << message << "\n";
-  return 2;
-}
+using semmap::tools::nextNumber;
+using semmap::tools::nextValue;
+using semmap::tools::parseDouble;
 
-bool parseDouble(const std::string& s, double& out) {
-  char* end = nullptr;
-  out = std::strtod(s.c_str(), &end);
-  // Finite and not absurd, so that counts cast to integers stay defined.
-  return end != s.c_str() && *end == '\0' && std::isfinite(out) && std::fabs(out) <= 1e12;
-}
-
-// The value after option args[i], advancing i past it.
-bool nextValue(const std::vector<std::string>& args, std::size_t& i, std::string& out) {
-  if (i + 1 >= args.size()) return false;
-  out = args[++i];
-  return true;
-}
-
-bool nextNumber(const std::vector<std::string>& args, std::size_t& i, double& out) {
-  std::string v;
-  return nextValue(args, i, v) && parseDouble(v, out);
-}
+int fail(const std::string& message) { return semmap::tools::fail("semmap-eval", message); }
 
 // The options every command takes: the data, its masks, how many frames, and the output.
 struct CommonOptions {
@@ -220,27 +203,37 @@ Parsed parseRecording(const std::vector<std::string>& args, std::size_t& i,
   return Parsed::kTaken;
 }
 
+// Takes args[i] when it is one of the options the commands share (the recording's too where
+// `recording` is given). Answers whether the loop goes on (kTaken) or reads the command's own
+// option (kOther); otherwise `code` is the command's exit code (help printed, or a bad value).
+Parsed takeShared(const std::vector<std::string>& args, std::size_t& i, bool per_frame,
+                  const char* usage, CommonOptions& common,
+                  semmap::recording::RecordingOptions* recording, int& code) {
+  std::string error;
+  Parsed parsed = parseCommon(args, i, per_frame, common, error);
+  if (parsed == Parsed::kOther && recording != nullptr) {
+    parsed = parseRecording(args, i, *recording, error);
+  }
+  if (parsed == Parsed::kHelp) {
+    std::cout << usage;
+    code = 0;
+  } else if (parsed == Parsed::kBad) {
+    code = fail(error);
+  }
+  return parsed;
+}
+
 int runExp1(const std::vector<std::string>& args) {
   semmap::eval::Exp1Options options;
   CommonOptions common;
-  std::string error;
   semmap::recording::RecordingOptions recording;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](std::string& out) { return nextValue(args, i, out); };
-    Parsed parsed = parseCommon(args, i, true, common, error);
-    if (parsed == Parsed::kOther) parsed = parseRecording(args, i, recording, error);
-    switch (parsed) {
-      case Parsed::kTaken:
-        continue;
-      case Parsed::kBad:
-        return fail(error);
-      case Parsed::kHelp:
-        std::cout << kExp1Usage;
-        return 0;
-      case Parsed::kOther:
-        break;
-    }
+    int code = 0;
+    const Parsed parsed = takeShared(args, i, true, kExp1Usage, common, &recording, code);
+    if (parsed == Parsed::kTaken) continue;
+    if (parsed != Parsed::kOther) return code;
     auto number = [&](double& out) { return nextNumber(args, i, out); };
     double x = 0.0;
     std::string v;
@@ -300,9 +293,7 @@ int runExp1(const std::vector<std::string>& args) {
   }
   if (common.data.empty()) return fail("--data is required\n" + std::string(kExp1Usage));
   options.max_frames = common.max_frames;
-  auto format = recording.format
-                    ? semmap::Result<semmap::recording::RecordingFormat>(*recording.format)
-                    : semmap::recording::detectFormat(common.data);
+  auto format = semmap::recording::formatOf(common.data, recording);
   if (!format) return fail(format.error().message);
   if (*format != semmap::recording::RecordingFormat::kTum) {
     if (!common.masks.empty()) return fail("--masks is the TUM layout's; give --instances DIR");
@@ -323,25 +314,15 @@ int runExp1(const std::vector<std::string>& args) {
 int runMap(const std::vector<std::string>& args) {
   semmap::eval::MapEvalOptions options;
   CommonOptions common;
-  std::string error;
   std::string export_path;
   semmap::recording::RecordingOptions recording;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](std::string& out) { return nextValue(args, i, out); };
-    Parsed parsed = parseCommon(args, i, false, common, error);
-    if (parsed == Parsed::kOther) parsed = parseRecording(args, i, recording, error);
-    switch (parsed) {
-      case Parsed::kTaken:
-        continue;
-      case Parsed::kBad:
-        return fail(error);
-      case Parsed::kHelp:
-        std::cout << kMapUsage;
-        return 0;
-      case Parsed::kOther:
-        break;
-    }
+    int code = 0;
+    const Parsed parsed = takeShared(args, i, false, kMapUsage, common, &recording, code);
+    if (parsed == Parsed::kTaken) continue;
+    if (parsed != Parsed::kOther) return code;
     auto number = [&](double& out) { return nextNumber(args, i, out); };
     double x = 0.0;
     std::string v;
@@ -436,21 +417,13 @@ int runMap(const std::vector<std::string>& args) {
 int runLocalize(const std::vector<std::string>& args) {
   semmap::eval::LocalizeEvalOptions options;
   CommonOptions common;
-  std::string error;
   bool prior_m = false, prior_deg = false;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
-    switch (parseCommon(args, i, true, common, error)) {
-      case Parsed::kTaken:
-        continue;
-      case Parsed::kBad:
-        return fail(error);
-      case Parsed::kHelp:
-        std::cout << kLocalizeUsage;
-        return 0;
-      case Parsed::kOther:
-        break;
-    }
+    int code = 0;
+    const Parsed parsed = takeShared(args, i, true, kLocalizeUsage, common, nullptr, code);
+    if (parsed == Parsed::kTaken) continue;
+    if (parsed != Parsed::kOther) return code;
     auto number = [&](double& out) { return nextNumber(args, i, out); };
     double x = 0.0;
     if (a == "--all-frames") {
@@ -505,13 +478,6 @@ int runLocalize(const std::vector<std::string>& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
-    std::cout << kUsage;
-    return args.empty() ? 2 : 0;
-  }
-  if (args[0] == "exp1") return runExp1(args);
-  if (args[0] == "map") return runMap(args);
-  if (args[0] == "localize") return runLocalize(args);
-  return fail("unknown command \"" + args[0] + "\"\n" + kUsage);
+  return semmap::tools::dispatch(argc, argv, "semmap-eval", kUsage,
+                                 {{"exp1", runExp1}, {"map", runMap}, {"localize", runLocalize}});
 }

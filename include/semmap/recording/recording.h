@@ -64,6 +64,9 @@ struct RecordingOptions {
   std::string ground_truth_file;  ///< rosbag: TUM-format poses instead of /tf
 };
 
+/// The format `options` name, else the one detectFormat() finds at `path`.
+Result<RecordingFormat> formatOf(const std::string& path, const RecordingOptions& options);
+
 /// What the first pass found.
 struct RecordingInfo {
   RecordingFormat format = RecordingFormat::kTum;
