@@ -14,6 +14,9 @@ if(SEMMAP_WEB_DIR)
   install(DIRECTORY ${SEMMAP_WEB_DIR}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/semmap/web
           COMPONENT server)
 endif()
+# The front for exposed deployments (HAProxy), as an example beside the service's files.
+install(FILES ${PROJECT_SOURCE_DIR}/packaging/haproxy/semmap-front.cfg
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/semmap/haproxy COMPONENT server)
 install(CODE "set(SEMMAP_SOURCE_DIR \"${PROJECT_SOURCE_DIR}\")
   set(SEMMAP_BINARY_DIR \"${PROJECT_BINARY_DIR}\")
   set(SEMMAP_INSTALL_BINDIR \"${CMAKE_INSTALL_BINDIR}\")" COMPONENT server)

@@ -7,7 +7,8 @@
 # codecs and the client's PNG frames from arrays; libpq-dev and postgresql-15: the PostgreSQL
 # store and the server its tests start for themselves; python3-pytest: the Python client's
 # tests; dpkg-dev and file: CPack's Debian packages and their dpkg-shlibdeps dependencies;
-# systemd: systemd-analyze verify of the service unit). Safe to run again: apt-get skips what
+# systemd: systemd-analyze verify of the service unit; haproxy: the front that owns the
+# client sockets, with the configuration in packaging/ and the test that starts it). Safe to run again: apt-get skips what
 # is already installed.
 set -euo pipefail
 
@@ -20,7 +21,7 @@ packages=(
   curl python3 python3-requests
   chromium
   python3-onnx python3-numpy python3-pytest
-  dpkg-dev file systemd
+  dpkg-dev file systemd haproxy
   librosbag-dev libsensor-msgs-dev libtf2-dev libtf2-msgs-dev libgeometry-msgs-dev
   librcpputils-dev librcutils-dev libament-index-cpp-dev
 )

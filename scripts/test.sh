@@ -25,4 +25,6 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 # install-deps.sh installed PostgreSQL: its tests run here, they do not skip.
 export SEMMAP_REQUIRE_POSTGRESQL=1
+# ... and HAProxy, the front whose test starts it.
+export SEMMAP_REQUIRE_HAPROXY=1
 ctest --test-dir "$build" --output-on-failure -j2 --timeout 900

@@ -143,6 +143,7 @@ semmap_add_test(semmap_server_tests PG LABEL integration
     integration/hostile_test.cpp
     integration/language_route_test.cpp
     integration/localize_route_test.cpp
+    integration/front_test.cpp
   LIBS semmap_service semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
 # yaml-cpp reads proto/openapi.yaml for the contract test; OpenCV paints the 2D tests' images.
 target_link_libraries(semmap_server_tests PRIVATE PkgConfig::SQLITE3 semmap_octomap yaml-cpp

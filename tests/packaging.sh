@@ -44,7 +44,8 @@ lacks() {  # lacks PACKAGE REGEX
   if grep -E "$2" "$work/$1.files"; then fail "$1 holds the files above"; fi
 }
 has semmap-server /usr/bin/semmapd /usr/share/semmap/web/index.html \
-  /usr/lib/systemd/system/semmapd.service /etc/semmap/semmapd.json
+  /usr/lib/systemd/system/semmapd.service /etc/semmap/semmapd.json \
+  /usr/share/semmap/haproxy/semmap-front.cfg
 lacks semmap-server '/usr/bin/semmap$|/usr/bin/semmap-eval|/usr/include|\.a$'
 has semmap-tools /usr/bin/semmap /usr/bin/semmap-eval
 lacks semmap-tools 'semmapd|/usr/share/semmap|/usr/include|/etc/'

@@ -4,11 +4,16 @@
 
 #include <condition_variable>
 #include <deque>
+#include <exception>
 #include <functional>
+#include <future>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <utility>
 #include <vector>
+
+#include "semmap/core/result.h"
 
 namespace semmap::server {
 
@@ -33,5 +38,22 @@ class FramePool {
   std::vector<std::thread> workers_;
   bool stopping_ = false;
 };
+
+/// Runs `job` on a worker of `pool` and waits for its answer; `on_start` as for post(). An
+/// exception the job throws is answered as kInternal.
+template <typename T>
+Result<T> runOnPool(FramePool& pool, std::function<void()> on_start,
+                    std::function<Result<T>()> job) {
+  // Shared with the job: the worker may still be inside set_value when the caller returns.
+  auto done = std::make_shared<std::promise<Result<T>>>();
+  pool.post(std::move(on_start), [job = std::move(job), done] {
+    try {
+      done->set_value(job());
+    } catch (const std::exception& e) {
+      done->set_value(makeError(ErrorCode::kInternal, e.what()));
+    }
+  });
+  return done->get_future().get();
+}
 
 }  // namespace semmap::server

@@ -1,7 +1,9 @@
 // Map export and import of Service.
 
+#include "frame_pool.h"
 #include "service.h"
 #include "session.h"
+#include "turnstile.h"
 #include "wire.h"
 
 namespace semmap::server {
@@ -43,9 +45,28 @@ Result<proto::ImportAnswer> Service::importMap(const std::string& id, const std:
                                                const std::string& default_class) {
   auto s = find(id);
   if (!s.ok()) return s.error();
+  // An import is a change like a frame: it takes a place in the frame queue and runs on a frame
+  // worker, in the session's order, never on a request thread.
+  if (Status st = admitFrame(); !st.ok()) return st.error();
+  struct Admitted {
+    std::atomic<int>& n;
+    ~Admitted() { --n; }
+  } admitted{in_flight_};
   Session& session = **s;
-  Turn turn(session.turns);
-  turn.wait();
+  std::unique_ptr<Turn> turn;
+  return runOnPool<proto::ImportAnswer>(
+      *pool_, [&] { turn = std::make_unique<Turn>(session.turns); },
+      [&]() -> Result<proto::ImportAnswer> {
+        turn->wait();
+        auto answer = importNow(session, id, bytes, default_class);
+        turn.reset();
+        return answer;
+      });
+}
+
+Result<proto::ImportAnswer> Service::importNow(Session& session, const std::string& id,
+                                               const std::string& bytes,
+                                               const std::string& default_class) {
   if (session.deleted) {
     return makeError(ErrorCode::kNotFound, "no session with id \"" + id + "\"");
   }

@@ -108,7 +108,8 @@ class Service {
   /// cursor `after`.
   Result<MapExport> exportVoxels(const std::string& id, const ExportFilter& filter,
                                  std::optional<std::uint64_t> after, std::size_t limit) const;
-  /// Replaces the session's map with a .ot/.bt tree; its objects are regrouped.
+  /// Replaces the session's map with a .ot/.bt tree; its objects are regrouped. Runs on a frame
+  /// worker in the session's order of changes, and takes a place in the frame queue.
   Result<proto::ImportAnswer> importMap(const std::string& id, const std::string& bytes,
                                         const std::string& default_class);
 
@@ -175,6 +176,9 @@ class Service {
   void announceStage(FrameJob& job);
   /// After a failed commit: brings the session's memory back to what the store holds.
   void reloadAfterFailedCommit(Session& session);
+  /// importMap's work, on a frame worker in the session's turn (map_transfer.cpp).
+  Result<proto::ImportAnswer> importNow(Session& session, const std::string& id,
+                                        const std::string& bytes, const std::string& default_class);
 
   ServiceOptions options_;
   std::unique_ptr<SessionStore> store_;

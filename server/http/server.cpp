@@ -84,6 +84,10 @@ Error transportError(const httplib::Request& req, int status) {
       return makeError(ErrorCode::kNotFound, "no route " + req.method + " " + req.path);
     case 413:
       return makeError(ErrorCode::kTooLarge, "the body is larger than the server's limit");
+    case 414:
+      return makeError(ErrorCode::kInvalidArgument,
+                       "the request target (path and query) is longer than " +
+                           std::to_string(CPPHTTPLIB_REQUEST_URI_MAX_LENGTH) + " bytes");
     default:
       return makeError(ErrorCode::kInvalidArgument, "HTTP " + std::to_string(status));
   }

@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "semmap/mapping/map_io.h"
 #include "server_fixture.h"
 
 using namespace semmap;
@@ -172,4 +173,40 @@ TEST(Hostile, AStoreFaultIsA503AndThenPassesByItself) {
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 201) << r->body;
   EXPECT_EQ(json::parse(r->body)["sequence"], 2);
+}
+
+// An import is a change like a frame: it takes a place in the frame queue and runs on a frame
+// worker. A stopping server refuses it as it refuses frames (503, Retry-After, nothing changed),
+// and the imports of two sessions in parallel both land whole.
+TEST(Hostile, AnImportRunsInTheFrameQueue) {
+  test::InProcessServer server;
+  auto c = server.client();
+  SemanticMap tree(FusionOptions{});
+  const ClassId cup = tree.classId("cup");
+  for (int i = 0; i < 2000; ++i)
+    tree.setProbability(VoxelKey{i % 20, (i / 20) % 10, i / 200}, cup, 0.9f);
+  const std::string ot = exportColorOcTree(tree).bytes;
+  std::vector<std::string> ids = {createSession(c, "import-a"), createSession(c, "import-b")};
+  std::vector<std::thread> imports;
+  std::vector<int> statuses(ids.size(), 0);
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    imports.emplace_back([&, k] {
+      auto cl = server.client();
+      auto r = cl.Put(("/v1/sessions/" + ids[k] + "/map").c_str(), ot, "application/octet-stream");
+      statuses[k] = r ? r->status : -1;
+    });
+  }
+  for (std::thread& t : imports) t.join();
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    EXPECT_EQ(statuses[k], 200);
+    auto details = c.Get(("/v1/sessions/" + ids[k]).c_str());
+    ASSERT_TRUE(details && details->status == 200);
+    EXPECT_EQ(json::parse(details->body)["cells"], 2000);
+  }
+  server.service().stop();
+  auto r = c.Put(("/v1/sessions/" + ids[0] + "/map").c_str(), ot, "application/octet-stream");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 503) << r->body;
+  EXPECT_TRUE(r->has_header("Retry-After"));
+  EXPECT_NE(r->body.find("stopping"), std::string::npos) << r->body;
 }

@@ -292,6 +292,13 @@ TEST_F(LanguageRoutes, ErrorsSayWhatFailed) {
   EXPECT_EQ(get("/query?q=the%20oven&from=1,2").first, 400);
   EXPECT_EQ(get("/query?q=the%20oven&from=nan,0,0").first, 400);
   EXPECT_EQ(get("/query?q=" + std::string(1025, 'a')).first, 400);
+  // Longer than the HTTP layer takes: its 414, with a message that says what the limit is.
+  auto [s5, too_long] = get("/query?q=" + std::string(9000, 'a'));
+  ASSERT_EQ(s5, 414) << too_long.dump();
+  EXPECT_EQ(too_long["error"]["code"], "invalid_argument");
+  EXPECT_NE(too_long["error"]["message"].get<std::string>().find("longer than 8192 bytes"),
+            std::string::npos)
+      << too_long.dump();
   auto c = server_.client();
   auto unknown = c.Get("/v1/sessions/ffffffffffff/query?q=the%20oven");
   ASSERT_TRUE(unknown);

@@ -154,6 +154,7 @@ class Daemon {
     return c;
   }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
   std::string dbPath() const { return (data_dir_ / "db" / "semmap.db").string(); }
   std::string logText() const {
     std::ifstream in(data_dir_ / "semmapd.log");
