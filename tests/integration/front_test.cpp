@@ -3,9 +3,7 @@
 // streams and refused bodies held open together cost semmapd neither its request threads nor
 // its memory. Needs HAProxy: skipped without it, failed without it when SEMMAP_REQUIRE_HAPROXY=1
 // (CI, whose install-deps.sh installs it).
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "raw_http.h"
 #include "server_fixture.h"
 
 using namespace semmap;
@@ -25,11 +24,11 @@ using nlohmann::json;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
+using test::Clock;
+using test::connectTo;
+using test::msSince;
+using test::readHead;
+using test::sendAll;
 
 std::string haproxyPath() {
   for (const char* p : {"/usr/sbin/haproxy", "/usr/bin/haproxy", "/usr/local/sbin/haproxy"}) {
@@ -49,37 +48,6 @@ int freePort() {
   ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
   ::close(fd);
   return ntohs(addr.sin_port);
-}
-
-// A connection to 127.0.0.1:port, or -1.
-int connectTo(int port) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<std::uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    ::close(fd);
-    return -1;
-  }
-  timeval tv{5, 0};
-  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  return fd;
-}
-
-bool sendAll(int fd, const std::string& bytes) {
-  return ::send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(bytes.size());
-}
-
-// Reads until the end of an answer's head (or 5 s, or the peer closes); the bytes read.
-std::string readHead(int fd) {
-  std::string out;
-  char buf[4096];
-  for (ssize_t n;
-       out.find("\r\n\r\n") == std::string::npos && (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) {
-    out.append(buf, static_cast<std::size_t>(n));
-  }
-  return out;
 }
 
 // The resident memory of a process, in MiB (VmRSS of /proc/PID/status).

@@ -1,8 +1,6 @@
 // Hostile but fair clients: what they send is refused at once, and what they hold open costs the
 // other clients nothing (the reliability findings).
-#include <netinet/in.h>
 #include <sqlite3.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -11,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "raw_http.h"
 #include "semmap/mapping/map_io.h"
 #include "server_fixture.h"
 
@@ -19,33 +18,9 @@ using nlohmann::json;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
-
-// Sends raw bytes on a new connection and returns what came back within 5 s.
-std::string rawExchange(int port, const std::string& request) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<std::uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  std::string out;
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0) {
-    timeval tv{5, 0};
-    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-    (void)::send(fd, request.data(), request.size(), MSG_NOSIGNAL);
-    char buf[4096];
-    for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) {
-      out.append(buf, static_cast<std::size_t>(n));
-      if (out.find("\r\n\r\n") != std::string::npos) break;
-    }
-  }
-  ::close(fd);
-  return out;
-}
+using test::Clock;
+using test::msSince;
+using test::rawExchange;
 
 std::string createSession(httplib::Client& c, const std::string& name) {
   auto r = c.Post("/v1/sessions", json{{"name", name}}.dump(), "application/json");
