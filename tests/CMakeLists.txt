@@ -14,7 +14,12 @@ set_tests_properties(postgresql.start PROPERTIES FIXTURES_SETUP postgresql LABEL
 set_tests_properties(postgresql.stop PROPERTIES FIXTURES_CLEANUP postgresql LABELS unit)
 
 function(semmap_add_test name)
-  cmake_parse_arguments(ARG "PG" "LABEL" "SOURCES;LIBS" ${ARGN})
+  # SERIAL: its tests run alone, for bounds on answer times that another test's load would blur.
+  cmake_parse_arguments(ARG "PG;SERIAL" "LABEL" "SOURCES;LIBS" ${ARGN})
+  set(serial "")
+  if(ARG_SERIAL)
+    set(serial RUN_SERIAL TRUE)
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} semmap_options GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -27,7 +32,7 @@ function(semmap_add_test name)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${ARG_LABEL}
       FIXTURES_REQUIRED postgresql ENVIRONMENT SEMMAP_PG_TEST_DIR=${SEMMAP_PG_TEST_DIR})
   else()
-    gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} ${serial} DISCOVERY_TIMEOUT 60)
   endif()
   if(SEMMAP_SANITIZE)
     # The sanitized build's tests are unoptimized: their own code is mostly calls into the
@@ -143,7 +148,6 @@ semmap_add_test(semmap_server_tests PG LABEL integration
     integration/hostile_test.cpp
     integration/language_route_test.cpp
     integration/localize_route_test.cpp
-    integration/front_test.cpp
   LIBS semmap_service semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
 # yaml-cpp reads proto/openapi.yaml for the contract test; OpenCV paints the 2D tests' images.
 target_link_libraries(semmap_server_tests PRIVATE PkgConfig::SQLITE3 semmap_octomap yaml-cpp
@@ -154,6 +158,15 @@ target_compile_definitions(semmap_server_tests PRIVATE
   SEMMAP_MODEL_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/models/make_test_models.py")
 add_dependencies(semmap_server_tests semmapd)
 target_compile_definitions(semmap_integration_tests PRIVATE SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# semmapd behind the shipped HAProxy front, under hostile connections; alone, since it bounds
+# answer times.
+semmap_add_test(semmap_front_tests SERIAL LABEL integration
+  SOURCES integration/front_test.cpp
+  LIBS semmap_service semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
+target_compile_definitions(semmap_front_tests PRIVATE
+  SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>")
+add_dependencies(semmap_front_tests semmapd)
 
 # The client library and the semmap CLI, against the service in process and the real semmapd.
 semmap_add_test(semmap_client_tests LABEL integration

@@ -86,11 +86,27 @@ Error transportError(const httplib::Request& req, int status) {
       return makeError(ErrorCode::kTooLarge, "the body is larger than the server's limit");
     case 414:
       return makeError(ErrorCode::kInvalidArgument,
-                       "the request target (path and query) is longer than " +
+                       "the request line (method, path, query and version) is longer than " +
                            std::to_string(CPPHTTPLIB_REQUEST_URI_MAX_LENGTH) + " bytes");
     default:
       return makeError(ErrorCode::kInvalidArgument, "HTTP " + std::to_string(status));
   }
+}
+
+// The client's address: the last hop of X-Forwarded-For when the request came from loopback,
+// where the front (packaging/haproxy/semmap-front.cfg) forwards every client from; else the
+// peer's. The front adds the header's last line, so a client cannot forge that.
+std::string clientAddress(const httplib::Request& req) {
+  const bool loopback = req.remote_addr == "127.0.0.1" || req.remote_addr == "::1";
+  if (!loopback || !req.has_header("X-Forwarded-For")) return req.remote_addr;
+  // The front adds its own header line after any the client sent: the last line, last hop.
+  const std::size_t lines = req.get_header_value_count("X-Forwarded-For");
+  const std::string hops = req.get_header_value("X-Forwarded-For", lines - 1);
+  const std::size_t comma = hops.rfind(',');
+  std::string last = hops.substr(comma == std::string::npos ? 0 : comma + 1);
+  last.erase(0, last.find_first_not_of(' '));
+  last.erase(last.find_last_not_of(' ') + 1);
+  return last.empty() ? req.remote_addr : last;
 }
 
 // "/v1/sessions/{id}/frames" -> "/v1/sessions/([^/]+)/frames", with the parameter names.
@@ -162,7 +178,7 @@ void registerRoutes(httplib::Server& server, Service& service, const HttpOptions
                                       {"method", req.method},
                                       {"path", req.path},
                                       {"status", res.status},
-                                      {"remote", req.remote_addr}})
+                                      {"remote", clientAddress(req)}})
               << '\n';
   });
   server.set_pre_routing_handler(

@@ -2,8 +2,13 @@
 // the front owns the client sockets, so slow request heads, idle keep-alive connections, event
 // streams and refused bodies held open together cost semmapd neither its request threads nor
 // its memory. Needs HAProxy: skipped without it, failed without it when SEMMAP_REQUIRE_HAPROXY=1
-// (CI, whose install-deps.sh installs it).
+// (CI, whose install-deps.sh installs it). The tests run alone (RUN_SERIAL): they bound answer
+// times.
+#include <fcntl.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -37,19 +42,6 @@ std::string haproxyPath() {
   return "";
 }
 
-// A port nothing listens on at the moment.
-int freePort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
-  socklen_t len = sizeof addr;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
-  ::close(fd);
-  return ntohs(addr.sin_port);
-}
-
 // The resident memory of a process, in MiB (VmRSS of /proc/PID/status).
 double rssMiB(pid_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
@@ -59,39 +51,70 @@ double rssMiB(pid_t pid) {
   return -1.0;
 }
 
-// HAProxy with the shipped configuration, in front of semmapd on `backend_port`; stopped by PID.
+// Whether the peer still holds the connection open (nothing to read, no end of stream).
+bool stillOpen(int fd) {
+  char c = 0;
+  const ssize_t n = ::recv(fd, &c, 1, MSG_PEEK | MSG_DONTWAIT);
+  return n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK);
+}
+
+// HAProxy with the shipped configuration, in front of semmapd on `backend_port`. It listens on
+// a socket this process opened (handed over as fd@3), so no other test can take its port in
+// between; stopped by PID, and by the kernel should the test die first.
 class Front {
  public:
-  Front(const std::filesystem::path& dir, int backend_port, int per_client) : dir_(dir) {
-    port_ = freePort();
+  Front(const std::filesystem::path& dir, int backend_port, int per_client, int backend_maxconn)
+      : dir_(dir) {
+    const int listener = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof addr;
+    if (listener < 0 || ::bind(listener, reinterpret_cast<sockaddr*>(&addr), len) != 0 ||
+        ::listen(listener, 1024) != 0 ||
+        ::getsockname(listener, reinterpret_cast<sockaddr*>(&addr), &len) != 0) {
+      ADD_FAILURE() << "cannot open the front's socket";
+      return;
+    }
+    port_ = ntohs(addr.sin_port);
+    // Everything the child needs is made before the fork.
+    std::vector<std::string> env_strings = {
+        "SEMMAP_FRONT_BIND=fd@3", "SEMMAP_BACKEND=127.0.0.1:" + std::to_string(backend_port),
+        "SEMMAP_FRONT_PER_CLIENT=" + std::to_string(per_client),
+        "SEMMAP_BACKEND_MAXCONN=" + std::to_string(backend_maxconn), "SEMMAP_FRONT_AS_CALLER=1"};
+    for (char** e = environ; *e != nullptr; ++e) env_strings.emplace_back(*e);
+    std::vector<char*> env;
+    for (auto& e : env_strings) env.push_back(e.data());
+    env.push_back(nullptr);
+    std::vector<std::string> args = {
+        haproxyPath(), "-db", "-f",
+        std::string(SEMMAP_SOURCE_DIR) + "/packaging/haproxy/semmap-front.cfg"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const int out = ::open((dir_ / "haproxy.log").c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     pid_ = ::fork();
     if (pid_ == 0) {
-      const std::string bind = "127.0.0.1:" + std::to_string(port_);
-      const std::string backend = "127.0.0.1:" + std::to_string(backend_port);
-      ::setenv("SEMMAP_FRONT_BIND", bind.c_str(), 1);
-      ::setenv("SEMMAP_BACKEND", backend.c_str(), 1);
-      ::setenv("SEMMAP_FRONT_PER_CLIENT", std::to_string(per_client).c_str(), 1);
-      ::setenv("SEMMAP_FRONT_AS_CALLER", "1", 1);
-      std::FILE* out = std::fopen((dir_ / "haproxy.log").c_str(), "a");
-      if (out != nullptr) {
-        ::dup2(::fileno(out), 1);
-        ::dup2(::fileno(out), 2);
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (out >= 0) {
+        ::dup2(out, 1);
+        ::dup2(out, 2);
       }
-      std::string exe = haproxyPath();
-      std::string cfg = std::string(SEMMAP_SOURCE_DIR) + "/packaging/haproxy/semmap-front.cfg";
-      std::string foreground = "-db";
-      std::string file = "-f";
-      char* argv[] = {exe.data(), foreground.data(), file.data(), cfg.data(), nullptr};
-      ::execv(argv[0], argv);
+      ::dup2(listener, 3);  // dup2 clears close-on-exec
+      ::execve(argv[0], argv.data(), env.data());
       ::_exit(127);
     }
+    if (out >= 0) ::close(out);
+    ::close(listener);
   }
   ~Front() { stop(); }
+  Front(const Front&) = delete;
+  Front& operator=(const Front&) = delete;
 
   /// Waits (at most 20 s) until /healthz answers through the front.
   bool ready() {
     const auto until = Clock::now() + std::chrono::seconds(20);
-    while (Clock::now() < until) {
+    while (pid_ > 0 && Clock::now() < until) {
       int status = 0;
       if (::waitpid(pid_, &status, WNOHANG) == pid_) {
         pid_ = -1;
@@ -140,141 +163,156 @@ bool haproxyOrSkip() {
   return false;
 }
 
+// The hostile side of a test: its threads and sockets, stopped, joined and closed on scope exit
+// whatever the test's assertions did.
+struct Hostiles {
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> threads;
+  std::vector<int> fds;
+  ~Hostiles() {
+    stop = true;
+    for (int fd : fds) ::shutdown(fd, SHUT_RDWR);
+    for (std::thread& t : threads) t.join();
+    for (int fd : fds) ::close(fd);
+  }
+};
+
 }  // namespace
 
-// 200 sockets trickle their request heads, 200 idle keep-alive connections wait, 64 event
-// streams are opened (semmapd's 32 served, the rest refused), and 4 chunked bodies and a
-// gzip-encoded one are sent: meanwhile /healthz and a nearest query through the front answer
-// within 100 ms, and semmapd's memory stays under 1 GB.
+// Event streams (64 asked, semmapd's 32 served, the rest refused), 4 chunked bodies and a gzip
+// one, 200 sockets trickling their request heads and 200 idle keep-alive connections: while all
+// of them are open, /healthz and a nearest query through the front answer within 100 ms, and
+// semmapd's memory stays under 1 GB.
 TEST(Front, HostileConnectionsCostSemmapdNothing) {
   if (!haproxyOrSkip()) GTEST_SKIP() << "no haproxy binary; scripts/install-deps.sh installs it";
   const auto dir = test::uniqueTempDir("semmap-front");
   test::Daemon semmapd(dir / "semmapd", {"--threads", "8", "--max-event-streams", "32"});
   semmapd.start();
-  Front front(dir, semmapd.port(), 1000);
+  Front front(dir, semmapd.port(), 1000, 8);
   ASSERT_TRUE(front.ready()) << front.log();
   auto c = front.client();
   auto created = c.Post("/v1/sessions", json{{"name", "watched"}}.dump(), "application/json");
   ASSERT_TRUE(created && created->status == 201);
   const std::string id = json::parse(created->body)["id"];
-
-  // Slow heads: a request line, then a header line now and then, never the blank line.
-  std::vector<int> slow, idle;
-  for (int i = 0; i < 200; ++i) {
-    const int fd = connectTo(front.port());
-    ASSERT_GE(fd, 0);
-    ASSERT_TRUE(sendAll(fd, "GET /healthz HTTP/1.1\r\nHost: x\r\n"));
-    slow.push_back(fd);
-  }
-  // Idle keep-alives: one whole request answered, then nothing.
-  for (int i = 0; i < 200; ++i) {
-    const int fd = connectTo(front.port());
-    ASSERT_GE(fd, 0);
-    ASSERT_TRUE(sendAll(fd, "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"));
-    ASSERT_NE(readHead(fd).find(" 200 "), std::string::npos);
-    idle.push_back(fd);
-  }
-  std::atomic<bool> stop{false};
-  std::thread trickle([&] {
-    for (int round = 0; round < 60 && !stop; ++round) {
-      for (int fd : slow) (void)sendAll(fd, "X-Trickle: " + std::to_string(round) + "\r\n");
-      for (int k = 0; k < 10 && !stop; ++k)
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-  });
-  // Event streams through the front.
-  std::atomic<int> open{0}, refused{0};
-  std::vector<std::thread> viewers;
-  const std::string events = "/v1/sessions/" + id + "/events";
-  for (int i = 0; i < 64; ++i) {
-    viewers.emplace_back([&] {
-      httplib::Client v("127.0.0.1", front.port());
-      v.set_read_timeout(30, 0);
-      (void)v.Get(
-          events.c_str(),
-          [&](const httplib::Response& r) {
-            if (r.status == 200) ++open;
-            if (r.status == 503) ++refused;
-            return r.status == 200;
-          },
-          [&](const char*, std::size_t) { return !stop; });
-    });
-  }
-  const auto until = Clock::now() + std::chrono::seconds(20);
-  while (open + refused < 64 && Clock::now() < until) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  EXPECT_EQ(open.load(), 32);
-  EXPECT_EQ(refused.load(), 32);
-  // Bodies semmapd refuses unread: chunked (its length unknown) and compressed.
-  std::vector<int> bodies;
-  for (int i = 0; i < 4; ++i) {
-    const int fd = connectTo(front.port());
-    ASSERT_GE(fd, 0);
-    ASSERT_TRUE(
-        sendAll(fd,
-                "POST /v1/sessions HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
-                "Transfer-Encoding: chunked\r\n\r\n100000\r\n" +
-                    std::string(1 << 16, 'a')));
-    bodies.push_back(fd);
-  }
   {
-    const int fd = connectTo(front.port());
-    ASSERT_GE(fd, 0);
-    ASSERT_TRUE(
-        sendAll(fd,
-                "POST /v1/sessions HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
-                "Content-Encoding: gzip\r\nContent-Length: 1048576\r\n\r\n" +
-                    std::string(1 << 16, '\0')));
-    bodies.push_back(fd);
-  }
-  // semmapd answers 415 at once and closes with the body unread; the front passes the 415 on,
-  // unless the reset of that close reaches it first, when it closes the client's connection.
-  // Either way nothing of the body is kept, and no answer is a success.
-  int answered = 0;
-  for (int fd : bodies) {
-    const std::string head = readHead(fd);
-    EXPECT_TRUE(head.empty() || head.find(" 415 ") != std::string::npos) << head;
-    answered += head.empty() ? 0 : 1;
-  }
+    Hostiles h;
+    // Event streams through the front; each viewer's read ends when `stop` is set (or its
+    // socket is shut down).
+    std::atomic<int> open{0}, refused{0};
+    const std::string events = "/v1/sessions/" + id + "/events";
+    for (int i = 0; i < 64; ++i) {
+      h.threads.emplace_back([&] {
+        httplib::Client v("127.0.0.1", front.port());
+        v.set_read_timeout(30, 0);
+        (void)v.Get(
+            events.c_str(),
+            [&](const httplib::Response& r) {
+              if (r.status == 200) ++open;
+              if (r.status == 503) ++refused;
+              return r.status == 200;
+            },
+            [&](const char*, std::size_t) { return !h.stop; });
+      });
+    }
+    const auto until = Clock::now() + std::chrono::seconds(20);
+    while (open + refused < 64 && Clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    EXPECT_EQ(open.load(), 32);
+    EXPECT_EQ(refused.load(), 32);
+    // Bodies semmapd refuses unread: chunked (its length unknown) and compressed. semmapd
+    // answers 415 at once and closes with the body unread; the front passes the 415 on, unless
+    // the reset of that close reaches it first, when it closes the client's connection. Either
+    // way nothing of the body is kept, and no answer is a success.
+    std::vector<int> bodies;
+    for (int i = 0; i < 5; ++i) {
+      const int fd = connectTo(front.port());
+      if (fd < 0) continue;
+      h.fds.push_back(fd);
+      bodies.push_back(fd);
+      const std::string head = i < 4 ? "Transfer-Encoding: chunked\r\n\r\n100000\r\n"
+                                     : "Content-Encoding: gzip\r\nContent-Length: 1048576\r\n\r\n";
+      (void)sendAll(
+          fd, "POST /v1/sessions HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n" + head +
+                  std::string(1 << 16, i < 4 ? 'a' : '\0'));
+    }
+    EXPECT_EQ(bodies.size(), 5u);
+    int answered = 0;
+    for (int fd : bodies) {
+      const std::string answer = readHead(fd);
+      EXPECT_TRUE(answer.empty() || answer.find(" 415 ") != std::string::npos) << answer;
+      answered += answer.empty() ? 0 : 1;
+    }
 
-  // The probes: each on a new connection, as a load balancer's health check would.
-  int fast = 0;
-  double worst_ms = 0.0;
-  const std::string nearest = "/v1/sessions/" + id + "/nearest?class=cup&from=0,0,0";
-  for (int i = 0; i < 20; ++i) {
-    auto probe = front.client();
-    const auto t0 = Clock::now();
-    auto health = probe.Get("/healthz");
-    auto near = probe.Get(nearest.c_str());
-    const double ms = msSince(t0);
-    ASSERT_TRUE(health && near) << front.log();
-    EXPECT_EQ(health->status, 200);
-    EXPECT_EQ(near->status, 404);  // an empty map: no cup, but an answer
-    fast += ms < 100.0 ? 1 : 0;
-    if (ms >= 100.0) std::cout << "probe " << i << ": " << ms << " ms\n";
-    worst_ms = std::max(worst_ms, ms);
-  }
-  // All but a scheduling hiccup of the shared 2-core machine within 100 ms, none near a second
-  // (without the front the slow heads alone hold every probe for seconds).
-  EXPECT_GE(fast, 18) << "worst " << worst_ms << " ms";
-  EXPECT_LT(worst_ms, 1000.0);
-  const double rss = rssMiB(semmapd.pid());
-  EXPECT_GT(rss, 0.0);
-  EXPECT_LT(rss, 1024.0);
-  std::cout << "probes within 100 ms: " << fast << " of 20, worst " << worst_ms
-            << " ms; semmapd RSS " << rss << " MiB; refused bodies answered 415: " << answered
-            << " of " << bodies.size() << "\n";
+    // Slow heads and idle keep-alives last, so that all of them are open during the probes: the
+    // front closes a head still incomplete after 5 s and an idle connection after 5 s.
+    std::vector<int> slow, idle;
+    for (int i = 0; i < 200; ++i) {
+      const int fd = connectTo(front.port());
+      if (fd < 0) break;
+      h.fds.push_back(fd);
+      slow.push_back(fd);
+      (void)sendAll(fd, "GET /healthz HTTP/1.1\r\nHost: x\r\n");
+    }
+    for (int i = 0; i < 200; ++i) {
+      const int fd = connectTo(front.port());
+      if (fd < 0) break;
+      h.fds.push_back(fd);
+      idle.push_back(fd);
+      (void)sendAll(fd, "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n");
+      EXPECT_NE(readHead(fd).find(" 200 "), std::string::npos);
+    }
+    EXPECT_EQ(slow.size(), 200u);
+    EXPECT_EQ(idle.size(), 200u);
+    h.threads.emplace_back([&] {
+      for (int round = 0; round < 60 && !h.stop; ++round) {
+        for (int fd : slow) (void)sendAll(fd, "X-Trickle: " + std::to_string(round) + "\r\n");
+        for (int k = 0; k < 5 && !h.stop; ++k) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        }
+      }
+    });
 
-  stop = true;
-  trickle.join();
-  for (int fd : slow) ::close(fd);
-  for (int fd : idle) ::close(fd);
-  for (int fd : bodies) ::close(fd);
-  // A deleted session ends its streams, so that each viewer sees `stop` and closes.
-  auto del = c.Delete(("/v1/sessions/" + id).c_str());
-  EXPECT_TRUE(del && del->status == 204);
-  for (std::thread& t : viewers) t.join();
+    // The probes: each on a new connection, as a load balancer's health check would.
+    int fast = 0;
+    double worst_ms = 0.0;
+    const std::string nearest = "/v1/sessions/" + id + "/nearest?class=cup&from=0,0,0";
+    for (int i = 0; i < 20; ++i) {
+      auto probe = front.client();
+      const auto t0 = Clock::now();
+      auto health = probe.Get("/healthz");
+      auto near = probe.Get(nearest.c_str());
+      const double ms = msSince(t0);
+      EXPECT_TRUE(health && health->status == 200) << front.log();
+      EXPECT_TRUE(near && near->status == 404);  // an empty map: no cup, but an answer
+      fast += ms < 100.0 ? 1 : 0;
+      worst_ms = std::max(worst_ms, ms);
+    }
+    const auto count_open = [](const std::vector<int>& fds) {
+      return std::count_if(fds.begin(), fds.end(), stillOpen);
+    };
+    const auto slow_open = count_open(slow);
+    const auto idle_open = count_open(idle);
+    // The load was there all along: every slow head and idle connection still open.
+    EXPECT_EQ(slow_open, 200);
+    EXPECT_EQ(idle_open, 200);
+    // All but a scheduling hiccup within 100 ms, none near a second (straight on semmapd the
+    // slow heads alone hold every probe for seconds).
+    EXPECT_GE(fast, 18) << "worst " << worst_ms << " ms";
+    EXPECT_LT(worst_ms, 1000.0);
+    const double rss = rssMiB(semmapd.pid());
+    EXPECT_GT(rss, 0.0);
+    EXPECT_LT(rss, 1024.0);
+    std::cout << "probes within 100 ms: " << fast << " of 20, worst " << worst_ms
+              << " ms; semmapd RSS " << rss << " MiB; still open after the probes: " << slow_open
+              << " slow heads, " << idle_open
+              << " idle keep-alives; refused bodies answered 415: " << answered << " of "
+              << bodies.size() << "\n";
+    // A deleted session ends its streams, so that each viewer sees `stop` and closes.
+    h.stop = true;
+    auto del = c.Delete(("/v1/sessions/" + id).c_str());
+    EXPECT_TRUE(del && del->status == 204);
+  }
   front.stop();
   semmapd.stop();
   std::filesystem::remove_all(dir);
@@ -287,12 +325,12 @@ TEST(Front, SlowHeadsTimeOutAndOneAddressIsCapped) {
   const auto dir = test::uniqueTempDir("semmap-front-cap");
   test::Daemon semmapd(dir / "semmapd");
   semmapd.start();
-  Front front(dir, semmapd.port(), 8);
+  Front front(dir, semmapd.port(), 8, 16);
   ASSERT_TRUE(front.ready()) << front.log();
 
   const int slow = connectTo(front.port());
   ASSERT_GE(slow, 0);
-  ASSERT_TRUE(sendAll(slow, "GET /healthz HTTP/1.1\r\nHost: x\r\n"));
+  EXPECT_TRUE(sendAll(slow, "GET /healthz HTTP/1.1\r\nHost: x\r\n"));
   timeval tv{12, 0};
   ::setsockopt(slow, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   const auto t0 = Clock::now();
@@ -301,14 +339,14 @@ TEST(Front, SlowHeadsTimeOutAndOneAddressIsCapped) {
   EXPECT_GE(msSince(t0), 4000.0);
   ::close(slow);
 
-  std::vector<int> held;
+  Hostiles h;
   for (int i = 0; i < 8; ++i) {
     // Answered once, so that the front has counted it before the next one comes.
     const int fd = connectTo(front.port());
     ASSERT_GE(fd, 0);
-    ASSERT_TRUE(sendAll(fd, "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"));
+    h.fds.push_back(fd);
+    EXPECT_TRUE(sendAll(fd, "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"));
     ASSERT_NE(readHead(fd).find(" 200 "), std::string::npos);
-    held.push_back(fd);
   }
   // The ninth connection of this address is accepted by the kernel and closed by the front.
   const int ninth = connectTo(front.port());
@@ -317,7 +355,8 @@ TEST(Front, SlowHeadsTimeOutAndOneAddressIsCapped) {
     EXPECT_EQ(readHead(ninth).find(" 200 "), std::string::npos);
     ::close(ninth);
   }
-  for (int fd : held) ::close(fd);
+  for (int fd : h.fds) ::close(fd);
+  h.fds.clear();
   // Once the address holds fewer, it is served again (the front counts closed ones at once).
   bool served = false;
   for (int i = 0; i < 50 && !served; ++i) {
@@ -326,7 +365,14 @@ TEST(Front, SlowHeadsTimeOutAndOneAddressIsCapped) {
     if (!served) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_TRUE(served);
-  front.stop();
+  // With semmapd gone, the front answers for it: a 503 in semmapd's JSON error form, with
+  // Retry-After.
   semmapd.stop();
+  auto gone = front.client().Get("/v1/sessions");
+  ASSERT_TRUE(gone);
+  EXPECT_EQ(gone->status, 503);
+  EXPECT_TRUE(gone->has_header("Retry-After"));
+  EXPECT_TRUE(test::isApiError(gone->body)) << gone->body;
+  front.stop();
   std::filesystem::remove_all(dir);
 }

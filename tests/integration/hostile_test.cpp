@@ -184,4 +184,7 @@ TEST(Hostile, AnImportRunsInTheFrameQueue) {
   EXPECT_EQ(r->status, 503) << r->body;
   EXPECT_TRUE(r->has_header("Retry-After"));
   EXPECT_NE(r->body.find("stopping"), std::string::npos) << r->body;
+  auto after = c.Get(("/v1/sessions/" + ids[0]).c_str());
+  ASSERT_TRUE(after && after->status == 200);
+  EXPECT_EQ(json::parse(after->body)["cells"], 2000);
 }

@@ -2,7 +2,9 @@
 // Servers for the tests: InProcessServer runs the service and its routes on a thread of the
 // test; Daemon runs the real semmapd binary as a child process, to stop, kill and restart.
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -85,24 +87,29 @@ class Daemon {
     const std::string log = (data_dir_ / "semmapd.log").string();
     std::filesystem::create_directories(data_dir_);
     const auto log_size = std::filesystem::exists(log) ? std::filesystem::file_size(log) : 0;
+    // Everything the child needs is made before the fork: the test's other threads may hold
+    // the allocator's locks at that moment.
+    std::vector<std::string> argv = {
+        SEMMAPD_PATH,     "--port", "0", "--data-dir", (data_dir_ / "db").string(),
+        "--log-requests", "false"};
+    argv.insert(argv.end(), args_.begin(), args_.end());
+    std::vector<char*> exec_argv;
+    for (auto& a : argv) exec_argv.push_back(a.data());
+    exec_argv.push_back(nullptr);
+    const int out = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     pid_ = ::fork();
     ASSERT_GE(pid_, 0);
     if (pid_ == 0) {
-      std::vector<std::string> argv = {
-          SEMMAPD_PATH,     "--port", "0", "--data-dir", (data_dir_ / "db").string(),
-          "--log-requests", "false"};
-      argv.insert(argv.end(), args_.begin(), args_.end());
-      std::vector<char*> c;
-      for (auto& a : argv) c.push_back(a.data());
-      c.push_back(nullptr);
-      std::FILE* out = std::fopen(log.c_str(), "a");
-      if (out != nullptr) {
-        ::dup2(::fileno(out), 1);
-        ::dup2(::fileno(out), 2);
+      // Gone with the test, should it die before it stops semmapd.
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (out >= 0) {
+        ::dup2(out, 1);
+        ::dup2(out, 2);
       }
-      ::execv(c[0], c.data());
+      ::execv(exec_argv[0], exec_argv.data());
       ::_exit(127);
     }
+    if (out >= 0) ::close(out);
     // The port is in the "listening" line of the log.
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     port_ = 0;

@@ -3,6 +3,7 @@
 //   semmap-data degrade --masks IN --out DIR [--dilate PX] [--shift U,V] [--holes N] [--seed S]
 //   semmap-data bigmap --out FILE.ot [--cells N] [--classes K] [--voxel-m M]
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -117,15 +118,23 @@ int sequenceOrMasks(const std::vector<std::string>& args) {
       if (!nextCount(args, i, 0, 100, n)) return fail(a + " must be in [0, 100]");
       (a == "--dilate" ? g.dilate_px : g.holes) = static_cast<int>(n);
     } else if (a == "--seed") {
-      if (!nextCount(args, i, 0, 1e12, n)) return fail("--seed needs a whole number >= 0");
-      seed = static_cast<std::uint64_t>(n);
+      char* end = nullptr;
+      errno = 0;
+      const bool read = nextValue(args, i, v) && !v.empty() && v[0] != '-';
+      seed = read ? std::strtoull(v.c_str(), &end, 10) : 0;
+      if (!read || errno != 0 || end == v.c_str() || *end != '\0') {
+        return fail("--seed needs a whole number in [0, 2^64)");
+      }
     } else if (a == "--shift") {
       double u = 0.0, w = 0.0;
       const auto comma = nextValue(args, i, v) ? v.find(',') : std::string::npos;
-      if (comma == std::string::npos || !semmap::tools::parseDouble(v.substr(0, comma), u) ||
-          !semmap::tools::parseDouble(v.substr(comma + 1), w) || std::fabs(u) > 1000 ||
-          std::fabs(w) > 1000) {
-        return fail("--shift needs U,V in pixels");
+      auto pixels = [](const std::string& t, double& px) {
+        return semmap::tools::parseDouble(t, px) && px == std::floor(px) &&
+               std::fabs(px) <= 1000;
+      };
+      if (comma == std::string::npos || !pixels(v.substr(0, comma), u) ||
+          !pixels(v.substr(comma + 1), w)) {
+        return fail("--shift needs U,V, whole pixels within 1000");
       }
       g.shift_u_px = static_cast<int>(u);
       g.shift_v_px = static_cast<int>(w);
