@@ -443,6 +443,20 @@ paths:
         stamp the session already holds is a repeat (a client sending again a frame whose answer
         it lost) and gets 409, so that no frame is fused twice. When the server's frame queue is
         full, or the server is stopping, the answer is 503 with Retry-After.
+
+
+        With "pose": "localize" in meta the server finds the frame's pose itself, as POST
+        .../localize does (from meta.localize_prior when given; the frame's transforms from the
+        map or odom frame and its covariance are not used, its mounting base_footprint ->
+        sensor is needed), and fuses the frame at the best hypothesis with that hypothesis's
+        covariance as its pose uncertainty, only when the localization is accepted and
+        unambiguous; the answer's "localized" says the pose and score it was fused at, and a
+        localized event is published. Otherwise the answer is 422 saying why (too few objects,
+        no pose agrees, not accepted, ambiguous) and nothing changes: no frame is logged, the
+        map stays and the stamp stays free. The repeat check comes first: a frame sent again is
+        not localized again. With keep_raw_frames the kept meta holds the pose found (a map ->
+        base_footprint transform and the covariance) in place of "pose", so that a replay fuses
+        the frame where it was fused.
       operationId: postFrame
       requestBody:
         required: true
@@ -481,6 +495,7 @@ paths:
         '409': {$ref: '#/components/responses/Conflict'}
         '413': {$ref: '#/components/responses/TooLarge'}
         '415': {$ref: '#/components/responses/Unsupported'}
+        '422': {$ref: '#/components/responses/Unprocessable'}
         '500': {$ref: '#/components/responses/ServerError'}
         '503': {$ref: '#/components/responses/Unavailable'}
     get:
@@ -527,7 +542,9 @@ paths:
         is not changed. 422 when too few detections match an object of their class (2 planar,
         3 in 6 DoF, 1 with a prior) or no pose agrees with them, saying how many matched and
         how many are needed; 400 for a prior whose covariance is not symmetric positive definite
-        in the estimated axes. It takes a place in the frame queue (503 when it is full).
+        in the estimated axes. It takes a place in the frame queue (503 when it is full). The
+        prior may come as meta.localize_prior instead of the prior part (not both). Every call
+        publishes a localized event on the session's stream.
       operationId: localize
       requestBody:
         required: true
@@ -951,6 +968,11 @@ paths:
 
         - deleted (EventDeleted): the session was deleted; the stream ends.
 
+        - localized (EventLocalized): a localization ran, by POST .../localize (source
+        "localize") or for a frame posted with "pose": "localize" (source "frame"): the best
+        pose with its score and matched objects, whether it was accepted, ambiguous and fused
+        (then with the frame's sequence), or why it was refused. The viewer draws it.
+
 
         Every fused frame publishes frame, map and objects events. Ids start from the clock
         (microseconds) when the server starts, so they grow across restarts. A client that
@@ -985,6 +1007,7 @@ paths:
                 reset: {$ref: '#/components/schemas/EventReset'}
                 resync: {$ref: '#/components/schemas/EventResync'}
                 deleted: {$ref: '#/components/schemas/EventDeleted'}
+                localized: {$ref: '#/components/schemas/EventLocalized'}
         '401': {$ref: '#/components/responses/Unauthorized'}
         '404': {$ref: '#/components/responses/NotFound'}
 components:
@@ -1515,6 +1538,16 @@ components:
           items: {type: number}
           minItems: 36
           maxItems: 36
+        pose:
+          type: string
+          enum: [localize]
+          description: >
+            "localize": the server finds the frame's pose in the map (POST .../localize) and
+            fuses the frame there only when the answer is accepted and unambiguous, else 422
+        localize_prior:
+          allOf:
+            - {$ref: '#/components/schemas/LocalizePrior'}
+          description: with "pose" "localize", the pose the robot believes, as the prior part of POST .../localize
         instances:
           type: array
           description: >
@@ -1534,6 +1567,7 @@ components:
         fusion: {type: number}
         objects: {type: number}
         segment_2d: {type: number, description: 'the 2D segmentation by the session''s segmenter, when it ran'}
+        localize: {type: number, description: 'the localization of a frame posted with "pose" "localize"'}
         store: {type: number}
         total: {type: number}
     FrameDetection:
@@ -1615,6 +1649,25 @@ components:
                     minItems: 4
                     maxItems: 4
                   pixels: {type: integer, description: 'pixels of its mask (of its box when it has none)'}
+        localized: {$ref: '#/components/schemas/FrameLocalization'}
+    FrameLocalization:
+      type: object
+      description: >
+        present when meta said "pose": "localize": the hypothesis the frame was fused at, the
+        pose of `frame` (base_footprint) in the map and the covariance that became its pose
+        uncertainty
+      required: [frame, pose, covariance, score, fitness_m, converged, matches]
+      additionalProperties: false
+      properties:
+        frame: {type: string}
+        pose: {$ref: '#/components/schemas/Transform'}
+        covariance: {$ref: '#/components/schemas/Covariance6'}
+        score: {type: number, minimum: 0, maximum: 1}
+        fitness_m: {type: number}
+        converged: {type: boolean}
+        matches:
+          type: array
+          items: {$ref: '#/components/schemas/LocalizeMatch'}
     FrameAnswer:
       description: the answer to a posted frame
       allOf:
@@ -1941,27 +1994,7 @@ components:
         matched: {type: integer, description: 'detections with an object of their class in reach'}
         hypotheses:
           type: array
-          items:
-            type: object
-            required: [pose, covariance, score, fitness_m, converged, matches]
-            additionalProperties: false
-            properties:
-              pose: {$ref: '#/components/schemas/Transform'}
-              covariance: {$ref: '#/components/schemas/Covariance6'}
-              score: {type: number, minimum: 0, maximum: 1}
-              fitness_m: {type: number, description: 'RMS distance of the aligned points to the cells'}
-              converged: {type: boolean, description: 'the ICP refinement converged'}
-              matches:
-                type: array
-                items:
-                  type: object
-                  required: [instance, class, object, residual_m]
-                  additionalProperties: false
-                  properties:
-                    instance: {type: integer, description: 'the detection''s id in the frame''s mask'}
-                    class: {type: string}
-                    object: {type: integer, description: 'the map object''s id'}
-                    residual_m: {type: number}
+          items: {$ref: '#/components/schemas/LocalizeHypothesis'}
         times_ms:
           type: object
           required: [segmentation, total]
@@ -1969,6 +2002,50 @@ components:
           properties:
             segmentation: {type: number}
             total: {type: number}
+    LocalizeHypothesis:
+      type: object
+      required: [pose, covariance, score, fitness_m, converged, matches]
+      additionalProperties: false
+      properties:
+        pose: {$ref: '#/components/schemas/Transform'}
+        covariance: {$ref: '#/components/schemas/Covariance6'}
+        score: {type: number, minimum: 0, maximum: 1}
+        fitness_m: {type: number, description: 'RMS distance of the aligned points to the cells'}
+        converged: {type: boolean, description: 'the ICP refinement converged'}
+        matches:
+          type: array
+          items: {$ref: '#/components/schemas/LocalizeMatch'}
+    LocalizeMatch:
+      type: object
+      required: [instance, class, object, residual_m]
+      additionalProperties: false
+      properties:
+        instance: {type: integer, description: 'the detection''s id in the frame''s mask'}
+        class: {type: string}
+        object: {type: integer, description: 'the map object''s id'}
+        residual_m: {type: number}
+    EventLocalized:
+      type: object
+      description: a localization ran (the "localized" event)
+      required: [source, stamp, frame, planar, accepted, ambiguous, fused]
+      additionalProperties: false
+      properties:
+        source:
+          type: string
+          enum: [localize, frame]
+          description: POST .../localize, or a frame posted with "pose" "localize"
+        stamp: {type: number, description: 'the frame''s stamp'}
+        sequence: {type: integer, description: 'the frame fused at the pose, when one was'}
+        frame: {type: string, description: 'whose pose: base_footprint or the sensor; empty when refused before any pose'}
+        planar: {type: boolean}
+        accepted: {type: boolean}
+        ambiguous: {type: boolean}
+        fused: {type: boolean, description: 'a frame was fused at best'}
+        best:
+          allOf:
+            - {$ref: '#/components/schemas/LocalizeHypothesis'}
+          description: the best hypothesis, absent when no pose was found
+        refused: {type: string, description: 'why nothing was answered or fused'}
     PointAnswer:
       type: object
       required: [frame_id, point, key, occupied, classes, object]

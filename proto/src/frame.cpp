@@ -97,6 +97,7 @@ json toJson(const FrameAnswer& a) {
     }
     j["segmented_2d"] = {{"segmenter", a.segmenter_2d}, {"instances", found}};
   }
+  if (a.localized) j["localized"] = toJson(*a.localized);
   return j;
 }
 
@@ -125,6 +126,9 @@ Status fromJson(const json& j, FrameAnswer& a) {
         x.pixels = i.at("pixels").get<std::uint64_t>();
         a.segmented_2d.push_back(x);
       }
+    }
+    if (j.contains("localized")) {
+      if (Status st = fromJson(j["localized"], a.localized.emplace()); !st.ok()) return st;
     }
     return {};
   });

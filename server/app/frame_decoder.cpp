@@ -144,8 +144,9 @@ Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& lim
   }
   if (!meta.is_object()) return bad("the \"meta\" part must be a JSON object");
   for (auto it = meta.begin(); it != meta.end(); ++it) {
-    static const char* const kKeys[] = {"stamp",      "intrinsics", "depth_scale",
-                                        "transforms", "covariance", "instances"};
+    static const char* const kKeys[] = {"stamp",      "intrinsics",    "depth_scale",
+                                        "transforms", "covariance",    "instances",
+                                        "pose",       "localize_prior"};
     bool known = false;
     for (const char* k : kKeys) known = known || it.key() == k;
     if (!known) return bad("meta: unknown field \"" + it.key() + "\"");
@@ -192,6 +193,25 @@ Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& lim
     }
   }
 
+  bool localize_pose = false;
+  std::optional<LocalizePrior> localize_prior;
+  if (meta.contains("pose")) {
+    if (meta["pose"] != "localize") {
+      return bad(
+          "meta.pose may only be \"localize\" (the server finds the pose); a known pose "
+          "comes as meta.transforms");
+    }
+    localize_pose = true;
+  }
+  if (meta.contains("localize_prior")) {
+    if (!localize_pose) return bad("meta.localize_prior needs meta.pose \"localize\"");
+    LocalizePrior p;
+    if (Status st = fromJson(meta["localize_prior"], p); !st.ok()) {
+      return bad("meta.localize_prior: " + st.error().message);
+    }
+    localize_prior = p;
+  }
+
   static const json kNone = json::array();
   const json& instances = meta.contains("instances") ? meta["instances"] : kNone;
   // The instance list's shape and size before any image is decoded.
@@ -208,7 +228,8 @@ Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& lim
   auto mask = decodeInstances(instances, parts.masks, in.cloud.width, in.cloud.height, limits);
   if (!mask.ok()) return mask.error();
   in.mask = std::move(*mask);
-  return DecodedFrame{std::move(in), meta.contains("instances")};
+  return DecodedFrame{std::move(in), meta.contains("instances"), localize_pose,
+                      std::move(localize_prior)};
 }
 
 }  // namespace semmap::server

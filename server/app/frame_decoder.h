@@ -7,7 +7,10 @@
 // meta: {"stamp": s, "intrinsics": {"width", "height", "fx", "fy", "cx", "cy"},
 //        "depth_scale": 5000, "transforms": [{"parent", "child", "translation", "rotation"}],
 //        "covariance": [36 numbers, row-major, x y z roll pitch yaw],
-//        "instances": [{"id", "class", "score", "rle"? | "box"?}]}
+//        "instances": [{"id", "class", "score", "rle"? | "box"?}],
+//        "pose": "localize", "localize_prior": {"pose", "covariance"}}
+// With "pose": "localize" the server finds the frame's pose in the map (from an optional
+// "localize_prior", the `prior` part of POST .../localize) and fuses it there.
 // An instance with "box" ([x, y, width, height], pixels) and no mask is box-only. A frame
 // without "instances" is segmented by the session's 2D segmenter, when it has one.
 
@@ -37,6 +40,9 @@ struct DecodedFrame {
   /// meta has "instances" (possibly empty: the robot's segmenter found nothing). Without it,
   /// a session with a 2D segmenter segments the colour image itself.
   bool has_instances = false;
+  /// meta.pose is "localize": the frame is fused at the pose localization finds.
+  bool localize_pose = false;
+  std::optional<proto::LocalizePrior> localize_prior;  ///< meta.localize_prior
 };
 
 /// The image parts of a frame, as posted.

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <future>
 
 #include "frame_pool.h"
@@ -73,6 +75,62 @@ proto::MapEvent mapEvent(const SemanticMap& map, std::vector<std::uint64_t> keys
   return e;
 }
 
+// The edges of the pose the robot believes (from the map or odom frame): what localization
+// seeks, so neither it nor a frame fused at its answer uses them. The mounting stays.
+void dropBeliefEdges(std::vector<FrameEdge>& edges, const FrameNames& names) {
+  edges.erase(std::remove_if(edges.begin(), edges.end(),
+                             [&](const FrameEdge& e) {
+                               return e.parent == names.map || e.parent == names.odom;
+                             }),
+              edges.end());
+}
+
+std::string fixed(double v, int digits) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.*f", digits, v);
+  return text;
+}
+
+// Why an answer may not be fused at, or empty when it may.
+std::string whyNotFused(const LocalizeAnswer& a, const LocalizeOptions& options) {
+  if (a.hypotheses.empty()) return "no pose agrees with the detections";
+  const LocalizeHypothesis& best = a.hypotheses[0];
+  if (!a.accepted) {
+    const Covariance6d& c = best.covariance;
+    const double sigma_m = std::sqrt(std::max({c(0, 0), c(1, 1), c(2, 2), 0.0}));
+    const double sigma_deg = std::sqrt(std::max({c(3, 3), c(4, 4), c(5, 5), 0.0})) * 180.0 / M_PI;
+    return "not accepted: the best pose scores " + fixed(best.score, 2) + " (" +
+           fixed(options.accept_score, 2) + " needed) with " + std::to_string(best.matches.size()) +
+           " matched objects, its ICP " + (best.converged ? "converged" : "did not converge") +
+           ", its sigmas " + fixed(sigma_m * 100.0, 1) + " cm and " + fixed(sigma_deg, 2) +
+           " deg (at most " + fixed(options.max_sigma_m * 100.0, 1) + " cm and " +
+           fixed(options.max_sigma_deg, 2) + " deg)";
+  }
+  if (a.ambiguous) {
+    const double second = a.hypotheses.size() > 1 ? a.hypotheses[1].score : 0.0;
+    return "ambiguous: a distinct pose scores " + fixed(second, 2) + " against the best's " +
+           fixed(best.score, 2) + " (within " + fixed(options.ambiguity_ratio, 2) + " of it)";
+  }
+  return {};
+}
+
+proto::LocalizedEvent localizedEvent(const std::string& source, double stamp_s,
+                                     const LocalizeAnswer* a, const std::string& refused) {
+  proto::LocalizedEvent e;
+  e.source = source;
+  e.stamp_s = stamp_s;
+  e.refused = refused;
+  if (a != nullptr) {
+    e.frame = a->frame;
+    e.planar = a->planar;
+    e.accepted = a->accepted;
+    e.ambiguous = a->ambiguous;
+    const proto::Localization wire = localizationOf(*a);
+    if (!wire.hypotheses.empty()) e.best = wire.hypotheses.front();
+  }
+  return e;
+}
+
 }  // namespace
 
 /// One frame on its way through the stages.
@@ -86,6 +144,8 @@ struct Service::FrameJob {
   FrameResult result;
   SemanticMap::Touched touched;
   proto::FrameAnswer answer;
+  /// "pose": "localize": the localization the frame is fused at.
+  std::optional<LocalizeAnswer> localization;
 };
 
 Status Service::admitFrame() {
@@ -147,6 +207,63 @@ Status Service::segment2dStage(FrameJob& job) {
   return {};
 }
 
+Status Service::localizeStage(FrameJob& job) {
+  Session& session = job.session;
+  FrameInput& input = job.decoded.input;
+  const FrameNames& names = session.settings.config.frames;
+  dropBeliefEdges(input.transforms, names);
+  const double stamp = input.stamp;
+  auto refuse = [&](const Error& e, const LocalizeAnswer* a) {
+    metrics_.add("semmap_localize_total", "result=\"refused\"");
+    session.events->publish("localized",
+                            proto::toJson(localizedEvent("frame", stamp, a, e.message)));
+    return e;
+  };
+  // The found pose is base_footprint's: the frame needs its mounting, as any frame does.
+  {
+    std::shared_lock lock(session.map_mutex);
+    FrameTree tree = session.mapping->frameTree();
+    tree.clearDynamic();
+    bool mounted = true;
+    for (const FrameEdge& e : input.transforms) {
+      mounted = mounted && tree.setDynamic(e.parent, e.child, e.T_parent_child).ok();
+    }
+    if (!mounted || !tree.lookup(names.base_footprint, names.sensor).ok()) {
+      return refuse(makeError(ErrorCode::kInvalidArgument,
+                              "a frame with \"pose\": \"localize\" needs its mounting, a path " +
+                                  names.base_footprint + " -> " + names.sensor +
+                                  " in the session's static transforms or the frame's own"),
+                    nullptr);
+    }
+  }
+  std::optional<PosePrior> prior;
+  if (job.decoded.localize_prior) prior = priorOf(*job.decoded.localize_prior);
+  const auto t0 = Clock::now();
+  const LocalizeOptions options;
+  std::shared_lock lock(session.map_mutex);
+  auto found = semmap::localize(*session.mapping, input, prior, options);
+  lock.unlock();
+  job.answer.times_ms["localize"] = msSince(t0);
+  if (!found.ok()) return refuse(found.error(), nullptr);
+  if (const std::string why = whyNotFused(*found, options); !why.empty()) {
+    return refuse(
+        makeError(ErrorCode::kUnprocessable, "the frame was not fused: its localization is " + why),
+        &*found);
+  }
+  if (found->frame != names.base_footprint) {
+    return refuse(
+        makeError(ErrorCode::kInternal, "the localization answered the pose of " + found->frame +
+                                            ", not of " + names.base_footprint),
+        &*found);
+  }
+  metrics_.add("semmap_localize_total", "result=\"ok\"");
+  const LocalizeHypothesis& best = found->hypotheses.front();
+  input.transforms.push_back({names.map, names.base_footprint, best.T_map_pose, false});
+  input.covariance = best.covariance;
+  job.localization = std::move(*found);
+  return {};
+}
+
 Status Service::fuseStage(FrameJob& job) {
   Session& session = job.session;
   const FrameInput& input = job.decoded.input;
@@ -169,6 +286,11 @@ Status Service::fuseStage(FrameJob& job) {
                                                " already holds a frame with stamp " +
                                                proto::dumpSafe(json(input.stamp)) + " (sequence " +
                                                std::to_string(held->second) + ")");
+  }
+  // After the repeat check, so that a frame sent again is not localized again; with the turn
+  // held, so that the frame is fused into the map it was localized in.
+  if (job.decoded.localize_pose) {
+    if (Status st = localizeStage(job); !st.ok()) return st;
   }
   // Segmentation reads the session only: readers go on meanwhile. This frame holds the
   // session's turn, so nothing changes the session between prepare and apply.
@@ -204,6 +326,10 @@ Status Service::commitStage(FrameJob& job) {
     answer.segmented_2d = std::move(by_2d);
     answer.segmenter_2d = std::move(name_2d);
   }
+  if (job.localization) {
+    const proto::Localization wire = localizationOf(*job.localization);
+    answer.localized = proto::FrameLocalization{wire.frame, wire.hypotheses.front()};
+  }
   answer.times_ms["segmentation"] = job.result.times.segmentation_ms;
   answer.times_ms["fusion"] = job.result.times.fusion_ms;
   answer.times_ms["objects"] = job.result.times.objects_ms;
@@ -215,7 +341,22 @@ Status Service::commitStage(FrameJob& job) {
   row.result = proto::toJson(answer).dump();
   row.T_map_base = *session.mapping->lastRobotPose();
   if (session.settings.keep_raw_frames) {
-    const proto::FrameParts& p = job.parts;
+    proto::FrameParts p = job.parts;
+    if (job.localization) {
+      // A replay fuses the frame where it was fused now, rather than localizing it again in
+      // another map: its kept meta holds the found pose and covariance instead of the request.
+      json meta = proto::parseRequestJson(p.meta);
+      meta.erase("pose");
+      meta.erase("localize_prior");
+      json edges = json::array();
+      for (const FrameEdge& e : job.decoded.input.transforms) edges.push_back(proto::toJson(e));
+      meta["transforms"] = edges;
+      const Covariance6d& c = job.decoded.input.covariance;
+      json covariance = json::array();
+      for (int i = 0; i < 36; ++i) covariance.push_back(c(i / 6, i % 6));
+      meta["covariance"] = covariance;
+      p.meta = meta.dump();
+    }
     for (const auto& [name, bytes] :
          {std::pair{"meta", &p.meta}, std::pair{"color", &p.colour}, std::pair{"depth", &p.depth},
           std::pair{"cloud", &p.cloud}, std::pair{"masks", &p.masks}}) {
@@ -282,6 +423,13 @@ void Service::announceStage(FrameJob& job) {
   session.events->publish("map", proto::toJson(map_event));
   session.events->publish("objects",
                           proto::toJson(proto::ObjectsEvent{sequence, objectsOf(snap->objects)}));
+  if (job.localization) {
+    proto::LocalizedEvent e =
+        localizedEvent("frame", job.decoded.input.stamp, &*job.localization, "");
+    e.sequence = sequence;
+    e.fused = true;
+    session.events->publish("localized", proto::toJson(e));
+  }
   read.unlock();
 
   proto::FrameAnswer& answer = job.answer;
@@ -303,7 +451,7 @@ Result<proto::FrameAnswer> Service::postFrame(const std::string& id,
   if (!s.ok()) return reject(s.error());
   if (Status st = admitFrame(); !st.ok()) return reject(st.error());
   InFlight in_flight{in_flight_};
-  FrameJob job{**s, parts, Clock::now(), nullptr, {}, std::nullopt, {}, {}, {}};
+  FrameJob job{**s, parts, Clock::now(), nullptr, {}, std::nullopt, {}, {}, {}, std::nullopt};
   auto work = [&]() -> Result<proto::FrameAnswer> {
     if (Status st = decodeStage(job); !st.ok()) return reject(st.error());
     if (Status st = segment2dStage(job); !st.ok()) {
@@ -379,22 +527,27 @@ Result<proto::Localization> Service::localize(const std::string& id, const proto
   // As heavy as a frame (a segmentation and ICP), so it takes a place in the frame queue.
   if (Status st = admitFrame(); !st.ok()) return st.error();
   InFlight in_flight{in_flight_};
-  FrameJob job{**s, parts, Clock::now(), nullptr, {}, std::nullopt, {}, {}, {}};
+  FrameJob job{**s, parts, Clock::now(), nullptr, {}, std::nullopt, {}, {}, {}, std::nullopt};
   if (Status st = decodeStage(job); !st.ok()) return st.error();
   if (Status st = segment2dStage(job); !st.ok()) return st.error();
   Session& session = **s;
   // The pose the robot believes (an edge from the map or odom frame) is what is sought: it
-  // comes as the prior, not as a transform. The mounting stays.
-  auto& edges = job.decoded.input.transforms;
-  const FrameNames& names = session.settings.config.frames;
-  edges.erase(std::remove_if(edges.begin(), edges.end(),
-                             [&](const FrameEdge& e) {
-                               return e.parent == names.map || e.parent == names.odom;
-                             }),
-              edges.end());
+  // comes as the prior, not as a transform.
+  dropBeliefEdges(job.decoded.input.transforms, session.settings.config.frames);
+  if (job.decoded.localize_prior) {
+    if (prior) {
+      return makeError(ErrorCode::kInvalidArgument,
+                       "a prior comes either as the prior part or as meta.localize_prior");
+    }
+    prior = priorOf(*job.decoded.localize_prior);
+  }
   std::shared_lock lock(session.map_mutex);
   auto answer = semmap::localize(*session.mapping, job.decoded.input, prior);
   lock.unlock();
+  session.events->publish("localized",
+                          proto::toJson(localizedEvent("localize", job.decoded.input.stamp,
+                                                       answer.ok() ? &*answer : nullptr,
+                                                       answer.ok() ? "" : answer.error().message)));
   metrics_.add("semmap_localize_total", answer.ok() ? "result=\"ok\"" : "result=\"refused\"");
   if (!answer.ok()) return answer.error();
   return localizationOf(*answer);

@@ -118,7 +118,8 @@ void Service::describeMetrics() {
   m.describe("semmap_errors_total", "counter", "Error answers by error code.");
   m.describe("semmap_queue_rejections_total", "counter", "Frames refused with 503 (queue full).");
   m.describe("semmap_localize_total", "counter",
-             "Frames localized (POST .../localize), by result (ok, refused).");
+             "Localizations (POST .../localize, and frames posted with \"pose\": \"localize\"), "
+             "by result (ok, refused).");
   m.describe("semmap_segment_2d_instances_total", "counter",
              "Instances found by the server's 2D segmenters, by segmenter.");
   for (const auto& [name, seg] : segmenters_2d_) {

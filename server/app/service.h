@@ -171,6 +171,9 @@ class Service {
   Status decodeStage(FrameJob& job);
   Status segment2dStage(FrameJob& job);
   Status fuseStage(FrameJob& job);
+  /// Part of fuseStage for a frame posted with "pose": "localize": finds its pose and puts it
+  /// into the frame (map -> base_footprint and its covariance), or refuses it.
+  Status localizeStage(FrameJob& job);
   Status commitStage(FrameJob& job);
   void announceStage(FrameJob& job);
   /// After a failed commit: brings the session's memory back to what the store holds.

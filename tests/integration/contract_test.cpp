@@ -620,6 +620,41 @@ class ContractSession : public ::testing::Test {
     return c.Post(("/v1/sessions/" + session + "/localize").c_str(), items);
   }
 
+  // The next recorded frame posted with "pose": "localize": its pose edges left out, its true
+  // pose as a tight localize_prior, the meta checked against the document. `refused`: without
+  // its instances, which is too few objects (422), and the frame stays next.
+  httplib::Result postLocalizedFrame(httplib::Client& c, bool refused) {
+    const auto& m = frames_.at(refused ? next_frame_ : next_frame_++);
+    json meta = json::parse(m.meta);
+    json covariance = json::array();
+    for (int i = 0; i < 36; ++i) covariance.push_back(i % 7 == 0 ? 0.01 : 0.0);
+    json kept = json::array();
+    for (const json& e : meta["transforms"]) {
+      if (e["parent"] == "map") {
+        meta["localize_prior"] = {
+            {"pose", {{"translation", e["translation"]}, {"rotation", e["rotation"]}}},
+            {"covariance", covariance}};
+      } else {
+        kept.push_back(e);
+      }
+    }
+    meta["transforms"] = kept;
+    meta["pose"] = "localize";
+    auto items = test::frameForm(m);
+    if (refused) {
+      meta["instances"] = json::array();
+      items = test::withPart(items, "masks", nullptr);
+    }
+    const auto problems = Contract::get().validator().problems(
+        Contract::get().requestSchema("POST", "/v1/sessions/{id}/frames", "multipart/form-data",
+                                      "meta"),
+        meta);
+    EXPECT_TRUE(problems.empty()) << "the posted meta breaks FrameMeta:\n" << joined(problems);
+    const std::string text = meta.dump();
+    items = test::withPart(items, "meta", &text);
+    return c.Post(("/v1/sessions/" + id_ + "/frames").c_str(), items);
+  }
+
   // A JSON request whose body is first checked against the documented request schema.
   httplib::Result sendJson(httplib::Client& c, const std::string& method, const std::string& path,
                            const std::string& filled, const json& body) {
@@ -1068,6 +1103,7 @@ TEST_F(ContractSession, QueriesAndErrorsMatchTheDocument) {
            [&] { return c.Post((s + "/frames").c_str(), "{}", "application/json"); }},
           {"POST", "/v1/sessions/{id}/frames", 404,
            [&] { return c.Post("/v1/sessions/ffffffffffff/frames", test::frameForm(frames_[0])); }},
+          {"POST", "/v1/sessions/{id}/frames", 422, [&] { return postLocalizedFrame(c, true); }},
           {"POST", "/v1/sessions/{id}/localize", 400, [&] { return localizeFrame(c, id_, true); }},
           {"POST", "/v1/sessions/{id}/localize", 404,
            [&] { return localizeFrame(c, "ffffffffffff"); }},
@@ -1236,6 +1272,14 @@ TEST_F(ContractSession, EventsMatchTheDocument) {
   const std::string s = "/v1/sessions/" + id_;
   auto r = postFrame(c, id_);
   EXPECT_TRUE(r && r->status == 201);
+  // A localization (localized) and a frame fused at the pose it finds (frame, map, objects,
+  // localized), which answers as documented.
+  r = localizeFrame(c, id_);
+  EXPECT_TRUE(r && r->status == 200) << (r ? r->body.substr(0, 300) : "");
+  r = postLocalizedFrame(c, false);
+  EXPECT_TRUE(r && r->status == 201) << (r ? r->body.substr(0, 300) : "");
+  EXPECT_TRUE(conforms("POST", "/v1/sessions/{id}/frames", replyOf(r)));
+  EXPECT_TRUE(r && json::parse(r->body, nullptr, false).contains("localized"));
   const auto grid = freeGrid();
   r = c.Put((s + "/grid").c_str(), httplib::MultipartFormDataItems{{"yaml", grid.first, "", ""},
                                                                    {"image", grid.second, "", ""}});
@@ -1251,8 +1295,17 @@ TEST_F(ContractSession, EventsMatchTheDocument) {
   EXPECT_EQ(status, 200);
   EXPECT_EQ(mediaType(type), "text/event-stream");
   std::set<std::string> seen;
+  std::set<std::string> localized_by;
   for (const Event& e : events) {
     seen.insert(e.type);
+    if (e.type == "localized") {
+      const json data = json::parse(e.data, nullptr, false);
+      localized_by.insert(
+          data.value("source", "") +
+          (data.value("fused", false) && data.contains("sequence") && data.contains("best")
+               ? " fused"
+               : ""));
+    }
     if (!documented.contains(e.type)) {
       ADD_FAILURE() << "the event type " << e.type << " is not documented";
       continue;
@@ -1262,9 +1315,12 @@ TEST_F(ContractSession, EventsMatchTheDocument) {
     EXPECT_TRUE(problems.empty()) << e.type << " event:\n"
                                   << joined(problems) << e.data.substr(0, 300);
   }
-  for (const char* want : {"frame", "map", "objects", "grid", "reset", "deleted"}) {
+  for (const char* want : {"frame", "map", "objects", "grid", "reset", "deleted", "localized"}) {
     EXPECT_TRUE(seen.count(want)) << "no " << want << " event";
   }
+  // One for the localize call, one for the frame fused at the pose it found.
+  EXPECT_TRUE(localized_by.count("localize")) << "no localized event of POST .../localize";
+  EXPECT_TRUE(localized_by.count("frame fused")) << "no localized event of the fused frame";
   for (auto it = documented.begin(); it != documented.end(); ++it) {
     EXPECT_TRUE(k.operation("GET", "/v1/sessions/{id}/events")
                     ->at("description")

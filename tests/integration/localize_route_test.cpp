@@ -168,4 +168,126 @@ TEST(LocalizeRoute, RefusesWhatItCannotAnswer) {
   EXPECT_EQ(text->status, 415);
 }
 
+// The frame's meta with "pose": "localize" in place of its pose: no transform from the map or
+// odom frame (the server would not use them), the mounting kept; with `prior`, as
+// localize_prior.
+std::string localizeMeta(const dataset::FrameMessage& m, const json& prior) {
+  json meta = json::parse(m.meta);
+  json kept = json::array();
+  for (const json& e : meta["transforms"]) {
+    if (e["parent"] != "map" && e["parent"] != "odom") kept.push_back(e);
+  }
+  meta["transforms"] = kept;
+  meta.erase("covariance");
+  meta["pose"] = "localize";
+  if (!prior.is_null()) meta["localize_prior"] = prior;
+  return meta.dump();
+}
+
+// A prior off the truth by (dx, dy) metres and dyaw degrees, with sigmas of 0.1 m and about 6
+// degrees on every axis.
+json priorNear(const Eigen::Isometry3d& truth, double dx, double dy, double dyaw_deg) {
+  Eigen::Isometry3d p = truth;
+  p.translation() += Eigen::Vector3d(dx, dy, 0.0);
+  p.linear() = Eigen::AngleAxisd(dyaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()) * p.linear();
+  const Eigen::Quaterniond q(p.linear());
+  json covariance = json::array();
+  for (int i = 0; i < 36; ++i) covariance.push_back(i % 7 == 0 ? 0.01 : 0.0);
+  return {{"pose",
+           {{"translation", {p.translation().x(), p.translation().y(), p.translation().z()}},
+            {"rotation", {q.x(), q.y(), q.z(), q.w()}}}},
+          {"covariance", covariance}};
+}
+
+// semmap_localize_total{result="..."} from /metrics.
+double localizeCount(httplib::Client& c, const std::string& result) {
+  auto m = c.Get("/metrics");
+  if (!m || m->status != 200) return -1.0;
+  const std::string key = "semmap_localize_total{result=\"" + result + "\"} ";
+  const std::size_t at = m->body.find(key);
+  return at == std::string::npos ? 0.0 : std::stod(m->body.substr(at + key.size()));
+}
+
+TEST(LocalizeRoute, AFramePostedWithPoseLocalizeFusesAtTheFoundPoseOrChangesNothing) {
+  test::InProcessServer server;
+  auto c = server.client();
+  auto r = c.Post("/v1/sessions", R"({"name": "map"})", "application/json");
+  ASSERT_TRUE(r);
+  const std::string id = json::parse(r->body)["id"];
+  const std::string path = "/v1/sessions/" + id;
+  const auto frames = test::syntheticFrames();
+  for (std::size_t i = 0; i < 4; ++i) {
+    auto p = c.Post((path + "/frames").c_str(), test::frameForm(frames[i]));
+    ASSERT_TRUE(p && p->status == 201);
+  }
+  auto post = [&](const dataset::FrameMessage& m, const std::string& meta) {
+    auto a = c.Post((path + "/frames").c_str(), test::withPart(test::frameForm(m), "meta", &meta));
+    EXPECT_TRUE(a);
+    return a ? std::make_pair(a->status, json::parse(a->body, nullptr, false))
+             : std::make_pair(-1, json());
+  };
+  auto frameCount = [&] { return json::parse(c.Get(path.c_str())->body)["frames"].get<int>(); };
+  const std::string map_before = c.Get((path + "/map?format=json").c_str())->body;
+
+  // Bad requests: 400, nothing changes.
+  json meta = json::parse(localizeMeta(frames[5], nullptr));
+  meta["pose"] = "guess";
+  EXPECT_EQ(post(frames[5], meta.dump()).first, 400);
+  meta = json::parse(frames[5].meta);
+  meta["localize_prior"] = priorNear(truthOf(frames[5]), 0.0, 0.0, 0.0);
+  EXPECT_EQ(post(frames[5], meta.dump()).first, 400);
+
+  // Refused: nothing detected, so too few objects: 422 with the localization's reason, no frame
+  // logged, the map unchanged, and the stamp still free for the same frame with its pose.
+  meta = json::parse(localizeMeta(frames[5], nullptr));
+  meta["instances"] = json::array();
+  auto empty = test::withPart(test::frameForm(frames[5]), "masks", nullptr);
+  const std::string empty_meta = meta.dump();
+  auto refused = c.Post((path + "/frames").c_str(), test::withPart(empty, "meta", &empty_meta));
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, 422) << refused->body;
+  EXPECT_NE(refused->body.find("too few objects"), std::string::npos) << refused->body;
+  EXPECT_EQ(frameCount(), 4);
+  EXPECT_EQ(c.Get((path + "/map?format=json").c_str())->body, map_before);
+  // The refused frame's stamp was not taken: the frame with its own pose is fused.
+  auto p = c.Post((path + "/frames").c_str(), test::frameForm(frames[5]));
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p->status, 201) << p->body.substr(0, 300);
+  EXPECT_EQ(frameCount(), 5);
+  const std::string map_fused = c.Get((path + "/map?format=json").c_str())->body;
+
+  // Fused: from a prior 15 cm and 4 degrees off, at the pose found, within 5 cm and 2 degrees
+  // of the truth, with the covariance found as its uncertainty; the answer says where.
+  const Eigen::Isometry3d truth = truthOf(frames[6]);
+  auto [status, answer] = post(frames[6], localizeMeta(frames[6], priorNear(truth, 0.1, -0.11, 4)));
+  ASSERT_EQ(status, 201) << answer.dump().substr(0, 600);
+  ASSERT_TRUE(answer.contains("localized")) << answer.dump().substr(0, 600);
+  const json& localized = answer["localized"];
+  EXPECT_EQ(localized["frame"], "base_footprint");
+  EXPECT_GE(localized["score"].get<double>(), 0.55);
+  EXPECT_FALSE(localized["matches"].empty());
+  const Eigen::Isometry3d found = poseOf(localized["pose"]);
+  EXPECT_LT((found.translation() - truth.translation()).norm(), 0.05);
+  EXPECT_LT(Eigen::AngleAxisd(found.linear().transpose() * truth.linear()).angle() * 180.0 / M_PI,
+            2.0);
+  EXPECT_GT(localized["covariance"][0].get<double>(), 0.0);
+  EXPECT_EQ(frameCount(), 6);
+  EXPECT_NE(c.Get((path + "/map?format=json").c_str())->body, map_fused);
+  // The frame log holds the pose found as the robot's pose at that frame.
+  const std::uint32_t sequence = answer["sequence"];
+  auto record = c.Get((path + "/frames/" + std::to_string(sequence)).c_str());
+  ASSERT_TRUE(record && record->status == 200);
+  const Eigen::Isometry3d logged = poseOf(json::parse(record->body)["robot_pose"]);
+  EXPECT_LT((logged.translation() - found.translation()).norm(), 1e-6);
+
+  // Sent again (the client lost the answer): the repeat is refused before any localization.
+  const double localized_before = localizeCount(c, "ok");
+  EXPECT_EQ(localized_before, 1.0);
+  auto [again, conflict] =
+      post(frames[6], localizeMeta(frames[6], priorNear(truth, 0.1, -0.11, 4)));
+  EXPECT_EQ(again, 409) << conflict.dump();
+  EXPECT_EQ(localizeCount(c, "ok"), localized_before);
+  EXPECT_EQ(frameCount(), 6);
+}
+
 }  // namespace

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "semmap/proto/json.h"
+#include "semmap/proto/localize.h"
 
 namespace semmap::proto {
 
@@ -65,6 +66,8 @@ struct FrameAnswer {
   std::uint32_t objects = 0;  ///< objects in the map afterwards
   std::string segmenter_2d;   ///< the 2D segmenter that ran, or empty
   std::vector<Segmented2dInstance> segmented_2d;
+  /// With "pose": "localize" in the meta: the pose the frame was fused at.
+  std::optional<FrameLocalization> localized;
 
   /// Detections the map took (not dropped).
   std::uint32_t kept() const;

@@ -40,6 +40,8 @@ struct LocalizeHypothesis {
   bool converged = false;
   std::vector<LocalizeMatch> matches;
 };
+json toJson(const LocalizeHypothesis& h);
+Status fromJson(const json& j, LocalizeHypothesis& out);
 
 /// The answer of POST .../localize.
 struct Localization {
@@ -55,5 +57,32 @@ struct Localization {
 };
 json toJson(const Localization& l);
 Status fromJson(const json& j, Localization& out);
+
+/// The "localized" member of a frame's 201 answer when its meta said "pose": "localize": the
+/// hypothesis the frame was fused at (its pose, of `frame` in the map, and its covariance, which
+/// became the frame's pose uncertainty).
+struct FrameLocalization {
+  std::string frame;  ///< base_footprint
+  LocalizeHypothesis hypothesis;
+};
+json toJson(const FrameLocalization& l);
+Status fromJson(const json& j, FrameLocalization& out);
+
+/// The "localized" event: a localization ran, through POST .../localize or for a frame posted
+/// with "pose": "localize".
+struct LocalizedEvent {
+  std::string source;                     ///< "localize" or "frame"
+  double stamp_s = 0.0;                   ///< the frame's stamp
+  std::optional<std::uint32_t> sequence;  ///< the frame fused at the pose, when one was
+  std::string frame;                      ///< whose pose; empty when refused before any pose
+  bool planar = false;
+  bool accepted = false;
+  bool ambiguous = false;
+  bool fused = false;                      ///< a frame was fused at best
+  std::optional<LocalizeHypothesis> best;  ///< absent when no pose was found
+  std::string refused;                     ///< why nothing was answered or fused; else empty
+};
+json toJson(const LocalizedEvent& e);
+Status fromJson(const json& j, LocalizedEvent& out);
 
 }  // namespace semmap::proto
