@@ -182,6 +182,13 @@ foreach(web_test viewer ask)
   endif()
 endforeach()
 
+# The viewer's drawing of localized events, its pure parts (web/src/localize.js) in node alone.
+if(SEMMAP_NODE)
+  add_test(NAME web.localize
+    COMMAND ${SEMMAP_NODE} --test ${PROJECT_SOURCE_DIR}/web/test/localize.test.mjs)
+  set_tests_properties(web.localize PROPERTIES LABELS "unit" TIMEOUT 60)
+endif()
+
 # Recorded sequences in every layout the dataset readers take, written from the synthetic scene
 # (the bag with rosbag's own API) and replayed through MappingSession.
 # exp1 and the map evaluation read them too; PCL writes the ScanNet scene's mesh.

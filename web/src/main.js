@@ -4,6 +4,7 @@
 import { Api } from './api.js';
 import { goalPose, parseOutline, replaceWord } from './ask.js';
 import { gridFloor, parseGridYaml, parsePgm } from './grid.js';
+import { localizedPose, localizedState, localizedSummary, matchedObjects } from './localize.js';
 import { MapView } from './scene.js';
 import { decodeVoxelPage } from './voxels.js';
 
@@ -15,6 +16,10 @@ const GREY = '#999999';  // a class whose colour is not known yet
 const ANSWER_COLOUR = '#1f2328';
 const ANSWER_WIDTH_PX = 4;
 const ASK_GOAL_COLOUR = '#bf3989';
+// A localization: fused or accepted, else (ambiguous, not accepted) a warning colour.
+const LOCALIZED_COLOUR = '#1a7f37';
+const LOCALIZED_DOUBT_COLOUR = '#bc4c00';
+const LOCALIZED_WIDTH_PX = 3;
 
 const api = new Api();
 api.askToken = async () => window.prompt('This semmapd needs its access token:');
@@ -74,6 +79,11 @@ const hook = {
       (b) => b.textContent),
   // The last phrase asked and how it ended: {phrase, state: pending | answered | error, ...}.
   lastAsk: null,
+  // The last localized event as drawn: {state, pose ({x, y, yaw} or null), objects (outlined
+  // ids, sorted), summary}; null before any.
+  lastLocalized: null,
+  localizedMarker: () => view.drawnPose('localized'),
+  localizedObjects: () => view.overlayObjects('localized-objects').sort((a, b) => a - b),
 };
 window.semmapViewer = hook;
 
@@ -123,9 +133,11 @@ class SessionView {
     view.setGrid(null);
     view.setTrajectory([]);
     for (const tag of ['selected', 'nearest', 'nearest-line', 'goal', 'start', 'answer',
-                       'answer-region', 'ask-goal']) {
+                       'answer-region', 'ask-goal', 'localized', 'localized-objects']) {
       view.clearOverlays(tag);
     }
+    $('#localized').textContent = 'none yet';
+    this.localized = null;
     view.setRegions([]);
     clearAskPanel();
     // Listening first: every frame fused from then on lists its cells, so that the cells of
@@ -225,6 +237,10 @@ class SessionView {
         break;
       case 'objects':
         this.setObjects(data.objects, data.sequence);
+        if (this.localized) this.outlineLocalized();
+        break;
+      case 'localized':
+        this.showLocalized(data);
         break;
       case 'regions':
         if (data.regions) {
@@ -506,6 +522,40 @@ class SessionView {
     hook.lastAsk = { phrase, state: 'answered', objects: ranked.map((r) => r.object.id),
                      region: region?.name ?? null, goal: pose,
                      goalError: goalError?.message ?? null };
+  }
+
+  /** A localized event: its best pose drawn, its matched objects outlined, a line about it. */
+  showLocalized(event) {
+    this.localized = event;
+    const pose = localizedPose(event);
+    const state = localizedState(event);
+    const colour = state === 'fused' || state === 'accepted' ? LOCALIZED_COLOUR
+                                                             : LOCALIZED_DOUBT_COLOUR;
+    if (pose) {
+      view.showPose('localized', pose.position, pose.yaw, colour);
+    } else {
+      view.clearOverlays('localized');
+    }
+    this.outlineLocalized();
+    const line = $('#localized');
+    line.textContent = localizedSummary(event);
+    line.className = state === 'fused' || state === 'accepted' ? 'found' : 'error';
+    hook.lastLocalized = {
+      state, summary: line.textContent,
+      pose: pose ? { x: pose.position[0], y: pose.position[1], yaw: pose.yaw } : null,
+      objects: matchedObjects(event, this.objects).map((o) => o.id).sort((a, b) => a - b),
+    };
+  }
+
+  // The last localization's matched objects, outlined from the object list as it is now (a
+  // fused frame's objects event comes before its localized event, and may regroup them).
+  outlineLocalized() {
+    const event = this.localized;
+    const state = localizedState(event);
+    const colour = state === 'fused' || state === 'accepted' ? LOCALIZED_COLOUR
+                                                             : LOCALIZED_DOUBT_COLOUR;
+    view.showFatBoxes('localized-objects', matchedObjects(event, this.objects), colour,
+                      LOCALIZED_WIDTH_PX);
   }
 
   showAskError(phrase, e) {

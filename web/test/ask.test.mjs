@@ -203,6 +203,35 @@ describe('the viewer\'s regions and ask box', { timeout: 10 * TIMEOUT_MS }, () =
                  `expected: ${short.body.error.phrase.suggestions.join('; ')}`);
   });
 
+  it('draws a localization\'s pose where the API found it and outlines its matched objects', async () => {
+    assert.equal(await viewer(() => window.semmapViewer.localizedMarker()), null);
+    // A frame of the sequence from a prior 10 cm and 3 degrees off (semmap localize); the page
+    // draws it from the session's localized event.
+    const answer = await h.localize(t, server.url, session, sequence, 10, '0.1,3');
+    assert.ok(answer.hypotheses.length > 0, JSON.stringify(answer));
+    const best = answer.hypotheses[0];
+    await page.waitForFunction(() => window.semmapViewer.lastLocalized !== null, null,
+                               { timeout: TIMEOUT_MS });
+    const drawn = await viewer(() => window.semmapViewer.localizedMarker());
+    const [qx, qy, qz, qw] = best.pose.rotation;
+    const yaw = Math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
+    assert.ok(Math.abs(drawn.x - best.pose.translation[0]) < EPS &&
+              Math.abs(drawn.y - best.pose.translation[1]) < EPS, JSON.stringify(drawn));
+    assert.ok(Math.abs(Math.atan2(Math.sin(drawn.yaw - yaw), Math.cos(drawn.yaw - yaw))) < 1e-4,
+              `drawn yaw ${drawn.yaw} against ${yaw}`);
+    // The matched objects, each outlined once (those still in the object list: all of them, as
+    // the map did not change).
+    const objects = (await api('/objects')).objects.map((o) => o.id);
+    const matched = [...new Set(best.matches.map((m) => m.object))]
+        .filter((id) => objects.includes(id)).sort((a, b) => a - b);
+    assert.ok(matched.length > 0, 'no matched object is in the object list');
+    assert.deepEqual(await viewer(() => window.semmapViewer.localizedObjects()), matched);
+    const shown = await viewer(() => window.semmapViewer.lastLocalized);
+    assert.equal(shown.state, answer.accepted && !answer.ambiguous ? 'accepted'
+                              : (answer.ambiguous ? 'ambiguous' : 'not accepted'));
+    assert.match(await page.locator('#localized').textContent(), /^localize(:| fused)/);
+  });
+
   it('says which part of a phrase found nothing', async () => {
     const phrase = 'the bottle on the oven';
     const r = await h.requestJson('GET', `${base()}/query?q=${encodeURIComponent(phrase)}`);

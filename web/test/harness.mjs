@@ -150,6 +150,16 @@ export function setGrid(t, url, session, dir) {
   return cli(t, url, ['--session', session, 'grid', 'set', join(dir, 'grid.yaml')]);
 }
 
+/**
+ * Localizes frame `frame` of the sequence in `dir` in the session (semmap localize) from a prior
+ * off by `offset` ("METRES,DEGREES"): resolves to the API's answer (the CLI's --json output).
+ */
+export async function localize(t, url, session, dir, frame, offset) {
+  const out = await cli(t, url, ['--json', '--session', session, 'localize', dir, '--frame',
+                                 String(frame), '--prior-offset', offset]);
+  return JSON.parse(out);
+}
+
 /** Replaces the session's map with an OctoMap file (semmap import). */
 export function importMap(t, url, session, file) {
   return cli(t, url, ['--session', session, 'import', file]);
