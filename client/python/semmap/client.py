@@ -264,7 +264,10 @@ class Client:
                    instances: Optional[Sequence[Union[_frames.Instance, Dict[str, Any]]]] = None,
                    transforms: Sequence[FrameEdge] = (),
                    covariance: Optional[Union[np.ndarray, Sequence[float]]] = None,
-                   cloud: Optional[_frames.ImageLike] = None) -> FrameAnswer:
+                   cloud: Optional[_frames.ImageLike] = None, localize: bool = False,
+                   prior: Optional[Transform] = None,
+                   prior_covariance: Optional[Union[np.ndarray, Sequence[float]]] = None
+                   ) -> FrameAnswer:
         """POST .../frames: one frame, segmented, fused into the map and logged.
 
         ``stamp``: seconds, unique within the session (a repeat is a Conflict: the frame is
@@ -279,9 +282,23 @@ class Client:
         ones must link the sensor frame (camera optical frame: x right, y down, z forward) to
         the map. ``covariance``: 6 x 6 of the robot's pose in the map, order x y z roll pitch
         yaw (m^2, rad^2).
+
+        ``localize=True`` ("pose": "localize"): the server finds the pose as :meth:`localize`
+        does (from ``prior`` and ``prior_covariance`` when given; transforms from the map or
+        odom frame are not used, the mounting is) and fuses the frame there when the answer is
+        accepted and unambiguous; the answer's ``localized`` is that pose. Otherwise an
+        ApiError with status 422, and nothing changes.
         """
         files = _frame_files(stamp, intrinsics, depth, depth_scale, colour, instance_ids,
                              instances, transforms, covariance, cloud)
+        if localize:
+            meta = json.loads(files[0][1][1])
+            meta["pose"] = "localize"
+            if prior is not None:
+                meta["localize_prior"] = _prior_json(prior, prior_covariance)
+            files[0] = ("meta", (None, json.dumps(meta), "application/json"))
+        elif prior is not None:
+            raise ValueError("a prior is for localize=True")
         return FrameAnswer.from_json(
             self._json("POST", self._path(session, "/frames"), _UNSENT_ONLY, files=files))
 
@@ -305,11 +322,7 @@ class Client:
         files = _frame_files(stamp, intrinsics, depth, depth_scale, colour, instance_ids,
                              instances, transforms, None, cloud)
         if prior is not None:
-            cov = [float(v) for v in np.asarray(
-                prior_covariance if prior_covariance is not None else np.eye(6) * 0.01,
-                float).ravel()]
-            body = {"pose": {"translation": list(prior.translation),
-                             "rotation": list(prior.rotation)}, "covariance": cov}
+            body = _prior_json(prior, prior_covariance)
             files.append(("prior", ("prior.json", json.dumps(body), "application/json")))
         return Localization.from_json(
             self._json("POST", self._path(session, "/localize"), files=files))
@@ -544,6 +557,15 @@ class Client:
             if not reconnect:
                 return
             time.sleep(min(retry_s, self.backoff_max_s))
+
+
+def _prior_json(prior: Transform,
+                covariance: Optional[Union[np.ndarray, Sequence[float]]]) -> Dict[str, Any]:
+    """A LocalizePrior: the pose and its 6 x 6 covariance (default 0.01 on the diagonal)."""
+    cov = [float(v) for v in np.asarray(
+        covariance if covariance is not None else np.eye(6) * 0.01, float).ravel()]
+    return {"pose": {"translation": list(prior.translation), "rotation": list(prior.rotation)},
+            "covariance": cov}
 
 
 def _frame_files(stamp: float, intrinsics: Union[Intrinsics, Dict[str, Any], None],

@@ -264,6 +264,8 @@ class FrameAnswer:
     objects: int
     segmented_2d: Optional[Dict[str, Any]] = None
     raw: Dict[str, Any] = field(default_factory=dict, repr=False)
+    #: posted with ``localize=True``: the hypothesis the frame was fused at (of base_footprint)
+    localized: Optional["LocalizeHypothesis"] = None
 
     @property
     def kept(self) -> int:
@@ -275,7 +277,8 @@ class FrameAnswer:
         return cls(int(j["sequence"]), float(j["stamp"]),
                    [Detection.from_json(d) for d in j["detections"]], dict(j["fusion"]),
                    Transform.from_json(j["T_map_sensor"]), dict(j["times_ms"]),  # type: ignore[arg-type]
-                   int(j.get("objects", 0)), j.get("segmented_2d"), j)
+                   int(j.get("objects", 0)), j.get("segmented_2d"), j,
+                   _hypothesis(j["localized"]) if "localized" in j else None)
 
 
 @dataclass
@@ -623,6 +626,15 @@ class LocalizeHypothesis:
     matches: List[LocalizeMatch]
 
 
+def _hypothesis(h: Dict[str, Any]) -> LocalizeHypothesis:
+    return LocalizeHypothesis(
+        Transform.from_json(h["pose"]),  # type: ignore[arg-type]
+        np.asarray(h["covariance"], float).reshape(6, 6), float(h["score"]),
+        float(h["fitness_m"]), bool(h["converged"]),
+        [LocalizeMatch(int(m["instance"]), m["class"], int(m["object"]), float(m["residual_m"]))
+         for m in h["matches"]])
+
+
 @dataclass
 class Localization:
     """The answer of POST .../localize: the frame whose pose it is (base_footprint, or the
@@ -641,13 +653,6 @@ class Localization:
 
     @classmethod
     def from_json(cls, j: Dict[str, Any]) -> "Localization":
-        hypotheses = [
-            LocalizeHypothesis(
-                Transform.from_json(h["pose"]),  # type: ignore[arg-type]
-                np.asarray(h["covariance"], float).reshape(6, 6), float(h["score"]),
-                float(h["fitness_m"]), bool(h["converged"]),
-                [LocalizeMatch(int(m["instance"]), m["class"], int(m["object"]),
-                               float(m["residual_m"])) for m in h["matches"]])
-            for h in j["hypotheses"]]
+        hypotheses = [_hypothesis(h) for h in j["hypotheses"]]
         return cls(j["frame"], bool(j["planar"]), bool(j["accepted"]), bool(j["ambiguous"]),
                    int(j["detections"]), int(j["matched"]), hypotheses, dict(j["times_ms"]), j)

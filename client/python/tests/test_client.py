@@ -218,6 +218,13 @@ def test_queries_map_and_frame_log(client, name):
                         instances=[semmap.Instance("chair", 0.9, mask=scene.board_mask())])
     assert refused.value.status == 422 and "too few objects" in refused.value.message
     assert client.session(s).frames == 4
+    # The same frame posted to be fused where the server finds it: the same 422, nothing fused.
+    with pytest.raises(semmap.ApiError) as not_fused:
+        client.post_frame(s, 9.0, intrinsics=scene.K, depth=scene.depth_m(),
+                          transforms=[scene.CAMERA], localize=True,
+                          instances=[semmap.Instance("chair", 0.9, mask=scene.board_mask())])
+    assert not_fused.value.status == 422 and "too few objects" in not_fused.value.message
+    assert client.session(s).frames == 4
     with pytest.raises(semmap.NotFound):
         client.localize("ffffffffffff", 9.0, intrinsics=scene.K, depth=scene.depth_m())
     found = semmap.Localization.from_json({
@@ -233,6 +240,14 @@ def test_queries_map_and_frame_log(client, name):
     assert found.hypotheses[0].covariance.shape == (6, 6)
     assert found.hypotheses[0].covariance[5, 5] == 0.01
     assert found.hypotheses[0].matches[0].object == chair.id
+    fused = semmap.FrameAnswer.from_json({
+        "sequence": 5, "stamp": 9.0, "detections": [],
+        "T_map_sensor": found.raw["hypotheses"][0]["pose"],
+        "fusion": {"observed_cells": 0, "decayed_cells": 0, "pruned_cells": 0, "cells": 1},
+        "times_ms": {"localize": 30.0}, "objects": 1,
+        "localized": dict(found.raw["hypotheses"][0], frame="base_footprint")})
+    assert fused.localized is not None and fused.localized.score == 0.9
+    assert fused.localized.matches[0].object == chair.id
 
     again = client.replay_session(s, name + "-again", **scene.SPEC)
     assert again.replayed_from == s.id and again.replayed_frames == 4 and again.frames == 4
