@@ -211,7 +211,11 @@ double localizeCount(httplib::Client& c, const std::string& result) {
 TEST(LocalizeRoute, AFramePostedWithPoseLocalizeFusesAtTheFoundPoseOrChangesNothing) {
   test::InProcessServer server;
   auto c = server.client();
-  auto r = c.Post("/v1/sessions", R"({"name": "map"})", "application/json");
+  // A localization holds the answer for tens of seconds on the sanitized build of a loaded
+  // machine: more than the fixture's 60 s may pass.
+  c.set_read_timeout(300, 0);
+  auto r =
+      c.Post("/v1/sessions", R"({"name": "map", "keep_raw_frames": true})", "application/json");
   ASSERT_TRUE(r);
   const std::string id = json::parse(r->body)["id"];
   const std::string path = "/v1/sessions/" + id;
@@ -288,6 +292,18 @@ TEST(LocalizeRoute, AFramePostedWithPoseLocalizeFusesAtTheFoundPoseOrChangesNoth
   EXPECT_EQ(again, 409) << conflict.dump();
   EXPECT_EQ(localizeCount(c, "ok"), localized_before);
   EXPECT_EQ(frameCount(), 6);
+
+  // A replay fuses the frame where it was fused (its kept meta holds the pose found), without
+  // localizing it again: the same map.
+  auto replay = c.Post((path + "/replay").c_str(), R"({"name": "again"})", "application/json");
+  ASSERT_TRUE(replay);
+  ASSERT_EQ(replay->status, 201) << replay->body;
+  const json replayed = json::parse(replay->body);
+  EXPECT_EQ(replayed["replayed_frames"], 6);
+  EXPECT_EQ(localizeCount(c, "ok"), localized_before);
+  const std::string other = "/v1/sessions/" + replayed["id"].get<std::string>();
+  EXPECT_EQ(c.Get((other + "/map?format=json").c_str())->body,
+            c.Get((path + "/map?format=json").c_str())->body);
 }
 
 }  // namespace
