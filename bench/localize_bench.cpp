@@ -4,6 +4,7 @@
 // mapping pays too). Each repetition is one call, so the median and p99 are of single calls.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <vector>
 
@@ -111,24 +112,33 @@ void BM_SegmentationOnly(benchmark::State& state) {
   }
 }
 
+// Repetitions (single calls) per benchmark: 50, or SEMMAP_BENCH_REPETITIONS (a localization
+// without a prior takes tens of seconds, so 50 of them take half an hour). Google Benchmark's
+// --benchmark_repetitions does not override a count set here.
+int repetitions() {
+  const char* text = std::getenv("SEMMAP_BENCH_REPETITIONS");
+  const int n = text != nullptr ? std::atoi(text) : 0;
+  return n > 0 ? n : 50;
+}
+
 }  // namespace
 
 BENCHMARK(BM_SegmentationOnly)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
-    ->Repetitions(50)
+    ->Repetitions(repetitions())
     ->ComputeStatistics("p99", p99)
     ->ReportAggregatesOnly(true);
 BENCHMARK(BM_LocalizeNoPrior)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
-    ->Repetitions(50)
+    ->Repetitions(repetitions())
     ->ComputeStatistics("p99", p99)
     ->ReportAggregatesOnly(true);
 BENCHMARK(BM_LocalizeWithPrior)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1)
-    ->Repetitions(50)
+    ->Repetitions(repetitions())
     ->ComputeStatistics("p99", p99)
     ->ReportAggregatesOnly(true);
 

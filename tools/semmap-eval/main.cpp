@@ -113,6 +113,9 @@ constexpr const char* kLocalizeUsage =
     "  --k K               hypotheses answered (default 3)\n"
     "  --accept S          acceptance score (default 0.55)\n"
     "  --seed S            seed of the prior offsets (default 5)\n"
+    "  --icp-iterations N  ICP iterations per pass (default 40)\n"
+    "  --icp-passes N      ICP passes from the coarse to the fine distance (default 3)\n"
+    "  --icp-fine-m M      the last pass's correspondence distance (default 0.1)\n"
     "  --max-frames N      localize at most N frames\n"
     "  --per-frame         a row per frame\n"
     "  --json              one JSON object on stdout\n";
@@ -480,6 +483,15 @@ int runLocalize(const std::vector<std::string>& args) {
       options.localize.max_hypotheses = static_cast<int>(x);
     } else if (a == "--accept") {
       if (!number(options.localize.accept_score)) return fail("--accept needs a score");
+    } else if (a == "--icp-iterations") {
+      if (!number(x) || x < 1) return fail("--icp-iterations needs a count");
+      options.localize.refine.iterations = static_cast<int>(x);
+    } else if (a == "--icp-passes") {
+      if (!number(x) || x < 1) return fail("--icp-passes needs a count");
+      options.localize.refine.passes = static_cast<int>(x);
+    } else if (a == "--icp-fine-m") {
+      if (!number(options.localize.refine.fine_distance_m))
+        return fail("--icp-fine-m needs metres");
     } else if (a == "--seed") {
       if (!number(x) || x < 0) return fail("--seed needs a number");
       options.seed = static_cast<std::uint64_t>(x);
