@@ -15,6 +15,7 @@ target_link_libraries(semmap_store
 
 add_library(semmap_app
   app/event_log.cpp app/frame_decoder.cpp app/frame_pool.cpp app/frames.cpp
+  app/relocalize.cpp app/frame_log.cpp
   app/map_transfer.cpp app/metered_store.cpp app/metrics.cpp app/queries.cpp app/segment.cpp app/service.cpp
   app/session_settings.cpp app/wire.cpp)
 target_include_directories(semmap_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -6,8 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <future>
 
+#include "frame_job.h"
 #include "frame_pool.h"
 #include "service.h"
 #include "session.h"
@@ -16,26 +16,18 @@
 namespace semmap::server {
 
 using nlohmann::json;
+using pipeline::Clock;
+using pipeline::InFlight;
+using pipeline::localizedEvent;
+using pipeline::msSince;
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
 
 double unixNow() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
 Error notFound(const std::string& what) { return makeError(ErrorCode::kNotFound, what); }
-
-// Decrements a counter on scope exit.
-struct InFlight {
-  std::atomic<int>& n;
-  ~InFlight() { --n; }
-};
 
 proto::FrameEvent frameEvent(const FrameResult& r, double stamp_s, const Snapshot& snap) {
   proto::FrameEvent e;
@@ -75,87 +67,16 @@ proto::MapEvent mapEvent(const SemanticMap& map, std::vector<std::uint64_t> keys
   return e;
 }
 
-// The edges of the pose the robot believes (from the map or odom frame): what localization
-// seeks, so neither it nor a frame fused at its answer uses them. The mounting stays.
-void dropBeliefEdges(std::vector<FrameEdge>& edges, const FrameNames& names) {
-  edges.erase(std::remove_if(edges.begin(), edges.end(),
-                             [&](const FrameEdge& e) {
-                               return e.parent == names.map || e.parent == names.odom;
-                             }),
-              edges.end());
-}
-
-std::string fixed(double v, int digits) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.*f", digits, v);
-  return text;
-}
-
-// Why an answer may not be fused at, or empty when it may.
-std::string whyNotFused(const LocalizeAnswer& a, const LocalizeOptions& options) {
-  if (a.hypotheses.empty()) return "no pose agrees with the detections";
-  const LocalizeHypothesis& best = a.hypotheses[0];
-  if (!a.accepted) {
-    const Covariance6d& c = best.covariance;
-    const double sigma_m = std::sqrt(std::max({c(0, 0), c(1, 1), c(2, 2), 0.0}));
-    const double sigma_deg = std::sqrt(std::max({c(3, 3), c(4, 4), c(5, 5), 0.0})) * 180.0 / M_PI;
-    return "not accepted: the best pose scores " + fixed(best.score, 2) + " (" +
-           fixed(options.accept_score, 2) + " needed) with " + std::to_string(best.matches.size()) +
-           " matched objects, its ICP " + (best.converged ? "converged" : "did not converge") +
-           ", its sigmas " + fixed(sigma_m * 100.0, 1) + " cm and " + fixed(sigma_deg, 2) +
-           " deg (at most " + fixed(options.max_sigma_m * 100.0, 1) + " cm and " +
-           fixed(options.max_sigma_deg, 2) + " deg)";
-  }
-  if (a.ambiguous) {
-    const double second = a.hypotheses.size() > 1 ? a.hypotheses[1].score : 0.0;
-    return "ambiguous: a distinct pose scores " + fixed(second, 2) + " against the best's " +
-           fixed(best.score, 2) + " (within " + fixed(options.ambiguity_ratio, 2) + " of it)";
-  }
-  return {};
-}
-
-proto::LocalizedEvent localizedEvent(const std::string& source, double stamp_s,
-                                     const LocalizeAnswer* a, const std::string& refused) {
-  proto::LocalizedEvent e;
-  e.source = source;
-  e.stamp_s = stamp_s;
-  e.refused = refused;
-  if (a != nullptr) {
-    e.frame = a->frame;
-    e.planar = a->planar;
-    e.accepted = a->accepted;
-    e.ambiguous = a->ambiguous;
-    const proto::Localization wire = localizationOf(*a);
-    if (!wire.hypotheses.empty()) e.best = wire.hypotheses.front();
-  }
-  return e;
-}
-
 }  // namespace
-
-/// One frame on its way through the stages.
-struct Service::FrameJob {
-  Session& session;
-  const proto::FrameParts& parts;
-  Clock::time_point start = Clock::now();
-  std::unique_ptr<Turn> turn;
-  DecodedFrame decoded;
-  std::optional<ImageSegmentation> segmented_2d;
-  FrameResult result;
-  SemanticMap::Touched touched;
-  proto::FrameAnswer answer;
-  /// "pose": "localize": the localization the frame is fused at.
-  std::optional<LocalizeAnswer> localization;
-};
 
 Status Service::admitFrame() {
   if (stopping_) return makeError(ErrorCode::kUnavailable, "the server is stopping");
   if (in_flight_.fetch_add(1) >= options_.queue_frames) {
     --in_flight_;
     metrics_.add("semmap_queue_rejections_total", "");
-    return makeError(ErrorCode::kUnavailable, "the frame queue is full (" +
-                                                  std::to_string(options_.queue_frames) +
-                                                  " frames); retry later");
+    return makeError(ErrorCode::kUnavailable,
+                     "the frame queue is full (" + std::to_string(options_.queue_frames) +
+                         " frames, imports and localizations at once); retry later");
   }
   return {};
 }
@@ -204,63 +125,6 @@ Status Service::segment2dStage(FrameJob& job) {
   }
   metrics_.add("semmap_segment_2d_instances_total", "segmenter=\"" + labelValue(name) + "\"",
                static_cast<double>(found->instances.size()));
-  return {};
-}
-
-Status Service::localizeStage(FrameJob& job) {
-  Session& session = job.session;
-  FrameInput& input = job.decoded.input;
-  const FrameNames& names = session.settings.config.frames;
-  dropBeliefEdges(input.transforms, names);
-  const double stamp = input.stamp;
-  auto refuse = [&](const Error& e, const LocalizeAnswer* a) {
-    metrics_.add("semmap_localize_total", "result=\"refused\"");
-    session.events->publish("localized",
-                            proto::toJson(localizedEvent("frame", stamp, a, e.message)));
-    return e;
-  };
-  // The found pose is base_footprint's: the frame needs its mounting, as any frame does.
-  {
-    std::shared_lock lock(session.map_mutex);
-    FrameTree tree = session.mapping->frameTree();
-    tree.clearDynamic();
-    bool mounted = true;
-    for (const FrameEdge& e : input.transforms) {
-      mounted = mounted && tree.setDynamic(e.parent, e.child, e.T_parent_child).ok();
-    }
-    if (!mounted || !tree.lookup(names.base_footprint, names.sensor).ok()) {
-      return refuse(makeError(ErrorCode::kInvalidArgument,
-                              "a frame with \"pose\": \"localize\" needs its mounting, a path " +
-                                  names.base_footprint + " -> " + names.sensor +
-                                  " in the session's static transforms or the frame's own"),
-                    nullptr);
-    }
-  }
-  std::optional<PosePrior> prior;
-  if (job.decoded.localize_prior) prior = priorOf(*job.decoded.localize_prior);
-  const auto t0 = Clock::now();
-  const LocalizeOptions options;
-  std::shared_lock lock(session.map_mutex);
-  auto found = semmap::localize(*session.mapping, input, prior, options);
-  lock.unlock();
-  job.answer.times_ms["localize"] = msSince(t0);
-  if (!found.ok()) return refuse(found.error(), nullptr);
-  if (const std::string why = whyNotFused(*found, options); !why.empty()) {
-    return refuse(
-        makeError(ErrorCode::kUnprocessable, "the frame was not fused: its localization is " + why),
-        &*found);
-  }
-  if (found->frame != names.base_footprint) {
-    return refuse(
-        makeError(ErrorCode::kInternal, "the localization answered the pose of " + found->frame +
-                                            ", not of " + names.base_footprint),
-        &*found);
-  }
-  metrics_.add("semmap_localize_total", "result=\"ok\"");
-  const LocalizeHypothesis& best = found->hypotheses.front();
-  input.transforms.push_back({names.map, names.base_footprint, best.T_map_pose, false});
-  input.covariance = best.covariance;
-  job.localization = std::move(*found);
   return {};
 }
 
@@ -462,95 +326,8 @@ Result<proto::FrameAnswer> Service::postFrame(const std::string& id,
     announceStage(job);
     return job.answer;
   };
-  // Shared with the job: the worker may still be inside set_value when this thread returns.
-  auto done = std::make_shared<std::promise<Result<proto::FrameAnswer>>>();
-  pool_->post([&] { job.turn = std::make_unique<Turn>(job.session.turns); },
-              [&work, done] {
-                try {
-                  done->set_value(work());
-                } catch (const std::exception& e) {
-                  done->set_value(makeError(ErrorCode::kInternal, e.what()));
-                }
-              });
-  return done->get_future().get();
-}
-
-Result<proto::FrameLog> Service::frames(const std::string& id, std::uint32_t after,
-                                        std::uint32_t limit) const {
-  if (auto s = find(id); !s.ok()) return s.error();
-  auto log = store_->frames(id, after, std::min<std::uint32_t>(limit, 1000));
-  if (!log.ok()) return log.error();
-  proto::FrameLog out;
-  for (const FrameLogRow& e : *log) {
-    out.frames.push_back({e.sequence, e.stamp_s, e.received_s, e.T_map_base, e.has_raw});
-  }
-  return out;
-}
-
-Result<proto::FrameRecord> Service::frame(const std::string& id, std::uint32_t sequence) const {
-  if (auto s = find(id); !s.ok()) return s.error();
-  auto log = store_->frames(id, sequence - 1, 1);
-  if (!log.ok()) return log.error();
-  if (sequence == 0 || log->empty() || log->front().sequence != sequence) {
-    return notFound("session " + id + " has no frame " + std::to_string(sequence));
-  }
-  const FrameLogRow& e = log->front();
-  proto::FrameRecord out;
-  static_cast<proto::FrameLogEntry&>(out) = {e.sequence, e.stamp_s, e.received_s, e.T_map_base,
-                                             e.has_raw};
-  out.meta = json::parse(e.meta, nullptr, false);
-  out.result = json::parse(e.result, nullptr, false);
-  return out;
-}
-
-Result<proto::Trajectory> Service::trajectory(const std::string& id) const {
-  if (auto s = find(id); !s.ok()) return s.error();
-  auto poses = store_->trajectory(id);
-  if (!poses.ok()) return poses.error();
-  proto::Trajectory out;
-  for (const PoseRow& p : *poses) out.poses.push_back({p.sequence, p.stamp_s, p.T_map_base});
-  return out;
-}
-
-Result<proto::Localization> Service::localize(const std::string& id, const proto::FrameParts& parts,
-                                              const std::string& prior_part) {
-  auto s = find(id);
-  if (!s.ok()) return s.error();
-  std::optional<PosePrior> prior;
-  if (!prior_part.empty()) {
-    proto::LocalizePrior p;
-    if (Status st = proto::fromJson(proto::parseRequestJson(prior_part), p); !st.ok()) {
-      return st.error();
-    }
-    prior = priorOf(p);
-  }
-  // As heavy as a frame (a segmentation and ICP), so it takes a place in the frame queue.
-  if (Status st = admitFrame(); !st.ok()) return st.error();
-  InFlight in_flight{in_flight_};
-  FrameJob job{**s, parts, Clock::now(), nullptr, {}, std::nullopt, {}, {}, {}, std::nullopt};
-  if (Status st = decodeStage(job); !st.ok()) return st.error();
-  if (Status st = segment2dStage(job); !st.ok()) return st.error();
-  Session& session = **s;
-  // The pose the robot believes (an edge from the map or odom frame) is what is sought: it
-  // comes as the prior, not as a transform.
-  dropBeliefEdges(job.decoded.input.transforms, session.settings.config.frames);
-  if (job.decoded.localize_prior) {
-    if (prior) {
-      return makeError(ErrorCode::kInvalidArgument,
-                       "a prior comes either as the prior part or as meta.localize_prior");
-    }
-    prior = priorOf(*job.decoded.localize_prior);
-  }
-  std::shared_lock lock(session.map_mutex);
-  auto answer = semmap::localize(*session.mapping, job.decoded.input, prior);
-  lock.unlock();
-  session.events->publish("localized",
-                          proto::toJson(localizedEvent("localize", job.decoded.input.stamp,
-                                                       answer.ok() ? &*answer : nullptr,
-                                                       answer.ok() ? "" : answer.error().message)));
-  metrics_.add("semmap_localize_total", answer.ok() ? "result=\"ok\"" : "result=\"refused\"");
-  if (!answer.ok()) return answer.error();
-  return localizationOf(*answer);
+  return runOnPool<proto::FrameAnswer>(
+      *pool_, [&] { job.turn = std::make_unique<Turn>(job.session.turns); }, work);
 }
 
 }  // namespace semmap::server

@@ -41,6 +41,21 @@ Eigen::Isometry3d truthOf(const dataset::FrameMessage& m) {
   return Eigen::Isometry3d::Identity();
 }
 
+// A session made from `spec` and fed the first 4 frames; its path, or "" after a failure.
+std::string mappedSession(httplib::Client& c, const std::string& spec,
+                          const std::vector<dataset::FrameMessage>& frames) {
+  auto r = c.Post("/v1/sessions", spec, "application/json");
+  EXPECT_TRUE(r && r->status == 201);
+  if (!r || r->status != 201) return "";
+  const std::string path = "/v1/sessions/" + json::parse(r->body)["id"].get<std::string>();
+  for (std::size_t i = 0; i < 4; ++i) {
+    auto p = c.Post((path + "/frames").c_str(), test::frameForm(frames[i]));
+    EXPECT_TRUE(p && p->status == 201);
+    if (!p || p->status != 201) return "";
+  }
+  return path;
+}
+
 TEST(LocalizeRoute, FindsTheSecondHalfOfTheSequenceWithoutAPrior) {
   test::InProcessServer server;
   auto c = server.client();
@@ -109,15 +124,9 @@ TEST(LocalizeRoute, FindsTheSecondHalfOfTheSequenceWithoutAPrior) {
 TEST(LocalizeRoute, RefusesWhatItCannotAnswer) {
   test::InProcessServer server;
   auto c = server.client();
-  auto r = c.Post("/v1/sessions", R"({"name": "map"})", "application/json");
-  ASSERT_TRUE(r);
-  const std::string id = json::parse(r->body)["id"];
-  const std::string path = "/v1/sessions/" + id;
   const auto frames = test::syntheticFrames();
-  for (std::size_t i = 0; i < 4; ++i) {
-    auto p = c.Post((path + "/frames").c_str(), test::frameForm(frames[i]));
-    ASSERT_TRUE(p && p->status == 201);
-  }
+  const std::string path = mappedSession(c, R"({"name": "map"})", frames);
+  ASSERT_FALSE(path.empty());
   auto post = [&](const std::string& where, httplib::MultipartFormDataItems items) {
     auto a = c.Post(where.c_str(), items);
     EXPECT_TRUE(a);
@@ -214,16 +223,9 @@ TEST(LocalizeRoute, AFramePostedWithPoseLocalizeFusesAtTheFoundPoseOrChangesNoth
   // A localization holds the answer for tens of seconds on the sanitized build of a loaded
   // machine: more than the fixture's 60 s may pass.
   c.set_read_timeout(300, 0);
-  auto r =
-      c.Post("/v1/sessions", R"({"name": "map", "keep_raw_frames": true})", "application/json");
-  ASSERT_TRUE(r);
-  const std::string id = json::parse(r->body)["id"];
-  const std::string path = "/v1/sessions/" + id;
   const auto frames = test::syntheticFrames();
-  for (std::size_t i = 0; i < 4; ++i) {
-    auto p = c.Post((path + "/frames").c_str(), test::frameForm(frames[i]));
-    ASSERT_TRUE(p && p->status == 201);
-  }
+  const std::string path = mappedSession(c, R"({"name": "map", "keep_raw_frames": true})", frames);
+  ASSERT_FALSE(path.empty());
   auto post = [&](const dataset::FrameMessage& m, const std::string& meta) {
     auto a = c.Post((path + "/frames").c_str(), test::withPart(test::frameForm(m), "meta", &meta));
     EXPECT_TRUE(a);
