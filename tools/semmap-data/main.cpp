@@ -129,8 +129,7 @@ int sequenceOrMasks(const std::vector<std::string>& args) {
       double u = 0.0, w = 0.0;
       const auto comma = nextValue(args, i, v) ? v.find(',') : std::string::npos;
       auto pixels = [](const std::string& t, double& px) {
-        return semmap::tools::parseDouble(t, px) && px == std::floor(px) &&
-               std::fabs(px) <= 1000;
+        return semmap::tools::parseDouble(t, px) && px == std::floor(px) && std::fabs(px) <= 1000;
       };
       if (comma == std::string::npos || !pixels(v.substr(0, comma), u) ||
           !pixels(v.substr(comma + 1), w)) {
