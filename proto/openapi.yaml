@@ -1444,6 +1444,7 @@ components:
         cells: {type: integer, description: 'cells in the map'}
         objects: {type: integer, description: 'objects in the map'}
         last_stamp: {type: number, description: 'stamp of the last frame (0 before the first)'}
+        owner: {type: string, description: 'only on a replica of a fleet: the id of the replica holding the session (README, "Running a fleet")'}
     SessionList:
       type: object
       required: [sessions]
@@ -1460,6 +1461,7 @@ components:
       properties:
         replayed_from: {type: string, description: 'only in the answer of POST .../replay: the source session'}
         replayed_frames: {type: integer, description: 'only in the answer of POST .../replay: frames fused'}
+        owner: {type: string, description: 'only on a replica of a fleet: the id of the replica holding the session'}
         id: {type: string}
         name: {type: string}
         created: {type: number, description: 'creation time, Unix seconds'}

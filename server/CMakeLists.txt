@@ -6,7 +6,7 @@
 #                           function; the only place that includes httplib
 add_library(semmap_store
   store/open_store.cpp store/sqlite_store.cpp store/sqlite_schema.cpp store/pg_store.cpp
-  store/pg_schema.cpp store/pg_map_rows.cpp store/pg_util.cpp store/copy_store.cpp store/settings_rows.cpp)
+  store/pg_schema.cpp store/pg_map_rows.cpp store/pg_leases.cpp store/pg_util.cpp store/copy_store.cpp store/settings_rows.cpp)
 target_include_directories(semmap_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_store
   PUBLIC semmap_mapping semmap_language
@@ -16,7 +16,7 @@ target_link_libraries(semmap_store
 add_library(semmap_app
   app/event_log.cpp app/frame_decoder.cpp app/frame_pool.cpp app/frames.cpp
   app/relocalize.cpp app/frame_log.cpp
-  app/map_transfer.cpp app/metered_store.cpp app/metrics.cpp app/queries.cpp app/segment.cpp app/service.cpp
+  app/cluster.cpp app/map_transfer.cpp app/metered_store.cpp app/metrics.cpp app/queries.cpp app/segment.cpp app/service.cpp
   app/session_settings.cpp app/wire.cpp)
 target_include_directories(semmap_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_app
@@ -27,7 +27,7 @@ target_link_libraries(semmap_app
 add_library(semmap_http
   http/server.cpp http/status.cpp http/request.cpp http/routes_service.cpp
   http/routes_sessions.cpp http/routes_frames.cpp http/routes_map.cpp http/routes_queries.cpp
-  http/routes_events.cpp http/routes_regions.cpp)
+  http/routes_events.cpp http/routes_regions.cpp http/forward.cpp)
 target_include_directories(semmap_http PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_http
   PUBLIC semmap_app PkgConfig::HTTPLIB

@@ -105,6 +105,52 @@ const std::vector<Option>& options() {
          c.service.limits.max_instances = static_cast<std::size_t>(n);
          return {};
        }},
+      {"replica-id",
+       "makes this semmapd a replica of a fleet sharing the PostgreSQL --store; unique in "
+       "the fleet (default: none, one server owning every session)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         if (v.empty() || v.size() > 64 ||
+             v.find_first_not_of(
+                 "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.") !=
+                 std::string::npos) {
+           return bad("replica-id must be 1 to 64 letters, digits, '-', '_' or '.'");
+         }
+         c.service.cluster.replica_id = v;
+         return {};
+       }},
+      {"advertise-url", "where the other replicas reach this one (default http://HOST:PORT)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         if (v.rfind("http://", 0) != 0 || v.size() <= 7) {
+           return bad("advertise-url must be http://host:port");
+         }
+         c.service.cluster.url = v;
+         return {};
+       }},
+      {"lease-ms",
+       "a replica's lease on a session lasts this long from its last renewal "
+       "(default 10000)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long n = 0;
+         if (Status s = toLong(v, 200, 3600000, "lease-ms", n); !s.ok()) return s;
+         c.service.cluster.lease_s = static_cast<double>(n) / 1000.0;
+         return {};
+       }},
+      {"renew-ms", "how often a replica renews its leases (default 2000)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long n = 0;
+         if (Status s = toLong(v, 50, 3600000, "renew-ms", n); !s.ok()) return s;
+         c.service.cluster.renew_s = static_cast<double>(n) / 1000.0;
+         return {};
+       }},
+      {"max-sessions",
+       "sessions a replica holds before it sends take-overs to a less loaded replica "
+       "(default 0: no limit)",
+       [](ServerConfig& c, const std::string& v) -> Status {
+         long n = 0;
+         if (Status s = toLong(v, 0, 1000000, "max-sessions", n); !s.ok()) return s;
+         c.service.cluster.max_sessions = static_cast<int>(n);
+         return {};
+       }},
       {"queue-frames",
        "frames accepted but not yet answered before new ones get 503 "
        "(default 16)",
@@ -368,6 +414,18 @@ Result<ServerConfig> parseConfig(const std::vector<std::string>& args, bool& hel
     const Option* o = findOption(name);
     if (o == nullptr) return bad("unknown option " + a);
     if (Status s = o->set(c, args[++i]); !s.ok()) return s.error();
+  }
+  ClusterOptions& cluster = c.service.cluster;
+  if (!cluster.replica_id.empty()) {
+    if (cluster.url.empty()) {
+      if (c.port == 0) return bad("a replica on --port 0 needs --advertise-url");
+      cluster.url = "http://" + c.host + ":" + std::to_string(c.port);
+    }
+    if (!(cluster.renew_s * 2 <= cluster.lease_s)) {
+      return bad(
+          "renew-ms must be at most half of lease-ms, so that a lease is renewed before "
+          "it runs out");
+    }
   }
   return c;
 }

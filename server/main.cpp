@@ -153,6 +153,9 @@ int main(int argc, char** argv) {
     // New frames get 503 and event streams end; frames already admitted finish and are stored.
     (*service)->stop();
     (*service)->drain(std::chrono::seconds(30));
+    // A replica's leases end now: its sessions move at the next request, not at their expiry.
+    // Requests for them that reach this replica meanwhile are forwarded to the new owners.
+    (*service)->handOff();
     server.stop();
   });
   log({{"msg", "listening"},

@@ -284,13 +284,15 @@ json toJson(const SessionSpec& spec) {
 }
 
 json toJson(const SessionSummary& s) {
-  return {{"id", s.id},
-          {"name", s.name},
-          {"created", s.created_s},
-          {"frames", s.frames},
-          {"cells", s.cells},
-          {"objects", s.objects},
-          {"last_stamp", s.last_stamp_s}};
+  json j = {{"id", s.id},
+            {"name", s.name},
+            {"created", s.created_s},
+            {"frames", s.frames},
+            {"cells", s.cells},
+            {"objects", s.objects},
+            {"last_stamp", s.last_stamp_s}};
+  if (s.owner) j["owner"] = *s.owner;
+  return j;
 }
 
 Status fromJson(const json& j, SessionSummary& s) {
@@ -302,6 +304,7 @@ Status fromJson(const json& j, SessionSummary& s) {
     s.cells = j.at("cells").get<std::uint64_t>();
     s.objects = j.at("objects").get<std::uint32_t>();
     s.last_stamp_s = j.at("last_stamp").get<double>();
+    if (j.contains("owner")) s.owner = j.at("owner").get<std::string>();
     return {};
   });
 }

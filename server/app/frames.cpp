@@ -27,7 +27,6 @@ double unixNow() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-Error notFound(const std::string& what) { return makeError(ErrorCode::kNotFound, what); }
 
 proto::FrameEvent frameEvent(const FrameResult& r, double stamp_s, const Snapshot& snap) {
   proto::FrameEvent e;
@@ -132,7 +131,7 @@ Status Service::fuseStage(FrameJob& job) {
   Session& session = job.session;
   const FrameInput& input = job.decoded.input;
   job.turn->wait();
-  if (session.deleted) return notFound("no session with id \"" + session.id + "\"");
+  if (Status st = session.takesChanges(); !st.ok()) return st;
   if (session.broken) {
     // The store could not be read when a commit failed (a lost connection, a database
     // restarting): bring the session back now, if it answers again.
@@ -246,6 +245,12 @@ Status Service::commitStage(FrameJob& job) {
 }
 
 void Service::reloadAfterFailedCommit(Session& session) {
+  // A replica whose claim the store no longer honours lets the session go: its new owner has it.
+  if (leases_ && !leases_->holds(session.id)) {
+    session.moved = true;
+    unload(session.id, "the store refused a write: another replica took it over");
+    return;
+  }
   // The map in memory is ahead of the disk: bring the session back as stored.
   bool restored = false;
   auto rows = store_->sessions();

@@ -67,9 +67,7 @@ Result<proto::ImportAnswer> Service::importMap(const std::string& id, const std:
 Result<proto::ImportAnswer> Service::importNow(Session& session, const std::string& id,
                                                const std::string& bytes,
                                                const std::string& default_class) {
-  if (session.deleted) {
-    return makeError(ErrorCode::kNotFound, "no session with id \"" + id + "\"");
-  }
+  if (Status st = session.takesChanges(); !st.ok()) return st.error();
   SemanticMap fresh = [&] {
     std::shared_lock lock(session.map_mutex);
     const SemanticMap& old = session.mapping->map();

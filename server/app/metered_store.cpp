@@ -76,6 +76,7 @@ class MeteredStore final : public SessionStore {
     return count("integrity_check", store_->integrityCheck());
   }
   Status ping() override { return count("ping", store_->ping()); }
+  LeaseStore* leases() override { return store_->leases(); }
 
  private:
   // Counts the failures of the store itself (kUnavailable, kIo); a refusal of the caller's

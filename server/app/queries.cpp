@@ -187,7 +187,7 @@ Result<proto::RegionList> Service::putRegions(const std::string& id,
   Session& session = **s;
   Turn turn(session.turns);
   turn.wait();
-  if (session.deleted) return notFound("no session with id \"" + id + "\"");
+  if (Status st = session.takesChanges(); !st.ok()) return st.error();
   if (Status st = store_->putRegions(id, regions); !st.ok()) return st.error();
   proto::RegionList out{regionsOf(regions)};
   {

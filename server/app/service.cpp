@@ -49,7 +49,8 @@ proto::SessionSummary summaryOf(const Session& s, const Snapshot& snap) {
           snap.frames,
           snap.cells,
           static_cast<std::uint32_t>(snap.objects.size()),
-          snap.last_stamp_s};
+          snap.last_stamp_s,
+          std::nullopt};
 }
 
 }  // namespace
@@ -91,10 +92,22 @@ Result<std::unique_ptr<Service>> Service::open(const ServiceOptions& options) {
     }
     service->segmenters_2d_[name] = std::move(*segmenter);
   }
-  auto store = openStore(options.store, options.data_dir, options.sync);
+  std::optional<ReplicaIdentity> replica;
+  if (!options.cluster.replica_id.empty()) {
+    replica =
+        ReplicaIdentity{options.cluster.replica_id, options.cluster.url, options.cluster.lease_s};
+  }
+  auto store = openStore(options.store, options.data_dir, options.sync, replica);
   if (!store.ok()) return store.error();
   service->store_ = meteredStore(std::move(*store), service->metrics_);
   service->pool_ = std::make_unique<FramePool>(options.frame_workers, options.frame_nice);
+  service->leases_ = service->store_->leases();
+  if (service->leases_ != nullptr) {
+    // A replica loads a session when it takes it over, not at start.
+    service->describeMetrics();
+    if (Status st = service->startRenewing(); !st.ok()) return st.error();
+    return service;
+  }
   auto rows = service->store_->sessions();
   if (!rows.ok()) return rows.error();
   for (const SessionRow& row : *rows) {
@@ -117,6 +130,14 @@ void Service::describeMetrics() {
   m.describe("semmap_http_request_seconds", "histogram", "HTTP request latency by route.");
   m.describe("semmap_errors_total", "counter", "Error answers by error code.");
   m.describe("semmap_queue_rejections_total", "counter", "Frames refused with 503 (queue full).");
+  if (leases_ != nullptr) {
+    m.describe("semmap_cluster_takeovers_total", "counter", "Sessions this replica took over.");
+    m.describe("semmap_cluster_sessions_released_total", "counter",
+               "Sessions this replica let go (lease lost, refused write, hand-off).");
+    m.describe("semmap_cluster_renewal_failures_total", "counter",
+               "Lease renewals the store did not answer.");
+    m.add("semmap_cluster_takeovers_total", "", 0.0);
+  }
   m.describe("semmap_localize_total", "counter",
              "Localizations (POST .../localize, and frames posted with \"pose\": \"localize\"), "
              "by result (ok, refused).");
@@ -135,6 +156,7 @@ Service::Service(ServiceOptions options) : options_(std::move(options)) {}
 Service::~Service() {
   stop();
   pool_.reset();  // finishes the frames already admitted, before the store closes
+  stopRenewing();
 }
 
 Result<std::shared_ptr<Session>> Service::load(const SessionRow& row) {
@@ -199,8 +221,13 @@ Result<std::shared_ptr<const ImageSegmenter>> Service::segmenter2d(const std::st
 Result<std::shared_ptr<Session>> Service::find(const std::string& id) const {
   std::shared_lock lock(sessions_mutex_);
   const auto it = sessions_.find(id);
-  if (it == sessions_.end()) return notFound("no session with id \"" + id + "\"");
-  return it->second;
+  if (it != sessions_.end()) return it->second;
+  // A replica reaches here only for a session it placed: one it no longer holds moved away.
+  if (leases_) {
+    return makeError(ErrorCode::kUnavailable,
+                     "session " + id + " moved to another replica while asked; retry");
+  }
+  return notFound("no session with id \"" + id + "\"");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -225,6 +252,7 @@ Result<proto::SessionDetails> Service::createSession(const proto::SessionSpec& s
   // sessions do not wait for the insert.
   SessionRow row{s->id, s->settings.name, s->created_s, s->settings, 0, 1, {}};
   if (Status st = store_->createSession(row); !st.ok()) return st.error();
+  if (leases_) s->lease_until_ns = leaseDeadlineFromNow();
   {
     std::unique_lock lock(sessions_mutex_);
     sessions_[s->id] = s;
@@ -310,7 +338,10 @@ proto::SessionList Service::listSessions() const {
     return a->created_s != b->created_s ? a->created_s < b->created_s : a->id < b->id;
   });
   proto::SessionList list;
-  for (const auto& s : all) list.sessions.push_back(summaryOf(*s, *s->snapshot()));
+  for (const auto& s : all) {
+    list.sessions.push_back(summaryOf(*s, *s->snapshot()));
+    if (leases_) list.sessions.back().owner = options_.cluster.replica_id;
+  }
   return list;
 }
 
@@ -321,6 +352,7 @@ Result<proto::SessionDetails> Service::session(const std::string& id) const {
   const auto snap = session.snapshot();
   proto::SessionDetails out;
   static_cast<proto::SessionSummary&>(out) = summaryOf(session, *snap);
+  if (leases_) out.owner = options_.cluster.replica_id;
   out.spec = session.spec;
   out.grid = snap->planner != nullptr;
   out.robot_pose = snap->T_map_base;
@@ -355,7 +387,7 @@ Status Service::deleteSession(const std::string& id) {
   if (!s.ok()) return s.error();
   Turn turn((*s)->turns);
   turn.wait();
-  if ((*s)->deleted) return notFound("no session with id \"" + id + "\"");
+  if (Status st = (*s)->takesChanges(); !st.ok()) return st;
   if (Status st = store_->deleteSession(id); !st.ok()) return st;
   (*s)->deleted = true;
   {
@@ -379,7 +411,7 @@ Result<proto::Transforms> Service::putStatics(const std::string& id,
   Session& session = **s;
   Turn turn(session.turns);
   turn.wait();
-  if (session.deleted) return notFound("no session with id \"" + id + "\"");
+  if (Status st = session.takesChanges(); !st.ok()) return st.error();
   {
     // All or nothing: the edges go into a copy of the tree first.
     std::shared_lock lock(session.map_mutex);
@@ -423,7 +455,7 @@ Result<proto::GridInfo> Service::putGrid(const std::string& id, const std::strin
   Session& session = **s;
   Turn turn(session.turns);
   turn.wait();
-  if (session.deleted) return notFound("no session with id \"" + id + "\"");
+  if (Status st = session.takesChanges(); !st.ok()) return st.error();
   if (Status st = store_->putGrid(id, GridRow{yaml, image}); !st.ok()) return st.error();
   const proto::GridInfo out{grid->width, grid->height, grid->resolution_m, grid->origin};
   {

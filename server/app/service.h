@@ -13,12 +13,17 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <shared_mutex>
 #include <string>
+#include <thread>
+#include <utility>
+#include <vector>
 
 #include "event_log.h"
 #include "frame_decoder.h"
@@ -38,6 +43,21 @@ namespace semmap::server {
 struct Session;
 class FramePool;
 
+/// A replica of a fleet sharing one PostgreSQL store (README, "Running a fleet").
+struct ClusterOptions {
+  std::string replica_id;  ///< empty: one server that owns every session of its store
+  std::string url;         ///< where the other replicas reach this one (http://host:port)
+  double lease_s = 10.0;   ///< a lease's lifetime from its last renewal
+  double renew_s = 2.0;    ///< how often the leases are renewed
+  int max_sessions = 0;    ///< beyond this, take-overs go to a less loaded replica; 0: no limit
+};
+
+/// Where a request about a session is served.
+struct Placement {
+  bool local = true;
+  std::string url;  ///< when not local: the replica to forward it to
+};
+
 struct ServiceOptions {
   std::string data_dir = "semmap-data";  ///< holds semmap.db
   /// Where sessions are kept: "sqlite:PATH" or a postgresql:// URI; empty is data_dir/semmap.db.
@@ -56,6 +76,7 @@ struct ServiceOptions {
   /// segmenters); with frame_workers, this bounds the cores the models take from queries. 0
   /// lets OpenCV take every core.
   int dnn_threads = 1;
+  ClusterOptions cluster;
 };
 
 /// Exported map bytes with their media type.
@@ -158,6 +179,21 @@ class Service {
   /// The store's consistency check.
   Result<std::string> integrityCheck() { return store_->integrityCheck(); }
 
+  // A replica of a fleet (cluster.cpp). Without ClusterOptions::replica_id every session is
+  // local and these do nothing.
+  bool clustered() const { return leases_ != nullptr; }
+  const ClusterOptions& cluster() const { return options_.cluster; }
+  /// Where a request about session `id` is served: here when this replica holds its lease or
+  /// takes it over now (loading it from the store), else at its live owner or, beyond
+  /// max_sessions, at a less loaded replica. `forwarded`: the request came from another replica
+  /// and is never sent on again (kUnavailable instead).
+  Result<Placement> place(const std::string& id, bool forwarded);
+  /// Every session of the store and the replica holding it ("" for none); cluster only.
+  Result<std::vector<std::pair<std::string, LeaseRow>>> owners();
+  /// After stop() and drain(): ends this replica's leases at once and lets go of its sessions,
+  /// so that the next request for one, at any replica, takes it over.
+  void handOff();
+
  private:
   explicit Service(ServiceOptions options);
   Result<std::shared_ptr<Session>> find(const std::string& id) const;
@@ -165,6 +201,15 @@ class Service {
   /// The configured 2D segmenter `name` (null for ""); an unknown name is a bad request.
   Result<std::shared_ptr<const ImageSegmenter>> segmenter2d(const std::string& name) const;
   void describeMetrics();
+  /// Lets go of a session held here (cluster): it is served elsewhere from now on.
+  /// Returns the copy let go, or null when it was not held.
+  std::shared_ptr<Session> unload(const std::string& id, const std::string& why);
+  bool holdsLocally(const std::string& id) const;
+  /// Until when a lease claimed or renewed now surely lasts (steady clock, ns).
+  std::int64_t leaseDeadlineFromNow() const;
+  void renewLeases();
+  Status startRenewing();
+  void stopRenewing();
 
   // The stages of postFrame (frames.cpp), in order.
   struct FrameJob;
@@ -192,6 +237,16 @@ class Service {
   std::atomic<int> in_flight_{0};
   std::atomic<bool> stopping_{false};
   Metrics metrics_;
+  // Cluster (cluster.cpp).
+  LeaseStore* leases_ = nullptr;  // the store's, when a replica
+  std::mutex claim_mutex_;        // one take-over at a time
+  std::thread renewer_;
+  std::mutex renew_mutex_;
+  std::condition_variable renew_cv_;
+  bool renew_stop_ = false;
+  std::mutex handoff_mutex_;
+  std::condition_variable handoff_cv_;
+  bool handed_off_ = false;
 };
 
 }  // namespace semmap::server

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "event_log.h"
+#include "semmap/core/result.h"
 #include "semmap/language/region.h"
 #include "semmap/mapping/session.h"
 #include "semmap/segmentation/image_segmenter.h"
@@ -45,12 +46,26 @@ struct Session {
   std::shared_ptr<EventLog> events = std::make_shared<EventLog>();
   std::atomic<bool> deleted{false};
   std::atomic<bool> broken{false};  ///< a failed commit could not be undone in memory
+  /// Cluster: another replica serves the session now; changes still queued here are refused.
+  std::atomic<bool> moved{false};
+  /// Cluster: until when (steady clock, ns) this replica's lease surely lasts.
+  std::atomic<std::int64_t> lease_until_ns{0};
   double last_stamp_s = 0.0;
   /// The stamps of the frame log: a frame whose stamp is there is a repeat (409). Read and
   /// changed only by the change holding the session's turn.
   std::unordered_map<double, std::uint32_t> stamps;  // stamp -> sequence
 
   std::shared_ptr<const Snapshot> snapshot() const { return std::atomic_load(&snapshot_); }
+  /// For a change that got its turn: whether the session still takes changes here (kNotFound
+  /// once deleted, kUnavailable once moved to another replica).
+  Status takesChanges() const {
+    if (deleted) return makeError(ErrorCode::kNotFound, "no session with id \"" + id + "\"");
+    if (moved) {
+      return makeError(ErrorCode::kUnavailable,
+                       "session " + id + " moved to another replica; retry");
+    }
+    return {};
+  }
   /// Publishes a new snapshot; call with map_mutex held (shared is enough).
   void publish();
 

@@ -1,6 +1,10 @@
 // Routes of sessions: create, replay, list, get, delete, static transforms and the grid.
 
+#include <map>
+#include <set>
+
 #include "app/service.h"
+#include "forward.h"
 #include "request.h"
 #include "semmap/proto/session.h"
 
@@ -12,6 +16,48 @@ namespace {
 void sendCreated(httplib::Response& res, const Result<proto::SessionDetails>& r) {
   if (r.ok()) res.set_header("Location", "/v1/sessions/" + r->id);
   send(res, r, 201);
+}
+
+// Every session of the store, each as its owner tells it. A session no replica holds is taken
+// over (by this replica, or a less loaded one) as any request for it would.
+Result<proto::SessionList> fleetSessions(Service& svc, const httplib::Request& req) {
+  auto owners = svc.owners();
+  if (!owners.ok()) return owners.error();
+  bool placed = false;
+  for (const auto& [id, lease] : *owners) {
+    if (!lease.owner.empty()) continue;
+    if (auto where = svc.place(id, false); !where.ok()) return where.error();
+    placed = true;
+  }
+  if (placed) owners = svc.owners();
+  if (!owners.ok()) return owners.error();
+  std::map<std::string, proto::SessionSummary> told;
+  for (proto::SessionSummary& s : svc.listSessions().sessions) told[s.id] = std::move(s);
+  std::set<std::string> asked;
+  for (const auto& [id, lease] : *owners) {
+    if (told.count(id) > 0 || lease.owner.empty() || !asked.insert(lease.url).second) continue;
+    auto body = forwardedGet(lease.url, "/v1/sessions", req, svc.cluster().replica_id);
+    if (!body.ok()) return body.error();
+    proto::SessionList theirs;
+    if (Status st = proto::fromJson(proto::json::parse(*body, nullptr, false), theirs); !st.ok()) {
+      return makeError(
+          ErrorCode::kUnavailable,
+          "replica " + lease.owner + " listed its sessions unreadably: " + st.error().message);
+    }
+    for (proto::SessionSummary& s : theirs.sessions) {
+      if (s.owner == lease.owner) told.try_emplace(s.id, std::move(s));
+    }
+  }
+  proto::SessionList out;
+  for (const auto& [id, lease] : *owners) {
+    const auto it = told.find(id);
+    if (it == told.end()) {
+      return makeError(ErrorCode::kUnavailable,
+                       "session " + id + " is moving between replicas; retry");
+    }
+    out.sessions.push_back(std::move(it->second));
+  }
+  return out;
 }
 
 }  // namespace
@@ -31,8 +77,11 @@ std::vector<Route> sessionRoutes(Service* svc) {
          if (!spec.ok()) return sendError(res, spec.error());
          sendCreated(res, svc->replaySession(p.at("id"), *spec));
        }});
-  r.push_back({"GET", "/v1/sessions", [svc](const Req&, Res& res, const Params&) {
-                 send(res, Result<proto::SessionList>(svc->listSessions()));
+  r.push_back({"GET", "/v1/sessions", [svc](const Req& req, Res& res, const Params&) {
+                 if (!svc->clustered() || req.has_header(kForwardedBy)) {
+                   return send(res, Result<proto::SessionList>(svc->listSessions()));
+                 }
+                 send(res, fleetSessions(*svc, req));
                }});
   r.push_back({"GET", "/v1/sessions/{id}", [svc](const Req&, Res& res, const Params& p) {
                  send(res, svc->session(p.at("id")));

@@ -2,6 +2,7 @@
 
 // Eigen first: httplib.h pulls in <resolv.h>, whose `_res` macro breaks Eigen's headers.
 #include "app/service.h"
+#include "forward.h"
 #include "request.h"
 
 #include <chrono>
@@ -129,6 +130,22 @@ std::pair<std::string, std::vector<std::string>> toPattern(const std::string& pa
   return {pattern, names};
 }
 
+// A replica serves a request about a session it holds or takes over now; any other it forwards
+// to the session's owner and answers with the owner's answer (false: answered so).
+bool placedHere(Service& service, const httplib::Request& req, httplib::Response& res,
+                const Params& p) {
+  const auto id = p.find("id");
+  if (!service.clustered() || id == p.end()) return true;
+  auto where = service.place(id->second, req.has_header(kForwardedBy));
+  if (!where.ok()) {
+    sendError(res, where.error());
+    return false;
+  }
+  if (where->local) return true;
+  forward(req, res, where->url, service.cluster().replica_id);
+  return false;
+}
+
 }  // namespace
 
 bool isViewerFile(const std::string& method, const std::string& path) {
@@ -236,6 +253,7 @@ void registerRoutes(httplib::Server& server, Service& service, const HttpOptions
       for (std::size_t i = 0; i < names.size() && i + 1 < req.matches.size(); ++i) {
         p[names[i]] = req.matches[i + 1].str();
       }
+      if (!placedHere(service, req, res, p)) return;
       h(req, res, p);
       service.metrics().observe(
           "semmap_http_request_seconds", "route=\"" + labelValue(route) + "\"",

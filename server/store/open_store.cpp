@@ -25,10 +25,15 @@ Status checkStoreSpec(const std::string& spec) {
 }
 
 Result<std::unique_ptr<SessionStore>> openStore(const std::string& spec,
-                                                const std::string& data_dir, SyncMode sync) {
+                                                const std::string& data_dir, SyncMode sync,
+                                                const std::optional<ReplicaIdentity>& replica) {
+  if (replica && !isPostgres(spec)) {
+    return makeError(ErrorCode::kInvalidArgument,
+                     "replicas share a PostgreSQL store: --replica-id needs --store postgresql://");
+  }
   if (spec.empty()) return openSqliteStore(data_dir + "/semmap.db", sync);
   if (Status s = checkStoreSpec(spec); !s.ok()) return s.error();
-  if (isPostgres(spec)) return openPgStore(spec);
+  if (isPostgres(spec)) return openPgStore(spec, 4, replica);
   return openSqliteStore(spec.substr(7), sync);
 }
 

@@ -3,6 +3,7 @@
 // (postgresql://... or postgres://...).
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "session_store.h"
@@ -13,9 +14,11 @@ namespace semmap::server {
 Status checkStoreSpec(const std::string& spec);
 
 /// Opens the store `spec` describes; an empty spec is the SQLite file semmap.db in `data_dir`.
-/// `sync` applies to SQLite (PostgreSQL always commits with synchronous_commit on).
-Result<std::unique_ptr<SessionStore>> openStore(const std::string& spec,
-                                                const std::string& data_dir, SyncMode sync);
+/// `sync` applies to SQLite (PostgreSQL always commits with synchronous_commit on). A `replica`
+/// opens the store with leases (lease_store.h), which only PostgreSQL has.
+Result<std::unique_ptr<SessionStore>> openStore(
+    const std::string& spec, const std::string& data_dir, SyncMode sync,
+    const std::optional<ReplicaIdentity>& replica = std::nullopt);
 
 /// The store's description without a password, for logs.
 std::string describeStore(const std::string& spec, const std::string& data_dir);

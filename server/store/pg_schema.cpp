@@ -103,6 +103,24 @@ CREATE TABLE regions (
   PRIMARY KEY (session, ord)
 );
 )sql",
+    // Version 3: replicas sharing the store (lease_store.h). A session's lease row lives as long
+    // as the session; expiry is the database's clock.
+    R"sql(
+CREATE TABLE session_leases (
+  session TEXT PRIMARY KEY REFERENCES sessions(id) ON DELETE CASCADE,
+  owner TEXT NOT NULL,
+  url TEXT NOT NULL,
+  epoch BIGINT NOT NULL,
+  expires TIMESTAMPTZ NOT NULL
+);
+CREATE INDEX session_leases_owner ON session_leases(owner);
+CREATE TABLE replicas (
+  id TEXT PRIMARY KEY,
+  url TEXT NOT NULL,
+  sessions INTEGER NOT NULL,
+  seen TIMESTAMPTZ NOT NULL
+);
+)sql",
 };
 static_assert(std::size(kMigrations) == kPgSchemaVersion);
 

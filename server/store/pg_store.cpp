@@ -5,6 +5,7 @@
 #include <mutex>
 #include <unordered_map>
 
+#include "pg_leases.h"
 #include "pg_map_rows.h"
 #include "pg_util.h"
 #include "pose_bytes.h"
@@ -27,7 +28,12 @@ using store::poseOf;
 
 class PgStore final : public SessionStore {
  public:
-  PgStore(const std::string& uri, int connections) : pool_(uri, connections) {}
+  PgStore(const std::string& uri, int connections, const std::optional<ReplicaIdentity>& replica)
+      : pool_(uri, connections) {
+    if (replica) leases_ = std::make_unique<pg::Leases>(pool_, *replica);
+  }
+
+  LeaseStore* leases() override { return leases_.get(); }
 
   Result<std::unique_ptr<Conn>> conn() { return pool_.get(); }
 
@@ -64,6 +70,17 @@ class PgStore final : public SessionStore {
     return t.commit();
   }
 
+  // A transaction that writes to `session`: with leases, fenced by this replica's claim first.
+  template <class F>
+  Status write(const std::string& session, F&& body) {
+    return transact([&](Conn& db) -> Status {
+      if (leases_) {
+        if (Status s = leases_->fence(db, session); !s.ok()) return s;
+      }
+      return body(db);
+    });
+  }
+
   Status createSession(const SessionRow& row) override {
     auto c = conn();
     if (!c.ok()) return c.error();
@@ -86,20 +103,26 @@ class PgStore final : public SessionStore {
     }
     if (!r.ok()) return r.error();
     if (Status s = insertSettings(**c, row.id, settingRows(row.settings)); !s.ok()) return s;
+    if (leases_) {
+      if (Status s = leases_->claimNew(**c, row.id); !s.ok()) return s;
+    }
     if (Status s = t.commit(); !s.ok()) return s;
+    if (leases_) leases_->remember(row.id, 1);
     setStoredClasses(row.id, 0);
     return {};
   }
 
   Status deleteSession(const std::string& id) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
     {
       std::lock_guard lock(classes_mutex_);
       stored_classes_.erase(id);
     }
-    return statusOf(
-        (*c)->exec("deleting a session", "DELETE FROM sessions WHERE id = $1", Params().text(id)));
+    const Status deleted = write(id, [&](Conn& db) {
+      return statusOf(
+          db.exec("deleting a session", "DELETE FROM sessions WHERE id = $1", Params().text(id)));
+    });
+    if (deleted.ok() && leases_) leases_->forget(id);
+    return deleted;
   }
 
   Result<std::vector<SessionRow>> sessions() override {
@@ -139,7 +162,7 @@ class PgStore final : public SessionStore {
   }
 
   Status putStatics(const std::string& session, const std::vector<FrameEdge>& edges) override {
-    return transact([&](Conn& db) -> Status {
+    return write(session, [&](Conn& db) -> Status {
       for (const FrameEdge& edge : edges) {
         // A transform set again moves to the end of the order, as SQLite's INSERT OR REPLACE does.
         auto r = db.exec(
@@ -170,7 +193,7 @@ class PgStore final : public SessionStore {
   }
 
   Status putRegions(const std::string& session, const std::vector<Region>& regions) override {
-    return transact([&](Conn& db) -> Status {
+    return write(session, [&](Conn& db) -> Status {
       if (Status s = statusOf(db.exec("replacing regions", "DELETE FROM regions WHERE session = $1",
                                       Params().text(session)));
           !s.ok()) {
@@ -211,13 +234,13 @@ class PgStore final : public SessionStore {
   }
 
   Status putGrid(const std::string& session, const GridRow& grid) override {
-    auto c = conn();
-    if (!c.ok()) return c.error();
-    return statusOf((*c)->exec("storing a grid",
-                               "INSERT INTO grids(session, yaml, image) VALUES($1, $2, $3) "
-                               "ON CONFLICT (session) DO UPDATE SET yaml = EXCLUDED.yaml, "
-                               "image = EXCLUDED.image",
-                               Params().text(session).text(grid.yaml).bytes(grid.image)));
+    return write(session, [&](Conn& db) {
+      return statusOf(db.exec("storing a grid",
+                              "INSERT INTO grids(session, yaml, image) VALUES($1, $2, $3) "
+                              "ON CONFLICT (session) DO UPDATE SET yaml = EXCLUDED.yaml, "
+                              "image = EXCLUDED.image",
+                              Params().text(session).text(grid.yaml).bytes(grid.image)));
+    });
   }
 
   Result<std::optional<GridRow>> grid(const std::string& session) override {
@@ -232,7 +255,7 @@ class PgStore final : public SessionStore {
                      const std::vector<SemanticObject>& objects,
                      std::uint32_t next_object_id) override {
     const std::string pose = poseBytes(frame.T_map_base);
-    const Status written = transact([&](Conn& db) -> Status {
+    const Status written = write(session, [&](Conn& db) -> Status {
       if (Status s = statusOf(
               db.exec("writing the frame log",
                       "INSERT INTO frames(session, sequence, stamp, received, meta, result, pose) "
@@ -280,7 +303,7 @@ class PgStore final : public SessionStore {
   Status replaceMap(const std::string& session, const SemanticMap& map,
                     const std::vector<SemanticObject>& objects,
                     std::uint32_t next_object_id) override {
-    const Status written = transact([&](Conn& db) -> Status {
+    const Status written = write(session, [&](Conn& db) -> Status {
       if (Status s = statusOf(db.exec("clearing classes", "DELETE FROM classes WHERE session = $1",
                                       Params().text(session)));
           !s.ok()) {
@@ -413,14 +436,16 @@ class PgStore final : public SessionStore {
   }
 
   pg::Pool pool_;
+  std::unique_ptr<pg::Leases> leases_;  // with a replica identity only
   std::mutex classes_mutex_;
   std::unordered_map<std::string, std::size_t> stored_classes_;  // session -> classes stored
 };
 
 }  // namespace
 
-Result<std::unique_ptr<SessionStore>> openPgStore(const std::string& uri, int connections) {
-  auto store = std::make_unique<PgStore>(uri, std::max(1, connections));
+Result<std::unique_ptr<SessionStore>> openPgStore(const std::string& uri, int connections,
+                                                  const std::optional<ReplicaIdentity>& replica) {
+  auto store = std::make_unique<PgStore>(uri, std::max(1, connections), replica);
   auto c = store->conn();
   if (!c.ok()) return c.error();
   if (Status s = pg::migrate(**c); !s.ok()) return s.error();

@@ -6,6 +6,7 @@
 // kUnavailable, and the next call connects again.
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "session_store.h"
@@ -13,11 +14,14 @@
 namespace semmap::server {
 
 /// The schema version this build writes (table semmap_schema).
-inline constexpr int kPgSchemaVersion = 2;
+inline constexpr int kPgSchemaVersion = 3;
 
 /// Connects to the database of the libpq connection URI `uri` (postgresql://...) with a pool of
 /// at most `connections`, and migrates it to the current schema. Commits wait for the disk
-/// (synchronous_commit on).
-Result<std::unique_ptr<SessionStore>> openPgStore(const std::string& uri, int connections = 4);
+/// (synchronous_commit on). With a `replica`, the store has leases (SessionStore::leases) and
+/// fences every write to a session with this replica's claim on it.
+Result<std::unique_ptr<SessionStore>> openPgStore(
+    const std::string& uri, int connections = 4,
+    const std::optional<ReplicaIdentity>& replica = std::nullopt);
 
 }  // namespace semmap::server

@@ -20,6 +20,7 @@
 
 #include <Eigen/Geometry>
 
+#include "lease_store.h"
 #include "semmap/core/result.h"
 #include "semmap/geometry/frame_tree.h"
 #include "semmap/language/region.h"
@@ -130,6 +131,10 @@ class SessionStore {
   virtual Result<std::string> integrityCheck() = 0;
   /// Whether the store answers at all (a cheap round trip); kUnavailable when it does not.
   virtual Status ping() = 0;
+
+  /// The leases of a store shared by replicas (lease_store.h); null for a store one process
+  /// owns alone. With leases, every write to a session is fenced by this replica's claim.
+  virtual LeaseStore* leases() { return nullptr; }
 };
 
 }  // namespace semmap::server

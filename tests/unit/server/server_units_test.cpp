@@ -1227,14 +1227,20 @@ TEST_P(StoreTest, TheSchemaBeforeSettingRowsMigrates) {
     ASSERT_TRUE(store->commitFrame("a", frame(1), SemanticMap(), {}, {}, 1).ok());
   }
   // Back to the earlier schema, with the specification as that release wrote it.
-  const int before = currentVersion() - 1;
+  // PostgreSQL's version 1; SQLite's version before the last (PostgreSQL's later versions, the
+  // replicas' tables, go too).
+  const int before = postgres() ? 1 : currentVersion() - 1;
   const std::string spec = toJson(*custom).dump();
-  for (const std::string& sql :
-       {std::string("DROP TABLE regions"), std::string("DROP TABLE session_settings"),
-        std::string("ALTER TABLE sessions ADD COLUMN spec TEXT NOT NULL DEFAULT ''"),
-        "UPDATE sessions SET spec = '" + spec + "'",
-        postgres() ? "DELETE FROM semmap_schema WHERE version > " + std::to_string(before)
-                   : "PRAGMA user_version = " + std::to_string(before)}) {
+  std::vector<std::string> downgrade = {
+      "DROP TABLE regions", "DROP TABLE session_settings",
+      "ALTER TABLE sessions ADD COLUMN spec TEXT NOT NULL DEFAULT ''",
+      "UPDATE sessions SET spec = '" + spec + "'",
+      postgres() ? "DELETE FROM semmap_schema WHERE version > " + std::to_string(before)
+                 : "PRAGMA user_version = " + std::to_string(before)};
+  if (postgres()) {
+    downgrade.insert(downgrade.begin(), {"DROP TABLE session_leases", "DROP TABLE replicas"});
+  }
+  for (const std::string& sql : downgrade) {
     ASSERT_TRUE(execSql(sql)) << sql;
   }
   ASSERT_FALSE(hasTable("regions"));

@@ -85,6 +85,8 @@ struct SessionSummary {
   std::uint64_t cells = 0;
   std::uint32_t objects = 0;
   double last_stamp_s = 0.0;  ///< stamp of the last frame fused, 0 before the first
+  /// Only from a replica of a fleet: the replica holding the session.
+  std::optional<std::string> owner;
 };
 
 /// A class of the session's legend: cells whose most likely class it is, and objects.
