@@ -27,7 +27,6 @@ double unixNow() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-
 proto::FrameEvent frameEvent(const FrameResult& r, double stamp_s, const Snapshot& snap) {
   proto::FrameEvent e;
   e.sequence = r.sequence;
