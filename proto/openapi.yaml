@@ -1126,7 +1126,7 @@ components:
       required: [status]
       additionalProperties: false
       properties:
-        status: {type: string, enum: [ok, unavailable]}
+        status: {type: string, enum: [ok, unavailable, stopping], description: "stopping: the server got SIGTERM and takes no new work (503)"}
         store: {type: string, enum: [ok, unreachable]}
         error: {type: string, description: why the store does not answer}
     Colour:

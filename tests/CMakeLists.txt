@@ -29,7 +29,7 @@ function(semmap_add_test name)
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/pg)
     target_compile_definitions(${name} PRIVATE
       SEMMAP_PG_TEST_SERVER="${CMAKE_CURRENT_SOURCE_DIR}/pg/pg_test_server.sh")
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${ARG_LABEL}
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${ARG_LABEL} ${serial}
       FIXTURES_REQUIRED postgresql ENVIRONMENT SEMMAP_PG_TEST_DIR=${SEMMAP_PG_TEST_DIR})
   else()
     gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} ${serial} DISCOVERY_TIMEOUT 60)
@@ -167,6 +167,15 @@ semmap_add_test(semmap_front_tests SERIAL LABEL integration
 target_compile_definitions(semmap_front_tests PRIVATE
   SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>")
 add_dependencies(semmap_front_tests semmapd)
+
+# Three semmapd replicas on one PostgreSQL behind the shipped balancer configuration; alone,
+# since they bound take-over times.
+semmap_add_test(semmap_fleet_tests PG SERIAL LABEL integration
+  SOURCES integration/fleet_test.cpp
+  LIBS semmap_service semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
+target_compile_definitions(semmap_fleet_tests PRIVATE
+  SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>")
+add_dependencies(semmap_fleet_tests semmapd)
 
 # The client library and the semmap CLI, against the service in process and the real semmapd.
 semmap_add_test(semmap_client_tests LABEL integration

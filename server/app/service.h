@@ -171,6 +171,7 @@ class Service {
   /// Refuses new frames (kUnavailable) and wakes every event stream; frames already admitted
   /// finish.
   void stop();
+  bool stopping() const { return stopping_; }
   /// Waits until no frame is in flight (at most `timeout`).
   void drain(std::chrono::milliseconds timeout);
 

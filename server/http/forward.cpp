@@ -22,11 +22,10 @@ bool sameName(const std::string& a, const char* b) {
 
 // Hop-by-hop headers, and those the client library sets from the body it sends.
 bool passedOn(const std::string& name) {
-  static const char* const kDropped[] = {"Host",           "Content-Length", "Connection",
-                                         "Keep-Alive",     "Transfer-Encoding",
-                                         "Content-Type",   "Accept-Encoding", kForwardedBy,
-                                         "REMOTE_ADDR",    "REMOTE_PORT",    "LOCAL_ADDR",
-                                         "LOCAL_PORT"};
+  static const char* const kDropped[] = {
+      "Host",         "Content-Length",  "Connection", "Keep-Alive",  "Transfer-Encoding",
+      "Content-Type", "Accept-Encoding", kForwardedBy, "REMOTE_ADDR", "REMOTE_PORT",
+      "LOCAL_ADDR",   "LOCAL_PORT"};
   for (const char* d : kDropped) {
     if (sameName(name, d)) return false;
   }
@@ -68,16 +67,15 @@ void forwardStream(const httplib::Request& req, httplib::Response& res, const st
                    const std::string& replica_id) {
   res.set_header("Cache-Control", "no-cache");
   const std::string target = req.target.empty() ? req.path : req.target;
-  res.set_chunked_content_provider(
-      "text/event-stream", [url, target, headers = headersOf(req, replica_id)](
-                               std::size_t, httplib::DataSink& sink) {
-        // Pings come every 10 s: a stream silent for 30 s is gone.
-        auto c = clientOf(url, 30);
-        c->Get(target, headers,
-               [&](const char* data, std::size_t n) { return sink.write(data, n); });
-        sink.done();
-        return true;
-      });
+  res.set_chunked_content_provider("text/event-stream", [url, target,
+                                                         headers = headersOf(req, replica_id)](
+                                                            std::size_t, httplib::DataSink& sink) {
+    // Pings come every 10 s: a stream silent for 30 s is gone.
+    auto c = clientOf(url, 30);
+    c->Get(target, headers, [&](const char* data, std::size_t n) { return sink.write(data, n); });
+    sink.done();
+    return true;
+  });
 }
 
 }  // namespace

@@ -36,14 +36,19 @@ std::vector<Route> serviceRoutes(Service* svc) {
   std::vector<Route> r;
   r.push_back({"GET", "/",
                [](const Req&, Res& res, const Params&) { res.set_content(kIndex, "text/html"); }});
-  // 200 while the store answers; 503 (with Retry-After) saying why when it does not, so that a
-  // balancer sends requests elsewhere meanwhile.
+  // 200 while the store answers and the server is not stopping; 503 (with Retry-After) saying
+  // why otherwise, so that a balancer sends requests elsewhere meanwhile.
   r.push_back({"GET", "/healthz", [svc](const Req&, Res& res, const Params&) {
                  const Status store = svc->storeHealth();
                  nlohmann::json body = {{"status", store.ok() ? "ok" : "unavailable"},
                                         {"store", store.ok() ? "ok" : "unreachable"}};
                  if (!store.ok()) {
                    body["error"] = store.error().message;
+                   res.status = 503;
+                   res.set_header("Retry-After", "1");
+                 } else if (svc->stopping()) {
+                   // A stopping server takes no new work: the balancer's check sees it first.
+                   body["status"] = "stopping";
                    res.status = 503;
                    res.set_header("Retry-After", "1");
                  }

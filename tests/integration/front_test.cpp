@@ -21,8 +21,10 @@
 #include <thread>
 #include <vector>
 
+#include "server_fixture.h"  // first: Eigen before httplib
+
+#include "haproxy_process.h"
 #include "raw_http.h"
-#include "server_fixture.h"
 
 using namespace semmap;
 using nlohmann::json;
@@ -34,13 +36,6 @@ using test::connectTo;
 using test::msSince;
 using test::readHead;
 using test::sendAll;
-
-std::string haproxyPath() {
-  for (const char* p : {"/usr/sbin/haproxy", "/usr/bin/haproxy", "/usr/local/sbin/haproxy"}) {
-    if (::access(p, X_OK) == 0) return p;
-  }
-  return "";
-}
 
 // The resident memory of a process, in MiB (VmRSS of /proc/PID/status).
 double rssMiB(pid_t pid) {
@@ -58,109 +53,15 @@ bool stillOpen(int fd) {
   return n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK);
 }
 
-// HAProxy with the shipped configuration, in front of semmapd on `backend_port`. It listens on
-// a socket this process opened (handed over as fd@3), so no other test can take its port in
-// between; stopped by PID, and by the kernel should the test die first.
-class Front {
- public:
-  Front(const std::filesystem::path& dir, int backend_port, int per_client, int backend_maxconn)
-      : dir_(dir) {
-    const int listener = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof addr;
-    if (listener < 0 || ::bind(listener, reinterpret_cast<sockaddr*>(&addr), len) != 0 ||
-        ::listen(listener, 1024) != 0 ||
-        ::getsockname(listener, reinterpret_cast<sockaddr*>(&addr), &len) != 0) {
-      ADD_FAILURE() << "cannot open the front's socket";
-      return;
-    }
-    port_ = ntohs(addr.sin_port);
-    // Everything the child needs is made before the fork.
-    std::vector<std::string> env_strings = {
-        "SEMMAP_FRONT_BIND=fd@3", "SEMMAP_BACKEND=127.0.0.1:" + std::to_string(backend_port),
-        "SEMMAP_FRONT_PER_CLIENT=" + std::to_string(per_client),
-        "SEMMAP_BACKEND_MAXCONN=" + std::to_string(backend_maxconn), "SEMMAP_FRONT_AS_CALLER=1"};
-    for (char** e = environ; *e != nullptr; ++e) env_strings.emplace_back(*e);
-    std::vector<char*> env;
-    for (auto& e : env_strings) env.push_back(e.data());
-    env.push_back(nullptr);
-    std::vector<std::string> args = {
-        haproxyPath(), "-db", "-f",
-        std::string(SEMMAP_SOURCE_DIR) + "/packaging/haproxy/semmap-front.cfg"};
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int out = ::open((dir_ / "haproxy.log").c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-      if (out >= 0) {
-        ::dup2(out, 1);
-        ::dup2(out, 2);
-      }
-      ::dup2(listener, 3);  // dup2 clears close-on-exec
-      ::execve(argv[0], argv.data(), env.data());
-      ::_exit(127);
-    }
-    if (out >= 0) ::close(out);
-    ::close(listener);
-  }
-  ~Front() { stop(); }
-  Front(const Front&) = delete;
-  Front& operator=(const Front&) = delete;
-
-  /// Waits (at most 20 s) until /healthz answers through the front.
-  bool ready() {
-    const auto until = Clock::now() + std::chrono::seconds(20);
-    while (pid_ > 0 && Clock::now() < until) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return false;
-      }
-      httplib::Client c("127.0.0.1", port_);
-      c.set_connection_timeout(1, 0);
-      auto r = c.Get("/healthz");
-      if (r && r->status == 200) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return false;
-  }
-  void stop() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGTERM);
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-    pid_ = -1;
-  }
-  httplib::Client client() const {
-    httplib::Client c("127.0.0.1", port_);
-    c.set_connection_timeout(5, 0);
-    c.set_read_timeout(60, 0);
-    return c;
-  }
-  int port() const { return port_; }
-  std::string log() const {
-    std::ifstream in(dir_ / "haproxy.log");
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  }
-
- private:
-  std::filesystem::path dir_;
-  int port_ = 0;
-  pid_t pid_ = -1;
-};
-
-bool haproxyOrSkip() {
-  if (!haproxyPath().empty()) return true;
-  const char* required = std::getenv("SEMMAP_REQUIRE_HAPROXY");
-  if (required != nullptr && std::string(required) == "1") {
-    ADD_FAILURE() << "SEMMAP_REQUIRE_HAPROXY=1 but no haproxy binary (scripts/install-deps.sh "
-                     "installs it)";
-  }
-  return false;
+// HAProxy with the shipped front configuration, in front of semmapd on `backend_port`.
+test::Haproxy front(const std::filesystem::path& dir, int backend_port, int per_client,
+                    int backend_maxconn) {
+  return test::Haproxy(
+      dir, "semmap-front.cfg",
+      {"SEMMAP_BACKEND=127.0.0.1:" + std::to_string(backend_port),
+       "SEMMAP_FRONT_PER_CLIENT=" + std::to_string(per_client),
+       "SEMMAP_BACKEND_MAXCONN=" + std::to_string(backend_maxconn), "SEMMAP_FRONT_AS_CALLER=1"},
+      "SEMMAP_FRONT_BIND");
 }
 
 // The hostile side of a test: its threads and sockets, stopped, joined and closed on scope exit
@@ -184,11 +85,12 @@ struct Hostiles {
 // of them are open, /healthz and a nearest query through the front answer within 100 ms, and
 // semmapd's memory stays under 1 GB.
 TEST(Front, HostileConnectionsCostSemmapdNothing) {
-  if (!haproxyOrSkip()) GTEST_SKIP() << "no haproxy binary; scripts/install-deps.sh installs it";
+  if (!test::haproxyOrSkip())
+    GTEST_SKIP() << "no haproxy binary; scripts/install-deps.sh installs it";
   const auto dir = test::uniqueTempDir("semmap-front");
   test::Daemon semmapd(dir / "semmapd", {"--threads", "8", "--max-event-streams", "32"});
   semmapd.start();
-  Front front(dir, semmapd.port(), 1000, 8);
+  test::Haproxy front = ::front(dir, semmapd.port(), 1000, 8);
   ASSERT_TRUE(front.ready()) << front.log();
   auto c = front.client();
   auto created = c.Post("/v1/sessions", json{{"name", "watched"}}.dump(), "application/json");
@@ -321,11 +223,12 @@ TEST(Front, HostileConnectionsCostSemmapdNothing) {
 // A head not complete within 5 s is answered 408 by the front and never reaches semmapd; a client
 // address past its connection cap is refused at accept, and served again once it closes some.
 TEST(Front, SlowHeadsTimeOutAndOneAddressIsCapped) {
-  if (!haproxyOrSkip()) GTEST_SKIP() << "no haproxy binary; scripts/install-deps.sh installs it";
+  if (!test::haproxyOrSkip())
+    GTEST_SKIP() << "no haproxy binary; scripts/install-deps.sh installs it";
   const auto dir = test::uniqueTempDir("semmap-front-cap");
   test::Daemon semmapd(dir / "semmapd");
   semmapd.start();
-  Front front(dir, semmapd.port(), 8, 16);
+  test::Haproxy front = ::front(dir, semmapd.port(), 8, 16);
   ASSERT_TRUE(front.ready()) << front.log();
 
   const int slow = connectTo(front.port());

@@ -1,0 +1,394 @@
+// A fleet of semmapd replicas on one PostgreSQL, behind the HAProxy configuration the project
+// ships (packaging/haproxy/semmap-fleet.cfg): real processes on 127.0.0.1, each stopped by its
+// PID. Sessions replayed through the balancer end as they do on one server; a replica killed
+// mid-replay loses no acknowledged frame; a paused owner that wakes after a take-over writes
+// nothing; a replica stopped with SIGTERM hands its sessions over at once. The tests run alone
+// (RUN_SERIAL): they bound take-over times. Needs PostgreSQL and HAProxy (skipped without them,
+// failed without them in CI).
+
+#include "server_fixture.h"  // first: Eigen before httplib
+
+#include <signal.h>
+#include <sys/socket.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <memory>
+#include <random>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "haproxy_process.h"
+#include "pg_test_server.h"
+#include "store/open_store.h"
+
+using namespace semmap;
+using nlohmann::json;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr int kLeaseMs = 2000;
+constexpr int kRenewMs = 400;
+
+// A port no one listens on now (the kernel's pick, released at once).
+int freePort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof addr;
+  int port = 0;
+  if (fd >= 0 && ::bind(fd, reinterpret_cast<sockaddr*>(&addr), len) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0) {
+    port = ntohs(addr.sin_port);
+  }
+  if (fd >= 0) ::close(fd);
+  return port;
+}
+
+double msSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+std::unique_ptr<httplib::Client> clientOf(int port) {
+  auto c = std::make_unique<httplib::Client>("127.0.0.1", port);
+  c->set_connection_timeout(2, 0);
+  c->set_read_timeout(60, 0);
+  return c;
+}
+
+json getJson(httplib::Client& c, const std::string& path) {
+  auto r = c.Get(path.c_str());
+  if (!r || r->status != 200) {
+    ADD_FAILURE() << path << ": " << (r ? std::to_string(r->status) + " " + r->body : "no answer");
+    return json();
+  }
+  return json::parse(r->body, nullptr, false);
+}
+
+std::string createSession(httplib::Client& c, const std::string& name) {
+  auto r = c.Post("/v1/sessions", json{{"name", name}}.dump(), "application/json");
+  EXPECT_TRUE(r && r->status == 201) << (r ? r->body : "no answer");
+  return r && r->status == 201 ? json::parse(r->body)["id"].get<std::string>() : "";
+}
+
+// What a robot's client does with a frame: post it until the server takes it, waiting on 503s
+// and refused connections, for at most `budget`. A 409 says an earlier attempt was stored and
+// its answer lost: the frame is in the map. Returns the final status (0: no answer in time).
+int postUntilTaken(int port, const std::string& id, const dataset::FrameMessage& m,
+                   std::chrono::milliseconds budget = std::chrono::seconds(30)) {
+  const auto until = Clock::now() + budget;
+  int status = 0;
+  while (Clock::now() < until) {
+    auto c = clientOf(port);
+    auto r = c->Post(("/v1/sessions/" + id + "/frames").c_str(), test::frameForm(m));
+    status = r ? r->status : 0;
+    if (status == 201 || status == 409) return status;
+    if (status != 0 && status != 503) return status;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return status;
+}
+
+// What a client compares: the objects and the whole map, as JSON.
+struct MapAnswer {
+  json objects;
+  std::string map;
+};
+
+MapAnswer answerOf(httplib::Client& c, const std::string& id) {
+  MapAnswer a;
+  a.objects = getJson(c, "/v1/sessions/" + id + "/objects");
+  auto r = c.Get(("/v1/sessions/" + id + "/map?format=json").c_str());
+  EXPECT_TRUE(r && r->status == 200);
+  if (r) a.map = r->body;
+  return a;
+}
+
+// The frames of the synthetic sequence, as one server fuses them: the reference of every test.
+const MapAnswer& reference() {
+  static const MapAnswer answer = [] {
+    test::Daemon solo(test::uniqueTempDir("semmap-fleet-solo"));
+    solo.start();
+    auto c = solo.newClient();
+    const std::string id = createSession(*c, "reference");
+    for (const auto& m : test::syntheticFrames())
+      EXPECT_EQ(postUntilTaken(solo.port(), id, m), 201);
+    MapAnswer a = answerOf(*c, id);
+    solo.stop();
+    return a;
+  }();
+  return answer;
+}
+
+// Three replicas and the balancer, on a fresh database.
+class Fleet : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!test::haproxyOrSkip()) GTEST_SKIP() << "no haproxy binary; install-deps.sh installs it";
+    SEMMAP_PG_DATABASE_OR_SKIP(uri_, "fleet");
+    dir_ = test::uniqueTempDir("semmap-fleet");
+    for (int i = 0; i < 3; ++i) addReplica();
+    for (auto& r : replicas_) {
+      r->start();
+      if (HasFatalFailure()) return;
+    }
+    std::vector<std::string> env = {"SEMMAP_FLEET_AS_CALLER=1"};
+    for (std::size_t i = 0; i < replicas_.size(); ++i) {
+      env.push_back("SEMMAP_REPLICA_" + std::to_string(i + 1) +
+                    "=127.0.0.1:" + std::to_string(ports_[i]));
+    }
+    balancer_ = std::make_unique<test::Haproxy>(dir_ / "haproxy", "semmap-fleet.cfg", env,
+                                                "SEMMAP_FLEET_BIND");
+    ASSERT_TRUE(balancer_->ready()) << balancer_->log();
+  }
+  void TearDown() override {
+    balancer_.reset();
+    for (auto& r : replicas_) {
+      if (r->pid() > 0) ::kill(r->pid(), SIGCONT);
+    }
+    replicas_.clear();
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+
+  void addReplica() {
+    const std::size_t i = replicas_.size();
+    const int port = freePort();
+    ports_.push_back(port);
+    ids_.push_back("r" + std::to_string(i + 1));
+    replicas_.push_back(std::make_unique<test::Daemon>(
+        dir_ / ids_.back(),
+        std::vector<std::string>{"--store", uri_, "--replica-id", ids_.back(), "--port",
+                                 std::to_string(port), "--lease-ms", std::to_string(kLeaseMs),
+                                 "--renew-ms", std::to_string(kRenewMs)}));
+  }
+
+  int lb() const { return balancer_->port(); }
+  // Which replica (index) holds session `id` now, by the fleet's listing; -1 for none.
+  int ownerOf(const std::string& id) {
+    auto c = clientOf(lb());
+    const json list = getJson(*c, "/v1/sessions");
+    if (!list.is_object()) return -1;
+    for (const json& s : list["sessions"]) {
+      if (s["id"] != id || !s.contains("owner")) continue;
+      for (std::size_t i = 0; i < ids_.size(); ++i) {
+        if (ids_[i] == s["owner"]) return static_cast<int>(i);
+      }
+    }
+    return -1;
+  }
+  std::int64_t sql(const std::string& query) const { return test::PgServer::queryInt(uri_, query); }
+  // The store's own check, as copy-store and the service run it.
+  std::string integrity() const {
+    auto store = server::openStore(uri_, "", server::SyncMode::kFull);
+    if (!store.ok()) return store.error().message;
+    auto check = (*store)->integrityCheck();
+    return check.ok() ? *check : check.error().message;
+  }
+  // The stamps of the session's frame log, in order of sequence, and whether the sequences are
+  // 1, 2, ... without a gap.
+  std::vector<double> loggedStamps(const std::string& id, bool& contiguous) {
+    auto c = clientOf(lb());
+    const json log = getJson(*c, "/v1/sessions/" + id + "/frames?limit=500");
+    std::vector<double> stamps;
+    contiguous = true;
+    std::uint32_t expected = 1;
+    for (const json& f : log["frames"]) {
+      stamps.push_back(f["stamp"].get<double>());
+      contiguous = contiguous && f["sequence"].get<std::uint32_t>() == expected++;
+    }
+    return stamps;
+  }
+
+  std::string uri_;
+  std::filesystem::path dir_;
+  std::vector<std::unique_ptr<test::Daemon>> replicas_;
+  std::vector<int> ports_;
+  std::vector<std::string> ids_;
+  std::unique_ptr<test::Haproxy> balancer_;
+};
+
+double stampOf(const dataset::FrameMessage& m) { return json::parse(m.meta)["stamp"]; }
+
+TEST_F(Fleet, FourSessionsReplayedAtOnceThroughTheBalancerEndAsOnOneServer) {
+  const MapAnswer& expected = reference();
+  const auto frames = test::syntheticFrames();
+  std::vector<std::string> ids;
+  {
+    auto c = clientOf(lb());
+    for (int s = 0; s < 4; ++s) ids.push_back(createSession(*c, "robot " + std::to_string(s)));
+  }
+  std::vector<std::thread> robots;
+  std::atomic<int> taken{0};
+  for (const std::string& id : ids) {
+    robots.emplace_back([&, id] {
+      for (const auto& m : frames) taken += postUntilTaken(lb(), id, m) == 201 ? 1 : 0;
+    });
+  }
+  for (auto& t : robots) t.join();
+  EXPECT_EQ(taken.load(), static_cast<int>(4 * frames.size()));
+  auto c = clientOf(lb());
+  std::set<int> owners;
+  for (const std::string& id : ids) {
+    const MapAnswer got = answerOf(*c, id);
+    EXPECT_EQ(got.objects, expected.objects) << id;
+    EXPECT_TRUE(got.map == expected.map) << id << ": the map differs from one server's";
+    owners.insert(ownerOf(id));
+  }
+  EXPECT_EQ(owners.count(-1), 0u) << "every session has an owner";
+  // The listing names every session once, with the same counts at every replica.
+  for (int port : ports_) {
+    auto direct = clientOf(port);
+    const json list = getJson(*direct, "/v1/sessions");
+    ASSERT_EQ(list["sessions"].size(), 4u);
+    for (const json& s : list["sessions"]) EXPECT_EQ(s["frames"], frames.size());
+  }
+  EXPECT_EQ(integrity(), "ok");
+}
+
+TEST_F(Fleet, KillingTheOwnerMidReplayLosesNoAcknowledgedFrame) {
+  const MapAnswer& expected = reference();
+  const auto frames = test::syntheticFrames();
+  std::string id;
+  {
+    auto c = clientOf(lb());
+    id = createSession(*c, "killed");
+  }
+  // Three kills at random frames (the seed is printed, to replay a failure).
+  const unsigned seed = std::random_device{}();
+  std::mt19937 rng(seed);
+  std::set<std::size_t> kills;
+  while (kills.size() < 3) kills.insert(1 + rng() % (frames.size() - 2));
+  SCOPED_TRACE("seed " + std::to_string(seed));
+  std::set<double> acknowledged;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (kills.count(i) > 0) {
+      const int owner = ownerOf(id);
+      ASSERT_GE(owner, 0);
+      replicas_[owner]->stop(SIGKILL);
+      const auto killed = Clock::now();
+      const int status = postUntilTaken(lb(), id, frames[i]);
+      ASSERT_EQ(status, 201) << "frame " << i << " after the kill";
+      std::cout << "frame " << i << " taken " << msSince(killed) << " ms after kill -9 of "
+                << ids_[owner] << "\n";
+      acknowledged.insert(stampOf(frames[i]));
+      replicas_[owner]->start();  // back, under the same id, for the next kill
+      continue;
+    }
+    const int status = postUntilTaken(lb(), id, frames[i]);
+    ASSERT_TRUE(status == 201 || status == 409) << "frame " << i << ": " << status;
+    acknowledged.insert(stampOf(frames[i]));
+  }
+  bool contiguous = false;
+  const std::vector<double> logged = loggedStamps(id, contiguous);
+  EXPECT_TRUE(contiguous) << "the frame log has a gap or a repeat";
+  EXPECT_EQ(std::set<double>(logged.begin(), logged.end()), acknowledged);
+  EXPECT_EQ(logged.size(), acknowledged.size()) << "a frame is in the log twice";
+  auto c = clientOf(lb());
+  const MapAnswer got = answerOf(*c, id);
+  EXPECT_EQ(got.objects, expected.objects);
+  EXPECT_TRUE(got.map == expected.map) << "the map differs from an uninterrupted one";
+  EXPECT_EQ(sql("SELECT frames FROM sessions"), static_cast<std::int64_t>(frames.size()));
+  EXPECT_GE(sql("SELECT epoch FROM session_leases"), 4) << "three take-overs after the creation";
+  EXPECT_EQ(integrity(), "ok");
+}
+
+TEST_F(Fleet, APausedOwnerThatWakesAfterATakeOverWritesNothing) {
+  const auto frames = test::syntheticFrames();
+  ASSERT_GE(frames.size(), 10u);
+  // Straight to r1, so that r1 holds the session.
+  std::string id;
+  {
+    auto c = clientOf(ports_[0]);
+    id = createSession(*c, "zombie");
+  }
+  for (std::size_t i = 0; i < 2; ++i) ASSERT_EQ(postUntilTaken(ports_[0], id, frames[i]), 201);
+  // Frames in flight at r1 when it is paused.
+  std::vector<int> zombie_status(3, -1);
+  std::vector<std::thread> posters;
+  for (std::size_t k = 0; k < 3; ++k) {
+    posters.emplace_back([&, k] {
+      auto c = clientOf(ports_[0]);
+      c->set_read_timeout(60, 0);
+      auto r = c->Post(("/v1/sessions/" + id + "/frames").c_str(), test::frameForm(frames[2 + k]));
+      zombie_status[k] = r ? r->status : 0;
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(40));
+  ASSERT_EQ(::kill(replicas_[0]->pid(), SIGSTOP), 0);
+  // Past its lease, by the database's clock (at most 15 s).
+  const auto until = Clock::now() + std::chrono::seconds(15);
+  while (sql("SELECT count(*) FROM session_leases WHERE expires > now()") != 0 &&
+         Clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(sql("SELECT count(*) FROM session_leases WHERE expires > now()"), 0);
+  const std::int64_t before_takeover = sql("SELECT frames FROM sessions");
+  // r2 takes the session over and fuses.
+  for (std::size_t i = 5; i < 8; ++i) ASSERT_EQ(postUntilTaken(ports_[1], id, frames[i]), 201);
+  EXPECT_EQ(sql("SELECT (owner = 'r2')::int FROM session_leases"), 1);
+  ASSERT_EQ(::kill(replicas_[0]->pid(), SIGCONT), 0);
+  for (auto& t : posters) t.join();
+  // Every frame r1 acknowledged was stored before the take-over; none after it is r1's.
+  bool contiguous = false;
+  const std::vector<double> logged = loggedStamps(id, contiguous);
+  EXPECT_TRUE(contiguous);
+  std::set<double> r1_frames = {stampOf(frames[0]), stampOf(frames[1])};
+  int refused = 0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    std::cout << "frame posted to the paused owner: " << zombie_status[k] << "\n";
+    if (zombie_status[k] == 201) {
+      r1_frames.insert(stampOf(frames[2 + k]));
+    } else {
+      ++refused;
+      EXPECT_EQ(zombie_status[k], 503) << "a frame of the paused owner is refused with 503";
+      EXPECT_EQ(std::count(logged.begin(), logged.end(), stampOf(frames[2 + k])), 0);
+    }
+  }
+  ASSERT_EQ(logged.size(), r1_frames.size() + 3);
+  for (std::size_t i = 0; i < logged.size(); ++i) {
+    const bool from_r1 = r1_frames.count(logged[i]) > 0;
+    EXPECT_EQ(from_r1, static_cast<std::int64_t>(i) < before_takeover)
+        << "frame " << i + 1 << " of the log";
+  }
+  std::cout << refused << " of 3 frames in flight at the paused owner refused\n";
+  // r1 serves the session no longer: asked directly, it forwards to r2.
+  auto c = clientOf(ports_[0]);
+  const json details = getJson(*c, "/v1/sessions/" + id);
+  EXPECT_EQ(details.value("owner", ""), "r2");
+  EXPECT_EQ(integrity(), "ok");
+}
+
+TEST_F(Fleet, SigtermHandsTheSessionsOverWithinASecond) {
+  const auto frames = test::syntheticFrames();
+  std::string id;
+  {
+    auto c = clientOf(lb());
+    id = createSession(*c, "handed over");
+  }
+  for (std::size_t i = 0; i < 3; ++i) ASSERT_EQ(postUntilTaken(lb(), id, frames[i]), 201);
+  const int owner = ownerOf(id);
+  ASSERT_GE(owner, 0);
+  const auto sent = Clock::now();
+  ASSERT_EQ(::kill(replicas_[owner]->pid(), SIGTERM), 0);
+  ASSERT_EQ(postUntilTaken(lb(), id, frames[3], std::chrono::seconds(10)), 201);
+  const double ms = msSince(sent);
+  std::cout << "next frame served " << ms << " ms after SIGTERM to " << ids_[owner] << "\n";
+  EXPECT_LT(ms, 1000.0) << "the lease runs " << kLeaseMs << " ms: it was not waited for";
+  EXPECT_EQ(replicas_[owner]->stop(SIGTERM), 0) << replicas_[owner]->logText();
+  const int next = ownerOf(id);
+  EXPECT_GE(next, 0);
+  EXPECT_NE(next, owner);
+  bool contiguous = false;
+  EXPECT_EQ(loggedStamps(id, contiguous).size(), 4u);
+  EXPECT_TRUE(contiguous);
+}
+
+}  // namespace
