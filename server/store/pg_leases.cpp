@@ -76,10 +76,11 @@ Result<std::vector<std::string>> Leases::renew() {
     if (!c.ok()) return c.error();
     // Only the claims this process made: a lease row of an earlier run under the same id is
     // left to run out.
-    auto r = (*c)->exec("renewing leases",
-                        "UPDATE session_leases SET expires = now() + make_interval(secs => $3::float8) "
-                        "WHERE owner = $1 AND session = ANY($2::text[]) RETURNING session, epoch",
-                        Params().text(me_.id).text(arrayLiteral(ids)).real(me_.lease_s));
+    auto r =
+        (*c)->exec("renewing leases",
+                   "UPDATE session_leases SET expires = now() + make_interval(secs => $3::float8) "
+                   "WHERE owner = $1 AND session = ANY($2::text[]) RETURNING session, epoch",
+                   Params().text(me_.id).text(arrayLiteral(ids)).real(me_.lease_s));
     if (!r.ok()) return r.error();
     std::map<std::string, std::int64_t> renewed;
     for (int i = 0; i < r->size(); ++i) renewed[r->text(i, 0)] = r->integer(i, 1);
@@ -172,8 +173,8 @@ Result<std::vector<LeaseRow>> Leases::leases() {
   if (!r.ok()) return r.error();
   std::vector<LeaseRow> out;
   for (int i = 0; i < r->size(); ++i) {
-    out.push_back({r->text(i, 0), r->text(i, 1), r->text(i, 2), r->integer(i, 3),
-                   r->text(i, 4) == "t"});
+    out.push_back(
+        {r->text(i, 0), r->text(i, 1), r->text(i, 2), r->integer(i, 3), r->text(i, 4) == "t"});
   }
   return out;
 }
@@ -198,8 +199,8 @@ Result<std::vector<ReplicaRow>> Leases::replicas() {
   if (!r.ok()) return r.error();
   std::vector<ReplicaRow> out;
   for (int i = 0; i < r->size(); ++i) {
-    out.push_back({r->text(i, 0), r->text(i, 1), static_cast<int>(r->integer(i, 2)),
-                   r->text(i, 3) == "t"});
+    out.push_back(
+        {r->text(i, 0), r->text(i, 1), static_cast<int>(r->integer(i, 2)), r->text(i, 3) == "t"});
   }
   return out;
 }
