@@ -1,5 +1,13 @@
 #pragma once
 // A session's server-sent events: the last ones kept, each with an increasing id.
+//
+// An id says which frame of the session an event follows: (sequence << 20) + n. The ids are
+// therefore the same wherever the session is served: a log made for a session loaded with N
+// frames (after a restart, or at the replica that took it over) starts above every id a server
+// could have given since frame N's events, (N << 20) + 2^19, and a client that resumes with an
+// id of frame N or later has missed nothing but the events of other changes (transforms,
+// regions, grid) made after frame N by the server before. One that resumes from before frame N
+// gets a resync.
 
 #include <atomic>
 #include <chrono>
@@ -21,6 +29,10 @@ class EventLog {
     std::string type;
     std::string data;  ///< JSON
   };
+  /// The log of a session that has `frames` frames.
+  explicit EventLog(std::uint32_t frames = 0);
+  /// Before the events of frame `sequence`: their ids follow it.
+  void beginFrame(std::uint32_t sequence);
   void publish(const std::string& type, const nlohmann::json& data);
   /// Waits up to `timeout` for events after `after`; returns them (empty on timeout). When
   /// `after` is older than the events kept, the first one returned has type "resync".
@@ -34,14 +46,15 @@ class EventLog {
 
  private:
   static constexpr std::size_t kKept = 256;
-  static std::uint64_t startId();
+  static constexpr int kFrameShift = 20;
 
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<Event> events_;
-  // Ids start at the clock's microseconds when the log is made, so that ids of a later run of
-  // the server are above every id of an earlier one (and stay below 2^53, exact in JavaScript).
-  std::uint64_t next_id_ = startId();
+  std::uint64_t known_from_;  // the first id of the frame the session was loaded at
+  std::uint64_t start_;       // ids up to here were never this log's
+  std::uint64_t next_id_;
+  bool dropped_ = false;  // events_ lost its oldest ones
   bool closed_ = false;
 };
 

@@ -279,6 +279,7 @@ void Service::announceStage(FrameJob& job) {
   // Every frame has its events, so that a client resuming with Last-Event-ID learns of each;
   // the cells of a map event are listed only while someone listens (a resuming client that
   // finds "omitted" fetches the map).
+  session.events->beginFrame(sequence);
   session.events->publish("frame",
                           proto::toJson(frameEvent(job.result, job.decoded.input.stamp, *snap)));
   proto::MapEvent map_event;

@@ -164,6 +164,7 @@ Result<std::shared_ptr<Session>> Service::load(const SessionRow& row) {
   auto s = std::make_shared<Session>();
   s->id = row.id;
   s->created_s = row.created_s;
+  s->events = std::make_shared<EventLog>(row.frames);
   s->settings = *settings;
   s->spec = specOf(*settings);
   auto mapping = MappingSession::create(settings->config, registryOf(*settings));

@@ -14,10 +14,13 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -217,6 +220,50 @@ class Fleet : public ::testing::Test {
 
 double stampOf(const dataset::FrameMessage& m) { return json::parse(m.meta)["stamp"]; }
 
+struct StreamEvent {
+  std::uint64_t id = 0;
+  std::string type;
+  json data;
+};
+
+// The session's event stream at replica `port`, from `last_id` (none: from now), until `enough`
+// holds for the events read or `timeout` passes.
+std::vector<StreamEvent> readEvents(
+    int port, const std::string& id, std::optional<std::uint64_t> last_id,
+    const std::function<bool(const std::vector<StreamEvent>&)>& enough,
+    std::chrono::seconds timeout) {
+  std::vector<StreamEvent> events;
+  std::string buffer;
+  const auto until = Clock::now() + timeout;
+  httplib::Headers headers;
+  if (last_id) headers.emplace("Last-Event-ID", std::to_string(*last_id));
+  auto c = clientOf(port);
+  c->set_read_timeout(15, 0);
+  c->Get(("/v1/sessions/" + id + "/events").c_str(), headers, [&](const char* data, std::size_t n) {
+    buffer.append(data, n);
+    for (std::size_t end; (end = buffer.find("\n\n")) != std::string::npos;) {
+      const std::string block = buffer.substr(0, end);
+      buffer.erase(0, end + 2);
+      StreamEvent e;
+      std::istringstream lines(block);
+      for (std::string line; std::getline(lines, line);) {
+        if (line.rfind("id: ", 0) == 0) e.id = std::stoull(line.substr(4));
+        if (line.rfind("event: ", 0) == 0) e.type = line.substr(7);
+        if (line.rfind("data: ", 0) == 0) e.data = json::parse(line.substr(6), nullptr, false);
+      }
+      if (!e.type.empty()) events.push_back(std::move(e));
+    }
+    return !enough(events) && Clock::now() < until;
+  });
+  return events;
+}
+
+bool hasFrame(const std::vector<StreamEvent>& events, std::uint32_t sequence) {
+  return std::any_of(events.begin(), events.end(), [&](const StreamEvent& e) {
+    return e.type == "frame" && e.data.value("sequence", 0u) == sequence;
+  });
+}
+
 TEST_F(Fleet, FourSessionsReplayedAtOnceThroughTheBalancerEndAsOnOneServer) {
   const MapAnswer& expected = reference();
   const auto frames = test::syntheticFrames();
@@ -389,6 +436,43 @@ TEST_F(Fleet, SigtermHandsTheSessionsOverWithinASecond) {
   bool contiguous = false;
   EXPECT_EQ(loggedStamps(id, contiguous).size(), 4u);
   EXPECT_TRUE(contiguous);
+}
+
+TEST_F(Fleet, AnEventStreamIsForwardedAndResumesAtTheNextOwner) {
+  const auto frames = test::syntheticFrames();
+  std::string id;
+  {
+    auto c = clientOf(ports_[0]);
+    id = createSession(*c, "watched");
+  }
+  for (std::size_t i = 0; i < 2; ++i) ASSERT_EQ(postUntilTaken(ports_[0], id, frames[i]), 201);
+  // A viewer connected to r2, which forwards the stream of r1's session as it comes.
+  std::thread robot([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    EXPECT_EQ(postUntilTaken(ports_[0], id, frames[2]), 201);
+  });
+  const auto seen = readEvents(
+      ports_[1], id, std::nullopt, [](const auto& e) { return hasFrame(e, 3); },
+      std::chrono::seconds(20));
+  robot.join();
+  ASSERT_TRUE(hasFrame(seen, 3)) << "frame 3's event did not come through r2";
+  const std::uint64_t last = seen.back().id;
+  // r1 stops; r3 takes the session with the next frame; the viewer resumes there from its id.
+  ASSERT_EQ(replicas_[0]->stop(SIGTERM), 0);
+  ASSERT_EQ(postUntilTaken(ports_[2], id, frames[3]), 201);
+  const auto resumed = readEvents(
+      ports_[2], id, last, [](const auto& e) { return hasFrame(e, 4); }, std::chrono::seconds(20));
+  ASSERT_FALSE(resumed.empty());
+  EXPECT_NE(resumed.front().type, "resync") << "nothing was missed: no resync";
+  EXPECT_TRUE(hasFrame(resumed, 4));
+  EXPECT_FALSE(hasFrame(resumed, 3)) << "frame 3's events are not sent twice";
+  for (const StreamEvent& e : resumed) EXPECT_GT(e.id, last);
+  // One from before frame 3 learns that it missed events.
+  const auto stale = readEvents(
+      ports_[2], id, seen.front().id - (1u << 20), [](const auto& e) { return !e.empty(); },
+      std::chrono::seconds(20));
+  ASSERT_FALSE(stale.empty());
+  EXPECT_EQ(stale.front().type, "resync");
 }
 
 }  // namespace

@@ -1714,7 +1714,7 @@ TEST(Metrics, LabelValueEscapes) {
 
 TEST(EventLog, PublishThenWaitReturnsEventsInOrder) {
   EventLog log;
-  const std::uint64_t base = log.lastId();  // ids start from the clock, not from 1
+  const std::uint64_t base = log.lastId();  // ids start above frame 0's, not from 1
   log.publish("frame", json{{"n", 1}});
   log.publish("objects", json{{"n", 2}});
   log.publish("frame", json{{"n", 3}});
@@ -1783,22 +1783,39 @@ TEST(EventLog, MissedEventsStartWithAResync) {
   EXPECT_EQ(missed_one[0].type, "resync");
 }
 
-// A client that reconnects after semmapd restarted sends the id it saw last (Last-Event-ID). Ids
-// start from the clock, so the old id is below every id of the new log: it missed everything
-// since, and must be told so. An id above the log's (a clock set back) gets a resync too.
-TEST(EventLog, AnIdFromBeforeARestartGetsAResync) {
-  const std::uint64_t earlier_run = EventLog().lastId() + 5;
-  std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  EventLog log;
-  EXPECT_GT(log.lastId(), earlier_run);
-  for (int i = 1; i <= 3; ++i) log.publish("frame", json{{"n", i}});
-  auto events = log.waitAfter(earlier_run, std::chrono::milliseconds(100));
-  ASSERT_FALSE(events.empty());
+// A client that reconnects after semmapd restarted, or to the replica that took the session
+// over, sends the id it saw last (Last-Event-ID). Ids say which frame they follow, so the new log
+// knows: an id of the frame the session was loaded at misses nothing, an older one gets a resync,
+// and so does one above every id the session has had.
+TEST(EventLog, IdsFollowTheFramesAcrossServers) {
+  EventLog before;  // the server that fused frames 1 to 7
+  for (std::uint32_t f = 1; f <= 7; ++f) {
+    before.beginFrame(f);
+    before.publish("frame", json{{"n", f}});
+    before.publish("objects", json{{"n", f}});
+  }
+  const std::uint64_t seen_seventh = before.lastId();
+  const std::uint64_t seen_sixth = seen_seventh - 2;
+  EventLog log(7);  // the session loaded again, with its 7 frames
+  EXPECT_GT(log.lastId(), seen_seventh);
+  log.beginFrame(8);
+  log.publish("frame", json{{"n", 8}});
+  EXPECT_EQ(log.lastId(), std::uint64_t{8} << 20);
+  auto events = log.waitAfter(seen_seventh, std::chrono::milliseconds(100));
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].type, "frame");
+  events = log.waitAfter(seen_sixth, std::chrono::milliseconds(100));
+  ASSERT_EQ(events.size(), 2u);
   EXPECT_EQ(events[0].type, "resync");
-  EXPECT_EQ(events.size(), 4u);  // the resync, then this run's three events
+  EXPECT_LT(events[0].id, events[1].id);
   events = log.waitAfter(log.lastId() + 1000, std::chrono::milliseconds(100));
   ASSERT_EQ(events.size(), 1u);
   EXPECT_EQ(events[0].type, "resync");
+  // The ids stay exact in JavaScript for any sequence a session can reach in years.
+  EventLog late(100000000);
+  late.beginFrame(100000001);
+  late.publish("frame", json{{"n", 1}});
+  EXPECT_LT(late.lastId(), std::uint64_t{1} << 53);
 }
 
 TEST(EventLog, CloseWakesAWaiterPromptly) {
