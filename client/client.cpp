@@ -95,7 +95,8 @@ Reply<T> as(Reply<json> r, const std::string& what) {
 struct Client::Impl {
   static constexpr std::chrono::seconds kMaxIdle{4};
 
-  Impl(std::string url, const Options& options) : url_(std::move(url)), options_(options) {}
+  Impl(std::vector<std::string> urls, const Options& options)
+      : urls_(std::move(urls)), options_(options) {}
 
   httplib::Client& connection() {
     const auto now = Clock::now();
@@ -105,10 +106,21 @@ struct Client::Impl {
   }
   /// After a call: the idle time counts from its end.
   void used() { last_use_ = Clock::now(); }
+  const std::string& url() const { return urls_[current_]; }
+  /// After a connection the server refused: the next server of the list, for the next call.
+  /// False when there is only one, or every one was tried since the last answer.
+  bool failOver() {
+    if (urls_.size() < 2 || ++failed_ >= urls_.size()) return false;
+    current_ = (current_ + 1) % urls_.size();
+    http_.reset();
+    return true;
+  }
+  /// After an answer: the servers may all be tried again.
+  void answered() { failed_ = 0; }
 
  private:
   void open() {
-    http_ = std::make_unique<httplib::Client>(url_);
+    http_ = std::make_unique<httplib::Client>(url());
     auto seconds = [](double s, auto set) {
       const auto whole = static_cast<time_t>(s);
       set(whole, static_cast<time_t>((s - static_cast<double>(whole)) * 1e6));
@@ -123,35 +135,53 @@ struct Client::Impl {
     if (!options_.token.empty()) h.set_bearer_token_auth(options_.token.c_str());
   }
 
-  std::string url_;
+  std::vector<std::string> urls_;
+  std::size_t current_ = 0;
+  std::size_t failed_ = 0;  // servers refused in a row
   Options options_;
   std::unique_ptr<httplib::Client> http_;
   Clock::time_point last_use_{};
 };
 
-Result<Client> Client::connect(const Options& options) {
-  std::string url = options.server;
+namespace {
+
+// "host:port" or "http://host[:port]" as "http://host[:port]".
+Result<std::string> serverUrl(std::string url) {
+  const std::string given = url;
   while (!url.empty() && url.back() == '/') url.pop_back();
   if (url.rfind("http://", 0) != 0) {
     if (url.find("://") != std::string::npos) {
       return makeError(ErrorCode::kInvalidArgument,
-                       "server \"" + options.server + "\": only http:// URLs are supported");
+                       "server \"" + given + "\": only http:// URLs are supported");
     }
     url = "http://" + url;
   }
   const std::string host_port = url.substr(7);
   if (host_port.empty() || host_port.find('/') != std::string::npos) {
     return makeError(ErrorCode::kInvalidArgument,
-                     "server \"" + options.server + "\" is not http://host[:port]");
+                     "server \"" + given + "\" is not http://host[:port]");
   }
   if (const auto colon = host_port.rfind(':'); colon != std::string::npos) {
     const std::string port = host_port.substr(colon + 1);
     if (port.empty() || port.size() > 5 ||
         !std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }) ||
         std::stoi(port) > 65535) {
-      return makeError(ErrorCode::kInvalidArgument,
-                       "server \"" + options.server + "\" has no valid port");
+      return makeError(ErrorCode::kInvalidArgument, "server \"" + given + "\" has no valid port");
     }
+  }
+  return url;
+}
+
+}  // namespace
+
+Result<Client> Client::connect(const Options& options) {
+  std::vector<std::string> urls;
+  for (std::size_t from = 0; from <= options.server.size();) {
+    const std::size_t comma = std::min(options.server.find(',', from), options.server.size());
+    auto url = serverUrl(options.server.substr(from, comma - from));
+    if (!url.ok()) return url.error();
+    urls.push_back(std::move(*url));
+    from = comma + 1;
   }
   if (options.max_attempts < 1 || !(options.timeout_s > 0) || !(options.connect_timeout_s > 0)) {
     return makeError(ErrorCode::kInvalidArgument,
@@ -160,7 +190,7 @@ Result<Client> Client::connect(const Options& options) {
   if (!(options.timeout_s < 1e6) || !(options.connect_timeout_s < 1e6)) {
     return makeError(ErrorCode::kInvalidArgument, "client options: timeouts beyond 10^6 s");
   }
-  auto impl = std::make_unique<Impl>(url, options);
+  auto impl = std::make_unique<Impl>(std::move(urls), options);
   return Client(options, std::move(impl));
 }
 
@@ -186,16 +216,24 @@ Reply<httplib::Response> send(Client::Impl& impl, const Options& o, Retry retry,
     bool retriable = false;
     if (!r) {
       const httplib::Error e = r.error();
-      error = ApiError{0, "unreachable", "cannot reach " + o.server + ": " + httplib::to_string(e),
-                       true, std::nullopt};
+      error =
+          ApiError{0, "unreachable", "cannot reach " + impl.url() + ": " + httplib::to_string(e),
+                   true, std::nullopt};
       // A POST whose answer was lost may have been taken; one that could not be sent whole
       // (no connection, or a write that failed, e.g. on a kept-alive connection the server had
       // closed) cannot have been, and is repeated.
-      retriable = retry == Retry::kIdempotent || e == httplib::Error::Connection ||
-                  e == httplib::Error::ConnectionTimeout || e == httplib::Error::Write;
+      const bool unsent = e == httplib::Error::Connection ||
+                          e == httplib::Error::ConnectionTimeout || e == httplib::Error::Write;
+      retriable = retry == Retry::kIdempotent || unsent;
+      // A server that refused the connection: the next one of the list is tried at once.
+      if (e == httplib::Error::Connection && attempt < o.max_attempts && impl.failOver()) {
+        continue;
+      }
     } else if (r->status >= 200 && r->status < 300) {
+      impl.answered();
       return std::move(*r);
     } else {
+      impl.answered();
       error = answerError(*r);
       retriable = r->status == 503;
       if (retriable && r->has_header("Retry-After")) {

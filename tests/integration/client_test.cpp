@@ -517,6 +517,45 @@ TEST(Client, RetriesIdempotentCallsOnConnectionLossButNeverRepostsAFrame) {
   EXPECT_NE(h.error().message.find("cannot reach"), std::string::npos);
 }
 
+// The replicas of a fleet: a server that refuses the connection gives way to the next one, a
+// frame included (a refused connection took nothing), and the client stays with the one that
+// answered.
+TEST(Client, TheNextServerIsTriedWhenOneRefusesTheConnection) {
+  int gone_port = 0;
+  {
+    StandIn gone([](int) { return std::string(); });
+    gone_port = gone.port();
+  }
+  StandIn live([&](int) {
+    return httpAnswer(201, R"({"sequence":1,"stamp":0,"detections":[],"objects":0,)"
+                           R"("fusion":{"observed_cells":0,"decayed_cells":0,)"
+                           R"("pruned_cells":0,"cells":0},"T_map_sensor":)"
+                           R"({"translation":[0,0,0],"rotation":[0,0,0,1]},)"
+                           R"("times_ms":{"total":1.5}})");
+  });
+  client::Options o = fastRetries();
+  o.server =
+      "http://127.0.0.1:" + std::to_string(gone_port) + ",127.0.0.1:" + std::to_string(live.port());
+  auto c = Client::connect(o);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  auto ack = c->postFrame("s", {"{}", "c", "d", "", ""});
+  ASSERT_TRUE(ack.ok()) << ack.error().message;
+  EXPECT_EQ(live.connections(), 1);
+  ASSERT_TRUE(c->postFrame("s", {"{}", "c", "d", "", ""}).ok());
+  EXPECT_EQ(live.connections(), 2);
+  // None answers: the error names the last one tried.
+  o.server = "http://127.0.0.1:" + std::to_string(gone_port) +
+             ",http://127.0.0.1:" + std::to_string(gone_port);
+  auto none = Client::connect(o);
+  ASSERT_TRUE(none.ok());
+  auto h = none->health();
+  ASSERT_FALSE(h.ok());
+  EXPECT_TRUE(h.error().transport);
+  // A list with a bad entry is refused whole.
+  o.server = "http://127.0.0.1:8080,ftp://host";
+  EXPECT_FALSE(Client::connect(o).ok());
+}
+
 TEST(Client, PostsAfterTheServerClosedAnIdleConnection) {
   test::InProcessServer server;
   Client c = connectTo(server.port());

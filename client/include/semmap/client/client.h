@@ -52,8 +52,10 @@ using Reply = Result<T, ApiError>;
 using Done = BasicStatus<ApiError>;
 
 struct Options {
-  std::string server = "http://127.0.0.1:8080";  ///< http://host:port
-  std::string token;                             ///< bearer token; empty for none
+  /// http://host:port, or several separated by commas (the replicas of a fleet): a refused
+  /// connection moves the client to the next one.
+  std::string server = "http://127.0.0.1:8080";
+  std::string token;  ///< bearer token; empty for none
   double connect_timeout_s = 5.0;
   double timeout_s = 60.0;  ///< read and write timeout of one request
   int max_attempts = 5;     ///< of a retried call, the first included
