@@ -174,8 +174,9 @@ semmap_add_test(semmap_fleet_tests PG SERIAL LABEL integration
   SOURCES integration/fleet_test.cpp
   LIBS semmap_service semmap_dataset semmap_sim nlohmann_json::nlohmann_json)
 target_compile_definitions(semmap_fleet_tests PRIVATE
-  SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>")
-add_dependencies(semmap_fleet_tests semmapd)
+  SEMMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SEMMAPD_PATH="$<TARGET_FILE:semmapd>"
+  SEMMAP_CLI_PATH="$<TARGET_FILE:semmap>")
+add_dependencies(semmap_fleet_tests semmapd semmap)
 
 # The client library and the semmap CLI, against the service in process and the real semmapd.
 semmap_add_test(semmap_client_tests LABEL integration

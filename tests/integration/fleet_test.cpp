@@ -8,12 +8,16 @@
 
 #include "server_fixture.h"  // first: Eigen before httplib
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <memory>
@@ -97,6 +101,40 @@ int postUntilTaken(int port, const std::string& id, const dataset::FrameMessage&
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   return status;
+}
+
+// `semmap args...` to its end (killed after 120 s): its exit code and standard output.
+std::pair<int, std::string> runCli(const std::vector<std::string>& args,
+                                   const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  const std::string out_path = (dir / "cli.out").string();
+  std::vector<std::string> argv = {SEMMAP_CLI_PATH};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::vector<char*> c;
+  for (auto& a : argv) c.push_back(a.data());
+  c.push_back(nullptr);
+  const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    ::dup2(out, 1);
+    ::execv(c[0], c.data());
+    ::_exit(127);
+  }
+  ::close(out);
+  int status = 0;
+  const auto until = Clock::now() + std::chrono::seconds(120);
+  while (::waitpid(pid, &status, WNOHANG) == 0) {
+    if (Clock::now() > until) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::ifstream in(out_path);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status), text};
 }
 
 // What a client compares: the objects and the whole map, as JSON.
@@ -473,6 +511,38 @@ TEST_F(Fleet, AnEventStreamIsForwardedAndResumesAtTheNextOwner) {
       std::chrono::seconds(20));
   ASSERT_FALSE(stale.empty());
   EXPECT_EQ(stale.front().type, "resync");
+}
+
+TEST_F(Fleet, AReplayResumedAfterATakeOverPostsNothingTwice) {
+  const std::string recording = test::syntheticSequence().dir;
+  const std::string server = "http://127.0.0.1:" + std::to_string(lb());
+  const std::vector<std::string> replay = {"--server", server,    "replay", recording,
+                                           "--name",   "resumed", "--json"};
+  std::vector<std::string> first = replay;
+  first.insert(first.end(), {"--limit", "6"});
+  const auto [code1, out1] = runCli(first, dir_ / "cli1");
+  ASSERT_EQ(code1, 0) << out1;
+  const json j1 = json::parse(out1, nullptr, false);
+  ASSERT_EQ(j1.value("posted", -1), 6) << out1;
+  const std::string id = j1.value("session", "");
+  ASSERT_FALSE(id.empty()) << out1;
+  const int owner = ownerOf(id);
+  ASSERT_GE(owner, 0);
+  replicas_[owner]->stop(SIGKILL);
+  std::vector<std::string> again = replay;
+  again.push_back("--resume");
+  const auto [code2, out2] = runCli(again, dir_ / "cli2");
+  ASSERT_EQ(code2, 0) << out2;
+  const json j2 = json::parse(out2, nullptr, false);
+  const std::size_t total = test::syntheticFrames().size();
+  EXPECT_EQ(j2.value("already_in_session", -1), 6);
+  EXPECT_EQ(j2.value("posted", -1), static_cast<int>(total) - 6);
+  bool contiguous = false;
+  const std::vector<double> logged = loggedStamps(id, contiguous);
+  EXPECT_EQ(logged.size(), total);
+  EXPECT_EQ(std::set<double>(logged.begin(), logged.end()).size(), total);
+  EXPECT_TRUE(contiguous);
+  EXPECT_NE(ownerOf(id), owner);
 }
 
 }  // namespace
