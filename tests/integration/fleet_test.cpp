@@ -208,8 +208,11 @@ class Fleet : public ::testing::Test {
         dir_ / ids_.back(),
         std::vector<std::string>{"--store", uri_, "--replica-id", ids_.back(), "--port",
                                  std::to_string(port), "--lease-ms", std::to_string(kLeaseMs),
-                                 "--renew-ms", std::to_string(kRenewMs)}));
+                                 "--renew-ms", std::to_string(kRenewMs), "--max-sessions",
+                                 std::to_string(maxSessions())}));
   }
+  // Each replica's --max-sessions (0: no limit).
+  virtual int maxSessions() const { return 0; }
 
   int lb() const { return balancer_->port(); }
   // Which replica (index) holds session `id` now, by the fleet's listing; -1 for none.
@@ -543,6 +546,31 @@ TEST_F(Fleet, AReplayResumedAfterATakeOverPostsNothingTwice) {
   EXPECT_EQ(std::set<double>(logged.begin(), logged.end()).size(), total);
   EXPECT_TRUE(contiguous);
   EXPECT_NE(ownerOf(id), owner);
+}
+
+// Replicas that hold one session each.
+class SmallFleet : public Fleet {
+ protected:
+  int maxSessions() const override { return 1; }
+};
+
+TEST_F(SmallFleet, AFullReplicaSendsATakeOverToALessLoadedOne) {
+  const auto frames = test::syntheticFrames();
+  std::vector<std::string> ids;
+  {
+    // New sessions stay with their creator, full or not.
+    auto c = clientOf(ports_[0]);
+    for (int s = 0; s < 2; ++s) ids.push_back(createSession(*c, "placed " + std::to_string(s)));
+  }
+  for (const std::string& id : ids) ASSERT_EQ(postUntilTaken(ports_[0], id, frames[0]), 201);
+  ASSERT_EQ(replicas_[0]->stop(SIGTERM), 0);
+  // Both asked of r2: it takes the first, and, full, sends the second to r3.
+  ASSERT_EQ(postUntilTaken(ports_[1], ids[0], frames[1]), 201);
+  // r2's heartbeat says it is full before the second is asked for.
+  std::this_thread::sleep_for(std::chrono::milliseconds(3 * kRenewMs));
+  ASSERT_EQ(postUntilTaken(ports_[1], ids[1], frames[1]), 201);
+  EXPECT_EQ(ownerOf(ids[0]), 1);
+  EXPECT_EQ(ownerOf(ids[1]), 2);
 }
 
 }  // namespace
