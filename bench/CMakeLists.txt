@@ -11,6 +11,12 @@ add_executable(semmap_bench_server server_bench.cpp)
 target_link_libraries(semmap_bench_server PRIVATE semmap_service semmap_dataset semmap_sim
                                                   semmap_options nlohmann_json::nlohmann_json)
 
+# Replicas on one PostgreSQL: take-over times, forwarding, ingest with 1 to 3 replicas.
+add_executable(semmap_bench_cluster cluster_bench.cpp)
+target_link_libraries(semmap_bench_cluster PRIVATE semmap_dataset semmap_sim semmap_options
+                                                   PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
+add_dependencies(semmap_bench_cluster semmapd)
+
 # Goals in words: a phrase over a map of 1,000 objects, beside the nearest-object query.
 add_executable(semmap_bench_language language_bench.cpp)
 target_link_libraries(semmap_bench_language PRIVATE semmap_language semmap_options

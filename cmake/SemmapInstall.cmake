@@ -14,8 +14,10 @@ if(SEMMAP_WEB_DIR)
   install(DIRECTORY ${SEMMAP_WEB_DIR}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/semmap/web
           COMPONENT server)
 endif()
-# The front for exposed deployments (HAProxy), as an example beside the service's files.
+# The front for exposed deployments and the balancer of a fleet (HAProxy), as examples beside
+# the service's files.
 install(FILES ${PROJECT_SOURCE_DIR}/packaging/haproxy/semmap-front.cfg
+              ${PROJECT_SOURCE_DIR}/packaging/haproxy/semmap-fleet.cfg
         DESTINATION ${CMAKE_INSTALL_DATADIR}/semmap/haproxy COMPONENT server)
 install(CODE "set(SEMMAP_SOURCE_DIR \"${PROJECT_SOURCE_DIR}\")
   set(SEMMAP_BINARY_DIR \"${PROJECT_BINARY_DIR}\")

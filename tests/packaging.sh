@@ -45,7 +45,7 @@ lacks() {  # lacks PACKAGE REGEX
 }
 has semmap-server /usr/bin/semmapd /usr/share/semmap/web/index.html \
   /usr/lib/systemd/system/semmapd.service /etc/semmap/semmapd.json \
-  /usr/share/semmap/haproxy/semmap-front.cfg
+  /usr/share/semmap/haproxy/semmap-front.cfg /usr/share/semmap/haproxy/semmap-fleet.cfg
 lacks semmap-server '/usr/bin/semmap$|/usr/bin/semmap-eval|/usr/include|\.a$'
 has semmap-tools /usr/bin/semmap /usr/bin/semmap-eval
 lacks semmap-tools 'semmapd|/usr/share/semmap|/usr/include|/etc/'
