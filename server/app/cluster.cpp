@@ -86,12 +86,9 @@ Result<Placement> Service::place(const std::string& id, bool forwarded) {
   }
 
   const ClusterOptions& o = options_.cluster;
-  std::optional<LeaseRow> lease;
-  auto all = leases_->leases();
-  if (!all.ok()) return all.error();
-  for (const LeaseRow& l : *all) {
-    if (l.session == id) lease = l;
-  }
+  auto found = leases_->lease(id);
+  if (!found.ok()) return found.error();
+  const std::optional<LeaseRow>& lease = *found;
   const bool owned_elsewhere = lease && lease->live && lease->owner != o.replica_id;
   if (owned_elsewhere) {
     if (forwarded) {

@@ -11,6 +11,7 @@
 // kUnavailable and the store forgets the claim.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,8 @@ class LeaseStore {
 
   /// Every lease, by session.
   virtual Result<std::vector<LeaseRow>> leases() = 0;
+  /// The lease of one session; none for a session that never had one.
+  virtual Result<std::optional<LeaseRow>> lease(const std::string& session) = 0;
   /// Writes this replica's heartbeat with the count of sessions it holds.
   virtual Status heartbeat(int sessions) = 0;
   /// Every replica that has a heartbeat row, by id.

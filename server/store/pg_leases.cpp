@@ -179,6 +179,19 @@ Result<std::vector<LeaseRow>> Leases::leases() {
   return out;
 }
 
+Result<std::optional<LeaseRow>> Leases::lease(const std::string& session) {
+  auto c = pool_.get();
+  if (!c.ok()) return c.error();
+  auto r = (*c)->exec("reading a lease",
+                      "SELECT session, owner, url, epoch, expires > now() FROM session_leases "
+                      "WHERE session = $1",
+                      Params().text(session));
+  if (!r.ok()) return r.error();
+  if (r->size() == 0) return std::optional<LeaseRow>();
+  return std::optional<LeaseRow>(LeaseRow{r->text(0, 0), r->text(0, 1), r->text(0, 2),
+                                          r->integer(0, 3), r->text(0, 4) == "t"});
+}
+
 Status Leases::heartbeat(int sessions) {
   auto c = pool_.get();
   if (!c.ok()) return c.error();

@@ -25,6 +25,7 @@ class Leases final : public LeaseStore {
   void forget(const std::string& session) override;
   Status releaseAll() override;
   Result<std::vector<LeaseRow>> leases() override;
+  Result<std::optional<LeaseRow>> lease(const std::string& session) override;
   Status heartbeat(int sessions) override;
   Result<std::vector<ReplicaRow>> replicas() override;
 

@@ -62,11 +62,16 @@ class Client:
     def __init__(self, server: str = "http://127.0.0.1:8080", token: Optional[str] = None, *,
                  timeout_s: float = 60.0, connect_timeout_s: float = 5.0, max_attempts: int = 5,
                  backoff_initial_s: float = 0.1, backoff_max_s: float = 2.0) -> None:
-        if not server.startswith("http://"):
-            raise ValueError("server must be an http://host:port URL, not %r" % server)
+        # Several servers, separated by commas (the replicas of a fleet): a refused connection
+        # moves the client to the next one.
+        self.servers = [u.strip().rstrip("/") for u in server.split(",")]
+        for url in self.servers:
+            if not url.startswith("http://") or len(url) <= len("http://"):
+                raise ValueError("server must be an http://host:port URL, not %r" % url)
         if max_attempts < 1 or not timeout_s > 0 or not connect_timeout_s > 0:
             raise ValueError("max_attempts must be >= 1 and the timeouts > 0")
-        self.server = server.rstrip("/")
+        self._current = 0
+        self._refused = 0  # servers that refused the connection in a row
         self.timeout_s = timeout_s
         self.connect_timeout_s = connect_timeout_s
         self.max_attempts = max_attempts
@@ -77,6 +82,19 @@ class Client:
         self._http.trust_env = False  # a proxy of the environment must not see a local server
         if token:
             self._http.headers["Authorization"] = "Bearer " + token
+
+    @property
+    def server(self) -> str:
+        """The server the next call goes to."""
+        return self.servers[self._current]
+
+    def _fail_over(self) -> bool:
+        """After a refused connection: the next server, unless every one refused in a row."""
+        self._refused += 1
+        if len(self.servers) < 2 or self._refused >= len(self.servers):
+            return False
+        self._current = (self._current + 1) % len(self.servers)
+        return True
 
     def close(self) -> None:
         self._http.close()
@@ -97,20 +115,22 @@ class Client:
     # The one place requests are sent.
     def _send(self, method: str, path: str, retry: str = _IDEMPOTENT,
               **kwargs: Any) -> requests.Response:
-        url = self.server + path
         self._fresh_connection()
         backoff = self.backoff_initial_s
         for attempt in range(1, self.max_attempts + 1):
             wait = backoff
             try:
-                r = self._http.request(method, url,
+                r = self._http.request(method, self.server + path,
                                        timeout=(self.connect_timeout_s, self.timeout_s), **kwargs)
                 self._last_used = time.monotonic()
             except requests.exceptions.RequestException as e:
                 self._last_used = 0.0
                 error: ApiError = TransportError("%s %s: %s" % (method, path, e))
                 retriable = retry == _IDEMPOTENT or _never_sent(e)
+                if (_never_sent(e) and attempt < self.max_attempts and self._fail_over()):
+                    continue
             else:
+                self._refused = 0
                 if 200 <= r.status_code < 300:
                     return r
                 error = self._error(r)

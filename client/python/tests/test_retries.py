@@ -127,3 +127,18 @@ def test_a_frame_that_could_not_connect_is_posted_again():
         post(c)
     assert calls == ["POST"] * 3
     assert np.isfinite(scene.depth_m()).all()
+
+
+def test_the_next_server_is_tried_when_one_refuses_the_connection(standin):
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        gone = s.getsockname()[1]
+    live = standin.server_address[1]
+    c = semmap.Client("http://127.0.0.1:%d,http://127.0.0.1:%d" % (gone, live), max_attempts=3,
+                      backoff_initial_s=0.01)
+    # A frame too: a refused connection took nothing.
+    assert post(c).sequence == 1
+    assert standin.count == 1 and c.server == "http://127.0.0.1:%d" % live
+    assert c.health() is True and standin.count == 2
+    with pytest.raises(ValueError):
+        semmap.Client("http://127.0.0.1:1,ftp://host")
