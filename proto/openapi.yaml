@@ -974,12 +974,15 @@ paths:
         (then with the frame's sequence), or why it was refused. The viewer draws it.
 
 
-        Every fused frame publishes frame, map and objects events. Ids start from the clock
-        (microseconds) when the server starts, so they grow across restarts. A client that
+        Every fused frame publishes frame, map and objects events. An id says which frame it
+        follows, (sequence << 20) + n, so ids are the same wherever the session is served: after
+        a restart, or at the replica of a fleet that took the session over. A client that
         reconnects sends Last-Event-ID to get the events after that id: a resync first when
-        they are no longer kept (the last 256) or the id is from an earlier run of the server,
-        and a resync alone when the id is newer than the server's last event; without it the
-        stream starts with the next event.
+        they are no longer kept (the last 256) or the id is from before the frame the server
+        loaded the session at, and a resync alone when the id is newer than the session's last
+        event; without it the stream starts with the next event. Events of other changes
+        (transforms, regions, grid) made after the session's last frame by an earlier server
+        are not sent again.
         The stream ends when the session is deleted or the server stops. x-events names the
         schema of each type's data.
       operationId: events
