@@ -106,12 +106,21 @@ class Replica {
 
   bool start() {
     std::filesystem::create_directories(dir_);
-    std::vector<std::string> args = {semmapd_,       "--port",       std::to_string(port_),
-                                     "--data-dir",   dir_,           "--store",
-                                     store_,         "--replica-id", id_,
-                                     "--lease-ms",   std::to_string(lease_ms_),
-                                     "--renew-ms",   std::to_string(renew_ms_),
-                                     "--log-requests", "false"};
+    std::vector<std::string> args = {semmapd_,
+                                     "--port",
+                                     std::to_string(port_),
+                                     "--data-dir",
+                                     dir_,
+                                     "--store",
+                                     store_,
+                                     "--replica-id",
+                                     id_,
+                                     "--lease-ms",
+                                     std::to_string(lease_ms_),
+                                     "--renew-ms",
+                                     std::to_string(renew_ms_),
+                                     "--log-requests",
+                                     "false"};
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -352,16 +361,15 @@ int main(int argc, char** argv) {
 
   const Stats kill = stats(after_kill);
   const Stats term = stats(after_term);
-  const json out = {
-      {"lease_ms", lease_ms},
-      {"renew_ms", renew_ms},
-      {"runs", runs},
-      {"takeover_after_kill9_ms", {{"p50", kill.p50}, {"max", kill.max}}},
-      {"takeover_after_sigterm_ms", {{"p50", term.p50}, {"max", term.max}}},
-      {"objects_query_ms",
-       {{"direct", {{"p50", direct.p50}, {"p99", direct.p99}}},
-        {"forwarded", {{"p50", forwarded.p50}, {"p99", forwarded.p99}}}}},
-      {"ingest", ingest}};
+  const json out = {{"lease_ms", lease_ms},
+                    {"renew_ms", renew_ms},
+                    {"runs", runs},
+                    {"takeover_after_kill9_ms", {{"p50", kill.p50}, {"max", kill.max}}},
+                    {"takeover_after_sigterm_ms", {{"p50", term.p50}, {"max", term.max}}},
+                    {"objects_query_ms",
+                     {{"direct", {{"p50", direct.p50}, {"p99", direct.p99}}},
+                      {"forwarded", {{"p50", forwarded.p50}, {"p99", forwarded.p99}}}}},
+                    {"ingest", ingest}};
   if (as_json) {
     std::cout << out.dump(2) << "\n";
   } else {
@@ -370,9 +378,10 @@ int main(int argc, char** argv) {
                 kill.max);
     std::printf("next frame after SIGTERM of the owner: p50 %.0f ms, max %.0f ms\n", term.p50,
                 term.max);
-    std::printf("GET /objects at the owner: p50 %.2f ms, p99 %.2f ms; forwarded: p50 %.2f ms, "
-                "p99 %.2f ms\n",
-                direct.p50, direct.p99, forwarded.p50, forwarded.p99);
+    std::printf(
+        "GET /objects at the owner: p50 %.2f ms, p99 %.2f ms; forwarded: p50 %.2f ms, "
+        "p99 %.2f ms\n",
+        direct.p50, direct.p99, forwarded.p50, forwarded.p99);
     for (const json& i : ingest) {
       std::printf("%d replica(s), 4 clients: %.1f frames/s;", i["replicas"].get<int>(),
                   i["frames_per_s"].get<double>());

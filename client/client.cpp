@@ -115,7 +115,7 @@ struct Client::Impl {
     http_.reset();
     return true;
   }
-  /// After an answer: the servers may all be tried again.
+  /// After an answer, and at each new call: the servers may all be tried again.
   void answered() { failed_ = 0; }
 
  private:
@@ -208,6 +208,7 @@ enum class Retry { kIdempotent, kUnsentOnly };
 Reply<httplib::Response> send(Client::Impl& impl, const Options& o, Retry retry,
                               const std::function<httplib::Result(httplib::Client&)>& call) {
   double backoff = o.backoff_initial_s;
+  impl.answered();  // every server may be tried again by a new call
   for (int attempt = 1;; ++attempt) {
     httplib::Result r = call(impl.connection());
     impl.used();

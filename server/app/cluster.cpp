@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
-#include <set>
+#include <iterator>
+#include <map>
+#include <mutex>
 
 #include "service.h"
 #include "session.h"
@@ -58,7 +60,16 @@ std::shared_ptr<Session> Service::unload(const std::string& id, const std::strin
     sessions_.erase(it);
   }
   s->moved = true;
-  leases_->forget(id);
+  leases_->forget(id, s->lease_epoch);
+  {
+    // Until its changes in flight end, a claim of the session waits for this copy.
+    std::lock_guard lock(draining_mutex_);
+    auto& copies = draining_[id];
+    copies.erase(std::remove_if(copies.begin(), copies.end(),
+                                [](const std::weak_ptr<Session>& c) { return c.expired(); }),
+                 copies.end());
+    copies.push_back(s);
+  }
   // Its event streams end; a viewer reconnects (through the balancer) to the new owner.
   s->events->close();
   metrics_.add("semmap_cluster_sessions_released_total", "");
@@ -66,39 +77,83 @@ std::shared_ptr<Session> Service::unload(const std::string& id, const std::strin
   return s;
 }
 
+std::int64_t Service::leaseEpochOf(const std::string& id) const {
+  std::shared_lock lock(sessions_mutex_);
+  const auto it = sessions_.find(id);
+  return it == sessions_.end() ? 0 : it->second->lease_epoch;
+}
+
+void Service::awaitDrained(const std::string& id) {
+  std::vector<std::shared_ptr<Session>> copies;
+  {
+    std::lock_guard lock(draining_mutex_);
+    const auto it = draining_.find(id);
+    if (it == draining_.end()) return;
+    for (const auto& c : it->second) {
+      if (auto live = c.lock()) copies.push_back(std::move(live));
+    }
+    draining_.erase(it);
+  }
+  // A change that got its turn before the copy was let go writes under the old claim; one
+  // after it is refused (Session::takesChanges). Past this turn, none is left.
+  for (const auto& c : copies) {
+    Turn last(c->turns);
+    last.wait();
+  }
+}
+
+std::shared_ptr<std::mutex> Service::claimLock(const std::string& id) {
+  std::lock_guard lock(claim_locks_mutex_);
+  if (claim_locks_.size() > 4096) {
+    for (auto it = claim_locks_.begin(); it != claim_locks_.end();) {
+      it = it->second.expired() ? claim_locks_.erase(it) : std::next(it);
+    }
+  }
+  auto& weak = claim_locks_[id];
+  auto m = weak.lock();
+  if (!m) {
+    m = std::make_shared<std::mutex>();
+    weak = m;
+  }
+  return m;
+}
+
 Result<Placement> Service::place(const std::string& id, bool forwarded) {
   if (!leases_) return Placement{};
-  if (stopping_) {
-    // Stopping: the sessions go once the frames admitted are stored and the leases released;
-    // a request meanwhile waits for that and is then forwarded to the sessions' new owners.
+  if (stopping_ && leaseEpochOf(id) != 0) {
+    // Stopping: the sessions held here go once the frames admitted are stored and the leases
+    // released; a request for one waits for that and is then forwarded to its new owner.
     std::unique_lock lock(handoff_mutex_);
     handoff_cv_.wait_for(lock, std::chrono::seconds(30), [this] { return handed_off_; });
   }
   if (holdsLocally(id)) return Placement{};
-  std::lock_guard claiming(claim_mutex_);
-  if (holdsLocally(id)) return Placement{};
-  // A copy whose lease is no longer sure is dropped before anything else, and its changes in
-  // flight end (refused, or written under the old claim) before the session is claimed again:
-  // it is loaded again from the store if this replica takes the session (back).
-  if (auto old = unload(id, "its lease was not renewed in time")) {
-    Turn last(old->turns);
-    last.wait();
-  }
-
   const ClusterOptions& o = options_.cluster;
-  auto found = leases_->lease(id);
-  if (!found.ok()) return found.error();
-  const std::optional<LeaseRow>& lease = *found;
-  const bool owned_elsewhere = lease && lease->live && lease->owner != o.replica_id;
-  if (owned_elsewhere) {
+  // Held by a live replica: forwarded at once, without waiting for any claim here.
+  auto lease = leases_->lease(id);
+  if (!lease.ok()) return lease.error();
+  const auto ownedElsewhere = [&](const std::optional<LeaseRow>& l) {
+    return l && l->live && l->owner != o.replica_id;
+  };
+  if (ownedElsewhere(*lease) && !forwarded) return Placement{false, (*lease)->url};
+
+  const auto lock = claimLock(id);
+  std::lock_guard claiming(*lock);
+  if (holdsLocally(id)) return Placement{};
+  // A copy whose lease is no longer sure is let go first; it is loaded again from the store if
+  // this replica takes the session (back).
+  unload(id, "its lease was not renewed in time");
+  awaitDrained(id);
+  lease = leases_->lease(id);
+  if (!lease.ok()) return lease.error();
+  if (ownedElsewhere(*lease)) {
     if (forwarded) {
-      return movedAway(id, "is held by replica " + lease->owner + ", which did not serve it");
+      return movedAway(id, "is held by replica " + (*lease)->owner + ", which did not serve it");
     }
-    return Placement{false, lease->url};
+    return Placement{false, (*lease)->url};
   }
   // Stopping, or full: the session goes to the least loaded other live replica.
   const bool full = o.max_sessions > 0 && [&] {
-    std::shared_lock lock(sessions_mutex_);
+    std::shared_lock sessions(sessions_mutex_);
     return static_cast<int>(sessions_.size()) >= o.max_sessions;
   }();
   if ((stopping_ || full) && !forwarded) {
@@ -131,14 +186,15 @@ Result<Placement> Service::place(const std::string& id, bool forwarded) {
     }
   }
   if (!loaded.ok()) {
-    leases_->forget(id);
+    leases_->forget(id, claim->epoch);
     if (loaded.error().code == ErrorCode::kNotFound) return loaded.error();
     return makeError(ErrorCode::kUnavailable,
                      "session " + id + " could not be loaded: " + loaded.error().message);
   }
+  (*loaded)->lease_epoch = claim->epoch;
   (*loaded)->lease_until_ns = leaseUntil(start, o.lease_s);
   {
-    std::unique_lock lock(sessions_mutex_);
+    std::unique_lock sessions(sessions_mutex_);
     sessions_[id] = *loaded;
   }
   metrics_.add("semmap_cluster_takeovers_total", "");
@@ -168,18 +224,21 @@ Result<std::vector<std::pair<std::string, LeaseRow>>> Service::owners() {
 
 void Service::renewLeases() {
   const std::int64_t start = nowNs();
-  auto held = leases_->renew();
-  if (held.ok()) {
-    const std::set<std::string> still(held->begin(), held->end());
+  auto renewal = leases_->renew();
+  if (renewal.ok()) {
     std::vector<std::string> lost;
     {
       std::shared_lock lock(sessions_mutex_);
-      for (const auto& [id, s] : sessions_) {
-        if (still.count(id) > 0) {
-          s->lease_until_ns = leaseUntil(start, options_.cluster.lease_s);
-        } else {
-          lost.push_back(id);
+      for (const auto& [id, epoch] : renewal->held) {
+        const auto it = sessions_.find(id);
+        if (it != sessions_.end() && it->second->lease_epoch == epoch) {
+          it->second->lease_until_ns = leaseUntil(start, options_.cluster.lease_s);
         }
+      }
+      // Only the copy of the claim that was lost: one claimed again meanwhile stays.
+      for (const auto& [id, epoch] : renewal->lost) {
+        const auto it = sessions_.find(id);
+        if (it != sessions_.end() && it->second->lease_epoch == epoch) lost.push_back(id);
       }
     }
     for (const std::string& id : lost) unload(id, "another replica took it over");
@@ -226,7 +285,6 @@ void Service::handOff() {
   stopRenewing();
   std::vector<std::string> ids;
   {
-    std::lock_guard claiming(claim_mutex_);
     if (Status s = leases_->releaseAll(); !s.ok()) {
       logLine({{"msg", "leases not released; they run out instead"}, {"error", s.error().message}});
     }

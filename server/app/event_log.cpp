@@ -34,6 +34,9 @@ std::vector<EventLog::Event> EventLog::waitAfter(std::uint64_t after,
     // Newer than any id this session has had (a store restored from an older backup).
     return {{next_id_ - 1, "resync", resync.dump()}};
   }
+  // Ids between the frame the log starts at and its start were never this log's: one there has
+  // seen all this log could have sent, and waits for its next event.
+  if (after >= known_from_ && after < start_) after = start_;
   cv_.wait_for(lock, timeout, [&] { return closed_ || next_id_ - 1 > after; });
   std::vector<Event> out;
   // From before the frame the log starts at, or older than the events kept: missed.

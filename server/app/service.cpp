@@ -253,7 +253,10 @@ Result<proto::SessionDetails> Service::createSession(const proto::SessionSpec& s
   // sessions do not wait for the insert.
   SessionRow row{s->id, s->settings.name, s->created_s, s->settings, 0, 1, {}};
   if (Status st = store_->createSession(row); !st.ok()) return st.error();
-  if (leases_) s->lease_until_ns = leaseDeadlineFromNow();
+  if (leases_) {
+    s->lease_epoch = 1;  // the new session's lease, claimed with its row
+    s->lease_until_ns = leaseDeadlineFromNow();
+  }
   {
     std::unique_lock lock(sessions_mutex_);
     sessions_[s->id] = s;

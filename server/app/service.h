@@ -206,6 +206,11 @@ class Service {
   /// Returns the copy let go, or null when it was not held.
   std::shared_ptr<Session> unload(const std::string& id, const std::string& why);
   bool holdsLocally(const std::string& id) const;
+  /// The epoch of the claim the loaded copy of `id` was loaded under (0: none loaded).
+  std::int64_t leaseEpochOf(const std::string& id) const;
+  /// Waits until no change of a copy of `id` let go here is in flight.
+  void awaitDrained(const std::string& id);
+  std::shared_ptr<std::mutex> claimLock(const std::string& id);
   /// Until when a lease claimed or renewed now surely lasts (steady clock, ns).
   std::int64_t leaseDeadlineFromNow() const;
   void renewLeases();
@@ -240,7 +245,10 @@ class Service {
   Metrics metrics_;
   // Cluster (cluster.cpp).
   LeaseStore* leases_ = nullptr;  // the store's, when a replica
-  std::mutex claim_mutex_;        // one take-over at a time
+  std::mutex claim_locks_mutex_;
+  std::map<std::string, std::weak_ptr<std::mutex>> claim_locks_;  // one take-over a session
+  std::mutex draining_mutex_;
+  std::map<std::string, std::vector<std::weak_ptr<Session>>> draining_;  // copies let go
   std::thread renewer_;
   std::mutex renew_mutex_;
   std::condition_variable renew_cv_;

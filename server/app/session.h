@@ -48,6 +48,8 @@ struct Session {
   std::atomic<bool> broken{false};  ///< a failed commit could not be undone in memory
   /// Cluster: another replica serves the session now; changes still queued here are refused.
   std::atomic<bool> moved{false};
+  /// Cluster: the epoch of the claim this copy was loaded under.
+  std::int64_t lease_epoch = 0;
   /// Cluster: until when (steady clock, ns) this replica's lease surely lasts.
   std::atomic<std::int64_t> lease_until_ns{0};
   double last_stamp_s = 0.0;

@@ -62,29 +62,63 @@ bool isEventStream(const httplib::Request& req) {
          req.path.compare(req.path.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-// An event stream, passed on as its bytes arrive, until either side closes.
+// An event stream, passed on as its bytes arrive, until either side closes or this server
+// stops. It holds a thread of its own here too, so it counts against the stream budget.
 void forwardStream(const httplib::Request& req, httplib::Response& res, const std::string& url,
-                   const std::string& replica_id) {
+                   const Forwarding& how) {
+  if (how.budget->open.fetch_add(1) >= how.budget->max) {
+    --how.budget->open;
+    return sendError(res, makeError(ErrorCode::kUnavailable,
+                                    "the server has " + std::to_string(how.budget->max) +
+                                        " event streams open, its limit; retry later"));
+  }
+  struct Held {
+    explicit Held(std::shared_ptr<StreamBudget> b) : budget(std::move(b)) {}
+    ~Held() { --budget->open; }
+    Held(const Held&) = delete;
+    Held& operator=(const Held&) = delete;
+    std::shared_ptr<StreamBudget> budget;
+  };
+  auto held = std::make_shared<Held>(how.budget);
+  const httplib::Headers headers = headersOf(req, how.replica_id);
+  // The owner's refusal of the session (gone, moving) is passed on as it was: asked first, since
+  // a stream's status is sent before its first byte.
+  const std::string session = req.path.substr(0, req.path.size() - std::string("/events").size());
+  {
+    auto c = clientOf(url, 10);
+    auto r = c->Get(session.c_str(), headers);
+    if (!r) return sendError(res, unreachable(url, r.error()));
+    if (r->status != 200) {
+      res.status = r->status;
+      if (r->has_header("Retry-After"))
+        res.set_header("Retry-After", r->get_header_value("Retry-After"));
+      return res.set_content(r->body, "application/json");
+    }
+  }
   res.set_header("Cache-Control", "no-cache");
   const std::string target = req.target.empty() ? req.path : req.target;
-  res.set_chunked_content_provider("text/event-stream", [url, target,
-                                                         headers = headersOf(req, replica_id)](
-                                                            std::size_t, httplib::DataSink& sink) {
-    // Pings come every 10 s: a stream silent for 30 s is gone.
-    auto c = clientOf(url, 30);
-    c->Get(target, headers, [&](const char* data, std::size_t n) { return sink.write(data, n); });
-    sink.done();
-    return true;
-  });
+  res.set_chunked_content_provider(
+      "text/event-stream",
+      [url, target, headers, held, stopping = how.stopping](std::size_t, httplib::DataSink& sink) {
+        // Pings come every 10 s: a stream silent for 30 s is gone. A stopping server ends its
+        // streams at the next bytes.
+        auto c = clientOf(url, 30);
+        c->Get(target, headers,
+               [&](const char* data, std::size_t n) { return !stopping() && sink.write(data, n); });
+        sink.done();
+        return true;
+      });
 }
 
 }  // namespace
 
 void forward(const httplib::Request& req, httplib::Response& res, const std::string& url,
-             const std::string& replica_id) {
-  if (isEventStream(req)) return forwardStream(req, res, url, replica_id);
-  // A localization may take a while; frames and queries take far less.
-  auto c = clientOf(url, 300);
+             const Forwarding& how) {
+  if (isEventStream(req)) return forwardStream(req, res, url, how);
+  const std::string& replica_id = how.replica_id;
+  // A frame, an import or a localization may take a while; a query takes far less, and one to
+  // an owner that accepts connections but does not answer (paused) fails within 30 s.
+  auto c = clientOf(url, req.method == "POST" || req.method == "PUT" ? 300 : 30);
   const std::string target = req.target.empty() ? req.path : req.target;
   const httplib::Headers headers = headersOf(req, replica_id);
   const std::string type = req.get_header_value("Content-Type");

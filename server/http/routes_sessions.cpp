@@ -23,15 +23,27 @@ void sendCreated(httplib::Response& res, const Result<proto::SessionDetails>& r)
 Result<proto::SessionList> fleetSessions(Service& svc, const httplib::Request& req) {
   auto owners = svc.owners();
   if (!owners.ok()) return owners.error();
+  std::map<std::string, proto::SessionSummary> told;
   bool placed = false;
   for (const auto& [id, lease] : *owners) {
     if (!lease.owner.empty()) continue;
-    if (auto where = svc.place(id, false); !where.ok()) return where.error();
+    auto where = svc.place(id, false);
+    if (!where.ok() && where.error().code == ErrorCode::kNotFound) continue;  // just deleted
+    if (!where.ok()) return where.error();
     placed = true;
+    if (where->local) continue;
+    // Sent to a less loaded replica, which takes it over as it answers.
+    auto body = forwardedGet(where->url, "/v1/sessions/" + id, req, svc.cluster().replica_id);
+    if (!body.ok()) return body.error();
+    proto::SessionDetails details;
+    if (Status st = proto::fromJson(proto::json::parse(*body, nullptr, false), details); !st.ok()) {
+      return makeError(ErrorCode::kUnavailable, "replica " + where->url + " described session " +
+                                                    id + " unreadably: " + st.error().message);
+    }
+    told[id] = static_cast<proto::SessionSummary&>(details);
   }
   if (placed) owners = svc.owners();
   if (!owners.ok()) return owners.error();
-  std::map<std::string, proto::SessionSummary> told;
   for (proto::SessionSummary& s : svc.listSessions().sessions) told[s.id] = std::move(s);
   std::set<std::string> asked;
   for (const auto& [id, lease] : *owners) {

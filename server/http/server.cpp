@@ -132,8 +132,8 @@ std::pair<std::string, std::vector<std::string>> toPattern(const std::string& pa
 
 // A replica serves a request about a session it holds or takes over now; any other it forwards
 // to the session's owner and answers with the owner's answer (false: answered so).
-bool placedHere(Service& service, const httplib::Request& req, httplib::Response& res,
-                const Params& p) {
+bool placedHere(Service& service, const Forwarding& how, const httplib::Request& req,
+                httplib::Response& res, const Params& p) {
   const auto id = p.find("id");
   if (!service.clustered() || id == p.end()) return true;
   auto where = service.place(id->second, req.has_header(kForwardedBy));
@@ -142,7 +142,7 @@ bool placedHere(Service& service, const httplib::Request& req, httplib::Response
     return false;
   }
   if (where->local) return true;
-  forward(req, res, where->url, service.cluster().replica_id);
+  forward(req, res, where->url, how);
   return false;
 }
 
@@ -243,17 +243,18 @@ void registerRoutes(httplib::Server& server, Service& service, const HttpOptions
         sendError(res, makeError(ErrorCode::kInternal, what));
       });
 
+  Forwarding how{service.cluster().replica_id, budget, [&service] { return service.stopping(); }};
   for (Route& r : routes(&service, budget)) {
     auto [pattern, names] = toPattern(r.path);
     const std::string route = r.path;
-    auto handler = [h = std::move(r.handler), names = names, route, &service](
+    auto handler = [h = std::move(r.handler), names = names, route, &service, how](
                        const httplib::Request& req, httplib::Response& res) {
       const auto start = std::chrono::steady_clock::now();
       Params p;
       for (std::size_t i = 0; i < names.size() && i + 1 < req.matches.size(); ++i) {
         p[names[i]] = req.matches[i + 1].str();
       }
-      if (!placedHere(service, req, res, p)) return;
+      if (!placedHere(service, how, req, res, p)) return;
       h(req, res, p);
       service.metrics().observe(
           "semmap_http_request_seconds", "route=\"" + labelValue(route) + "\"",

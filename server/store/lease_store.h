@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "semmap/core/result.h"
@@ -57,13 +58,21 @@ class LeaseStore {
   /// Takes the session when its lease is free or expired (or this replica's own), raising its
   /// epoch; else names its live owner. kNotFound for a session the store does not have.
   virtual Result<LeaseClaim> claim(const std::string& session) = 0;
-  /// Extends every lease this replica claimed and still holds, and answers those sessions. A
-  /// lease another replica took is dropped from the answer and from the fences.
-  virtual Result<std::vector<std::string>> renew() = 0;
+  /// What a renewal found, each session with the epoch of this replica's claim on it.
+  struct Renewal {
+    std::vector<std::pair<std::string, std::int64_t>> held;  ///< renewed
+    std::vector<std::pair<std::string, std::int64_t>> lost;  ///< taken by another replica
+  };
+  /// Extends every lease this replica claimed and still holds. A lease another replica took is
+  /// reported lost and its fence dropped, unless this replica claimed the session again
+  /// meanwhile.
+  virtual Result<Renewal> renew() = 0;
   /// Whether the store still fences writes to `session` with this replica's claim.
   virtual bool holds(const std::string& session) const = 0;
   /// Forgets the claim on `session` (its lease runs out unless claimed again).
   virtual void forget(const std::string& session) = 0;
+  /// The same, only if the claim is the one of `epoch` (not a later claim of this replica).
+  virtual void forget(const std::string& session, std::int64_t epoch) = 0;
   /// Ends every lease of this replica at once, and its heartbeat row: the next request for one
   /// of its sessions, at any replica, takes it over without waiting for the expiry.
   virtual Status releaseAll() = 0;

@@ -62,39 +62,41 @@ Result<LeaseClaim> Leases::claim(const std::string& session) {
   return out;
 }
 
-Result<std::vector<std::string>> Leases::renew() {
+Result<LeaseStore::Renewal> Leases::renew() {
   std::map<std::string, std::int64_t> mine;
   {
     std::lock_guard lock(mutex_);
     mine = epochs_;
   }
+  Renewal out;
+  if (mine.empty()) return out;
   std::vector<std::string> ids;
   for (const auto& [id, epoch] : mine) ids.push_back(id);
-  std::vector<std::string> held;
-  if (!ids.empty()) {
-    auto c = pool_.get();
-    if (!c.ok()) return c.error();
-    // Only the claims this process made: a lease row of an earlier run under the same id is
-    // left to run out.
-    auto r =
-        (*c)->exec("renewing leases",
-                   "UPDATE session_leases SET expires = now() + make_interval(secs => $3::float8) "
-                   "WHERE owner = $1 AND session = ANY($2::text[]) RETURNING session, epoch",
-                   Params().text(me_.id).text(arrayLiteral(ids)).real(me_.lease_s));
-    if (!r.ok()) return r.error();
-    std::map<std::string, std::int64_t> renewed;
-    for (int i = 0; i < r->size(); ++i) renewed[r->text(i, 0)] = r->integer(i, 1);
-    std::lock_guard lock(mutex_);
-    for (const auto& [id, epoch] : mine) {
-      const auto it = renewed.find(id);
-      if (it != renewed.end() && it->second == epoch) {
-        held.push_back(id);
-      } else {
-        epochs_.erase(id);
-      }
+  auto c = pool_.get();
+  if (!c.ok()) return c.error();
+  // Only the claims this process made: a lease row of an earlier run under the same id is left
+  // to run out.
+  auto r =
+      (*c)->exec("renewing leases",
+                 "UPDATE session_leases SET expires = now() + make_interval(secs => $3::float8) "
+                 "WHERE owner = $1 AND session = ANY($2::text[]) RETURNING session, epoch",
+                 Params().text(me_.id).text(arrayLiteral(ids)).real(me_.lease_s));
+  if (!r.ok()) return r.error();
+  std::map<std::string, std::int64_t> renewed;
+  for (int i = 0; i < r->size(); ++i) renewed[r->text(i, 0)] = r->integer(i, 1);
+  std::lock_guard lock(mutex_);
+  for (const auto& [id, epoch] : mine) {
+    const auto it = renewed.find(id);
+    if (it != renewed.end() && it->second == epoch) {
+      out.held.emplace_back(id, epoch);
+      continue;
     }
+    out.lost.emplace_back(id, epoch);
+    // A claim made during the round trip is newer than the one renewed: it stays.
+    const auto now = epochs_.find(id);
+    if (now != epochs_.end() && now->second == epoch) epochs_.erase(now);
   }
-  return held;
+  return out;
 }
 
 bool Leases::holds(const std::string& session) const {
@@ -105,6 +107,12 @@ bool Leases::holds(const std::string& session) const {
 void Leases::forget(const std::string& session) {
   std::lock_guard lock(mutex_);
   epochs_.erase(session);
+}
+
+void Leases::forget(const std::string& session, std::int64_t epoch) {
+  std::lock_guard lock(mutex_);
+  const auto it = epochs_.find(session);
+  if (it != epochs_.end() && it->second == epoch) epochs_.erase(it);
 }
 
 void Leases::remember(const std::string& session, std::int64_t epoch) {

@@ -20,9 +20,10 @@ class Leases final : public LeaseStore {
 
   const ReplicaIdentity& identity() const override { return me_; }
   Result<LeaseClaim> claim(const std::string& session) override;
-  Result<std::vector<std::string>> renew() override;
+  Result<Renewal> renew() override;
   bool holds(const std::string& session) const override;
   void forget(const std::string& session) override;
+  void forget(const std::string& session, std::int64_t epoch) override;
   Status releaseAll() override;
   Result<std::vector<LeaseRow>> leases() override;
   Result<std::optional<LeaseRow>> lease(const std::string& session) override;

@@ -360,12 +360,22 @@ TEST_F(Fleet, KillingTheOwnerMidReplayLosesNoAcknowledgedFrame) {
     if (kills.count(i) > 0) {
       const int owner = ownerOf(id);
       ASSERT_GE(owner, 0);
+      // Killed while frame i may be in flight: posted once, the kill some milliseconds later.
+      int first = -1;
+      std::thread robot([&] {
+        auto c = clientOf(lb());
+        auto r = c->Post(("/v1/sessions/" + id + "/frames").c_str(), test::frameForm(frames[i]));
+        first = r ? r->status : 0;
+      });
+      std::this_thread::sleep_for(std::chrono::milliseconds(rng() % 80));
       replicas_[owner]->stop(SIGKILL);
       const auto killed = Clock::now();
-      const int status = postUntilTaken(lb(), id, frames[i]);
-      ASSERT_EQ(status, 201) << "frame " << i << " after the kill";
-      std::cout << "frame " << i << " taken " << msSince(killed) << " ms after kill -9 of "
-                << ids_[owner] << "\n";
+      robot.join();
+      // Not answered: sent again until taken; a 409 says the first attempt was stored.
+      const int status = first == 201 ? 201 : postUntilTaken(lb(), id, frames[i]);
+      ASSERT_TRUE(status == 201 || status == 409) << "frame " << i << " after the kill";
+      std::cout << "frame " << i << ": first attempt " << first << ", taken (" << status << ") "
+                << msSince(killed) << " ms after kill -9 of " << ids_[owner] << "\n";
       acknowledged.insert(stampOf(frames[i]));
       replicas_[owner]->start();  // back, under the same id, for the next kill
       continue;

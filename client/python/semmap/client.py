@@ -117,6 +117,7 @@ class Client:
               **kwargs: Any) -> requests.Response:
         self._fresh_connection()
         backoff = self.backoff_initial_s
+        self._refused = 0  # every server may be tried again by a new call
         for attempt in range(1, self.max_attempts + 1):
             wait = backoff
             try:

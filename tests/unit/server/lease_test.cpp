@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -133,11 +134,11 @@ TEST_F(LeaseTest, AnExpiredLeaseIsTakenOverAndTheOldOwnersWritesAreRefused) {
   // Its renewal no longer holds the session either; b's does.
   auto renewed = a->leases()->renew();
   ASSERT_TRUE(renewed.ok());
-  EXPECT_TRUE(renewed->empty());
+  EXPECT_TRUE(renewed->held.empty());
   renewed = b->leases()->renew();
   ASSERT_TRUE(renewed.ok());
-  ASSERT_EQ(renewed->size(), 1u);
-  EXPECT_EQ(renewed->front(), "s");
+  ASSERT_EQ(renewed->held.size(), 1u);
+  EXPECT_EQ(renewed->held.front(), std::make_pair(std::string("s"), std::int64_t{2}));
   // Every other write is fenced the same way.
   EXPECT_FALSE(a->putStatics("s", {}).ok());
   EXPECT_FALSE(a->putRegions("s", {}).ok());
@@ -147,16 +148,17 @@ TEST_F(LeaseTest, AnExpiredLeaseIsTakenOverAndTheOldOwnersWritesAreRefused) {
 }
 
 TEST_F(LeaseTest, RenewalKeepsALeaseAliveAndReleaseEndsItAtOnce) {
-  auto a = replica("a", 1.0);
-  auto b = replica("b", 1.0);
+  auto a = replica("a", 2.0);
+  auto b = replica("b", 2.0);
   ASSERT_TRUE(a && b);
   ASSERT_TRUE(a->createSession(session("s")).ok());
-  // Renewed four times over two lifetimes: still a's.
+  // Renewed four times over more than a lifetime: still a's.
   for (int i = 0; i < 4; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    std::this_thread::sleep_for(std::chrono::milliseconds(700));
     auto renewed = a->leases()->renew();
     ASSERT_TRUE(renewed.ok()) << renewed.error().message;
-    EXPECT_EQ(renewed->size(), 1u);
+    EXPECT_EQ(renewed->held.size(), 1u);
+    EXPECT_TRUE(renewed->lost.empty());
   }
   auto seen = b->leases()->claim("s");
   ASSERT_TRUE(seen.ok());
@@ -185,6 +187,25 @@ TEST_F(LeaseTest, RenewalKeepsALeaseAliveAndReleaseEndsItAtOnce) {
   ASSERT_EQ(all->size(), 1u);
   EXPECT_EQ((*all)[0].owner, "b");
   EXPECT_TRUE((*all)[0].live);
+}
+
+TEST_F(LeaseTest, ARenewalReportsALeaseTakenOverAsLost) {
+  auto a = replica("a", 0.3);
+  auto b = replica("b", 30.0);
+  ASSERT_TRUE(a && b);
+  ASSERT_TRUE(a->createSession(session("s")).ok());
+  waitForExpiry();
+  auto taken = b->leases()->claim("s");
+  ASSERT_TRUE(taken.ok() && taken->held);
+  auto renewed = a->leases()->renew();
+  ASSERT_TRUE(renewed.ok()) << renewed.error().message;
+  EXPECT_TRUE(renewed->held.empty());
+  ASSERT_EQ(renewed->lost.size(), 1u);
+  EXPECT_EQ(renewed->lost.front(), std::make_pair(std::string("s"), std::int64_t{1}));
+  EXPECT_FALSE(a->leases()->holds("s"));
+  // b's lease was not extended by a's renewal.
+  EXPECT_EQ(test::PgServer::queryInt(uri_, "SELECT count(*) FROM session_leases WHERE owner = 'b'"),
+            1);
 }
 
 TEST_F(LeaseTest, ATakeOverWaitsForAWriteInFlight) {

@@ -1798,6 +1798,10 @@ TEST(EventLog, IdsFollowTheFramesAcrossServers) {
   const std::uint64_t seen_sixth = seen_seventh - 2;
   EventLog log(7);  // the session loaded again, with its 7 frames
   EXPECT_GT(log.lastId(), seen_seventh);
+  // Nothing new yet: a client that saw frame 7 waits, as on the server before.
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_TRUE(log.waitAfter(seen_seventh, std::chrono::milliseconds(100)).empty());
+  EXPECT_GE(std::chrono::steady_clock::now() - start, std::chrono::milliseconds(90));
   log.beginFrame(8);
   log.publish("frame", json{{"n", 8}});
   EXPECT_EQ(log.lastId(), std::uint64_t{8} << 20);
