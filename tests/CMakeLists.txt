@@ -100,6 +100,7 @@ semmap_add_test(semmap_mapping_tests LABEL unit
   SOURCES
     unit/mapping/semantic_map_test.cpp
     unit/mapping/objects_test.cpp
+    unit/mapping/instances_test.cpp
     unit/mapping/map_io_test.cpp
     unit/mapping/session_test.cpp
     unit/mapping/navigation_test.cpp

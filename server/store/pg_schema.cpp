@@ -4,6 +4,7 @@
 
 #include "pg_store.h"
 #include "pg_util.h"
+#include "semmap/mapping/block_codec.h"
 
 namespace semmap::server::pg {
 
@@ -14,6 +15,8 @@ namespace {
 // specification's JSON by moveSpecs()) and adds the sessions' named regions.
 // static_edges.ord keeps the order in which each child's transform was last set, which is what
 // SQLite's rowid gives.
+// The instances version gives every stored cell its owner's evidence; migrateBlocksToInstances()
+// rewrites the blocks (no SQL of its own).
 constexpr const char* kMigrations[] = {
     R"sql(
 CREATE TABLE sessions (
@@ -103,8 +106,10 @@ CREATE TABLE regions (
   PRIMARY KEY (session, ord)
 );
 )sql",
+    "SELECT 1",
 };
 static_assert(std::size(kMigrations) == kPgSchemaVersion);
+constexpr int kInstancesVersion = 3;
 
 // Any number, the same in every semmapd: the lock that makes servers starting together migrate
 // one after the other.
@@ -124,6 +129,30 @@ Status moveSpecs(Conn& c) {
     if (Status s = insertSettings(c, specs->text(i, 0), *rows); !s.ok()) return s;
   }
   return c.run("migrating session settings", "ALTER TABLE sessions DROP COLUMN spec");
+}
+
+// Rewrites every stored block in the layout with the owner's evidence (blockWithEvidence()).
+// Runs inside the migration's transaction.
+Status migrateBlocksToInstances(Conn& c) {
+  auto blocks = c.exec("reading map blocks", "SELECT session, block, cells FROM blocks");
+  if (!blocks.ok()) return blocks.error();
+  for (int i = 0; i < blocks->size(); ++i) {
+    auto cells = blockWithEvidence(blocks->bytes(i, 2));
+    if (!cells.ok()) {
+      return makeError(ErrorCode::kIo,
+                       "session " + blocks->text(i, 0) + ": " + cells.error().message);
+    }
+    if (Status s = statusOf(c.exec("rewriting map blocks",
+                                   "UPDATE blocks SET cells = $1 WHERE session = $2 AND block = $3",
+                                   Params()
+                                       .bytes(std::move(*cells))
+                                       .text(blocks->text(i, 0))
+                                       .integer(blocks->integer(i, 1))));
+        !s.ok()) {
+      return s;
+    }
+  }
+  return {};
 }
 
 }  // namespace
@@ -164,6 +193,7 @@ Status migrate(Conn& c) {
     if (from == kPgSchemaVersion) return t.commit();
     Status step = c.run("the migration's SQL", kMigrations[from]);
     if (step.ok() && from + 1 == 2) step = moveSpecs(c);
+    if (step.ok() && from + 1 == kInstancesVersion) step = migrateBlocksToInstances(c);
     if (step.ok()) {
       step = statusOf(c.exec("setting the schema version",
                              "INSERT INTO semmap_schema(version) VALUES($1)",

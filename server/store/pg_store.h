@@ -13,7 +13,7 @@
 namespace semmap::server {
 
 /// The schema version this build writes (table semmap_schema).
-inline constexpr int kPgSchemaVersion = 2;
+inline constexpr int kPgSchemaVersion = 3;
 
 /// Connects to the database of the libpq connection URI `uri` (postgresql://...) with a pool of
 /// at most `connections`, and migrates it to the current schema. Commits wait for the disk

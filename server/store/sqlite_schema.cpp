@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "semmap/mapping/block_codec.h"
 #include "semmap/proto/json.h"
 #include "semmap/proto/query.h"
 #include "sqlite_store.h"
@@ -22,6 +23,8 @@ using nlohmann::json;
 // API's JSON forms; its data moves in migrateToV2() after the SQL below made the new tables.
 // Version 3 keeps a session's settings in rows of their own (session_settings, moved from the
 // specification's JSON by migrateToV3()) and adds the sessions' named regions.
+// The instances version gives every stored cell its owner's evidence; migrateBlocksToInstances()
+// rewrites the blocks (no SQL of its own).
 constexpr const char* kMigrations[] = {
     R"sql(
 CREATE TABLE sessions (
@@ -124,8 +127,10 @@ CREATE TABLE regions (
   PRIMARY KEY (session, ord)
 );
 )sql",
+    "",
 };
 static_assert(std::size(kMigrations) == kSqliteSchemaVersion);
+constexpr int kInstancesVersion = 4;
 
 // Version 1 kept a pose as the JSON array of its matrix's 12 numbers.
 Result<std::string> v1PoseBytes(const std::string& text) {
@@ -257,6 +262,33 @@ Status migrateToV3(sqlite3* db) {
   return {};
 }
 
+// Rewrites every stored block in the layout with the owner's evidence (blockWithEvidence()).
+// Runs inside the migration's transaction.
+Status migrateBlocksToInstances(sqlite3* db) {
+  std::vector<std::tuple<std::string, std::int64_t, std::string>> blocks;
+  Stmt read(db, "SELECT session, block, cells FROM blocks");
+  if (Status s =
+          read.eachRow("reading map blocks",
+                       [&]() -> Status {
+                         auto cells = blockWithEvidence(read.text(2));
+                         if (!cells.ok()) {
+                           return makeError(ErrorCode::kIo, "session " + read.text(0) + ": " +
+                                                                cells.error().message);
+                         }
+                         blocks.emplace_back(read.text(0), read.integer(1), std::move(*cells));
+                         return {};
+                       });
+      !s.ok()) {
+    return s;
+  }
+  Stmt write(db, "UPDATE blocks SET cells = ? WHERE session = ? AND block = ?");
+  for (const auto& [session, block, cells] : blocks) {
+    write.blob(1, cells).bind(2, session).bind(3, block);
+    if (Status s = write.run("rewriting map blocks"); !s.ok()) return s;
+  }
+  return {};
+}
+
 }  // namespace
 
 Status insertSettings(sqlite3* db, const std::string& session, const SettingRows& rows) {
@@ -295,6 +327,7 @@ Status migrate(sqlite3* db, int from) {
                       : dbError(db, "the migration's SQL");
     if (step.ok() && v + 1 == 2) step = migrateToV2(db);
     if (step.ok() && v + 1 == 3) step = migrateToV3(db);
+    if (step.ok() && v + 1 == kInstancesVersion) step = migrateBlocksToInstances(db);
     const std::string version = "PRAGMA user_version=" + std::to_string(v + 1);
     if (step.ok() && sqlite3_exec(db, version.c_str(), nullptr, nullptr, nullptr) != SQLITE_OK) {
       step = dbError(db, "setting the schema version");

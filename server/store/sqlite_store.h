@@ -10,7 +10,7 @@
 namespace semmap::server {
 
 /// The schema version this build writes (PRAGMA user_version).
-inline constexpr int kSqliteSchemaVersion = 3;
+inline constexpr int kSqliteSchemaVersion = 4;
 
 /// Opens (creating when needed) the database at `path` and migrates it to the current schema.
 Result<std::unique_ptr<SessionStore>> openSqliteStore(const std::string& path, SyncMode sync);

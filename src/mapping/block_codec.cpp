@@ -10,8 +10,9 @@ namespace {
 
 // Block layout, little-endian: per cell, u16 offset (dx | dy << 3 | dz << 6), u8 mask of the
 // class slots in use (bit s = slot s), per slot in use (u16 class id, f32 probability), u32
-// object, u32 last_observed, u16 observations. Slots keep their positions, so that a restored
-// cell equals the saved one field for field.
+// object, u32 last_observed, u16 observations, u8 evidence. Slots keep their positions, so that a
+// restored cell equals the saved one field for field. Blocks stored before cells had evidence
+// (the same without its byte) are rewritten by blockWithEvidence().
 constexpr int kBlockSide = 1 << kBlockBits;
 
 std::int32_t floorShift(std::int32_t v) {
@@ -62,6 +63,7 @@ std::string encodeBlock(const SemanticMap& map, std::uint64_t block) {
         put(out, cell->object);
         put(out, cell->last_observed);
         put(out, cell->observations);
+        put(out, cell->evidence);
       }
     }
   }
@@ -88,7 +90,8 @@ Status decodeBlock(std::uint64_t block, std::string_view bytes, SemanticMap& map
       }
     }
     if (!take(bytes, cell.object) || !take(bytes, cell.last_observed) ||
-        !take(bytes, cell.observations)) {
+        !take(bytes, cell.observations) || !take(bytes, cell.evidence) ||
+        cell.evidence > kMaxEvidence || (cell.object == 0 && cell.evidence != 0)) {
       return broken();
     }
     const int dx = offset & (kBlockSide - 1);
@@ -99,6 +102,34 @@ Status decodeBlock(std::uint64_t block, std::string_view bytes, SemanticMap& map
   }
   for (const auto& [key, cell] : cells) map.restoreCell(key, cell);
   return {};
+}
+
+Result<std::string> blockWithEvidence(std::string_view bytes) {
+  const auto broken = [] { return makeError(ErrorCode::kIo, "a stored map block is corrupt"); };
+  std::string out;
+  out.reserve(bytes.size() + bytes.size() / 16);
+  while (!bytes.empty()) {
+    std::uint16_t offset = 0;
+    std::uint8_t slots = 0;
+    if (!take(bytes, offset) || !take(bytes, slots) ||
+        offset >= kBlockSide * kBlockSide * kBlockSide || slots >= (1u << MapCell::kSlots)) {
+      return broken();
+    }
+    int used = 0;
+    for (int s = 0; s < MapCell::kSlots; ++s) used += (slots >> s) & 1;
+    // The slots, object, last_observed and observations, as they were.
+    const std::size_t rest = static_cast<std::size_t>(used) * 6 + 4 + 4 + 2;
+    if (bytes.size() < rest) return broken();
+    std::uint32_t object = 0;
+    std::memcpy(&object, bytes.data() + used * 6, sizeof(object));
+    put(out, offset);
+    put(out, slots);
+    out.append(bytes.data(), rest);
+    bytes.remove_prefix(rest);
+    // The grouping of those days made every owned cell its object's: one frame of evidence.
+    put(out, static_cast<std::uint8_t>(object != 0 ? 1 : 0));
+  }
+  return out;
 }
 
 }  // namespace semmap

@@ -11,12 +11,11 @@
 namespace semmap {
 namespace {
 
-// A cell that can belong to an object.
-struct Candidate {
-  VoxelKey key;
+// A cell of an instance that can be part of an object: its top class reaches min_probability.
+struct Member {
+  std::uint64_t key = 0;
   ClassId cls = kNoClass;
   float p = 0.0f;
-  std::uint32_t previous_object = 0;
   bool observed_now = false;
   std::uint16_t observations = 0;
 };
@@ -47,192 +46,281 @@ std::pair<float, float> massQuantiles(std::vector<std::pair<float, float>>& coor
   return {low, high};
 }
 
+template <class F>
+void forNeighbours(std::uint64_t packed, F&& f) {
+  const VoxelKey k = unpackVoxelKey(packed);
+  for (int dx = -1; dx <= 1; ++dx) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dz = -1; dz <= 1; ++dz) {
+        if (dx != 0 || dy != 0 || dz != 0) f(packVoxelKey(VoxelKey{k.x + dx, k.y + dy, k.z + dz}));
+      }
+    }
+  }
+}
+
+// The 26-connected groups of one class among `cells` (sorted by key), as indices; each group
+// starts with its smallest key. Larger groups first, ties by that key.
+std::vector<std::vector<std::uint32_t>> connectedGroups(const std::vector<Member>& cells) {
+  VoxelIndexMap index(cells.size() + 16);
+  bool inserted = false;
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    index.findOrInsert(cells[i].key, static_cast<std::int32_t>(i), inserted);
+  }
+  std::vector<char> seen(cells.size(), 0);
+  std::vector<std::vector<std::uint32_t>> groups;
+  for (std::size_t s = 0; s < cells.size(); ++s) {
+    if (seen[s] != 0) continue;
+    seen[s] = 1;
+    std::vector<std::uint32_t> members{static_cast<std::uint32_t>(s)};
+    for (std::size_t q = 0; q < members.size(); ++q) {
+      const Member& m = cells[members[q]];
+      forNeighbours(m.key, [&](std::uint64_t n) {
+        const std::int32_t j = index.find(n);
+        if (j == VoxelIndexMap::kMissing || seen[static_cast<std::size_t>(j)] != 0 ||
+            cells[static_cast<std::size_t>(j)].cls != m.cls) {
+          return;
+        }
+        seen[static_cast<std::size_t>(j)] = 1;
+        members.push_back(static_cast<std::uint32_t>(j));
+      });
+    }
+    groups.push_back(std::move(members));
+  }
+  std::stable_sort(groups.begin(), groups.end(),
+                   [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  return groups;
+}
+
 }  // namespace
 
 const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::uint32_t sequence,
                                                          double stamp) {
   const auto threshold = static_cast<float>(map.options().min_probability);
+  const auto core = static_cast<float>(map.options().core_probability);
+  const auto min_voxels = static_cast<std::size_t>(map.options().min_object_voxels);
   const MapChanges changes = map.takeChanges();
   const bool full = !synced_ || changes.all;
   synced_ = true;
 
-  // The objects to regroup, and the cells to start from: everything after a restore or a large
-  // change; else the changed cells and every cell of an object one of them belonged to.
-  std::unordered_set<std::uint32_t> affected;
-  std::vector<std::uint64_t> starts;
-  auto affect = [&](std::uint32_t id) {
-    if (id == 0 || !affected.insert(id).second) return;
-    const auto it = members_.find(id);
-    if (it != members_.end()) starts.insert(starts.end(), it->second.begin(), it->second.end());
+  auto member = [&](std::uint64_t key, const MapCell& cell, Member& out) {
+    const int top = cell.topSlot();
+    if (top < 0 || cell.p[top] < threshold) return false;
+    out = {key, cell.classes[top], cell.p[top], cell.last_observed == sequence, cell.observations};
+    return true;
   };
+  auto cellAt = [&](std::uint64_t key) { return map.find(unpackVoxelKey(key)); };
+
+  // The instances to regroup, with cells that may have joined them; and the changed cells that
+  // belong to none (set by hand or imported, or stored before cells had owners).
+  std::unordered_map<std::uint32_t, std::vector<std::uint64_t>> dirty;
+  std::vector<std::uint64_t> loose;
   if (full) {
-    for (const SemanticObject& o : objects_) affected.insert(o.id);
-    map.forEach([&](const VoxelKey& k, const MapCell&) { starts.push_back(packVoxelKey(k)); });
+    members_.clear();
+    map.forEach([&](const VoxelKey& k, const MapCell& cell) {
+      if (cell.object != 0) {
+        members_[cell.object].push_back(packVoxelKey(k));
+      } else {
+        loose.push_back(packVoxelKey(k));
+      }
+    });
+    for (const auto& [id, keys] : members_) dirty[id];
+    for (const SemanticObject& o : objects_) dirty[o.id];
   } else {
-    for (const auto& [key, object] : changes.cells) {
-      starts.push_back(key);
-      affect(object);
+    for (const auto& [key, before] : changes.cells) {
+      if (before != 0) dirty[before].push_back(key);
+      const MapCell* cell = cellAt(key);
+      if (cell == nullptr) continue;
+      if (cell->object == 0) {
+        loose.push_back(key);
+      } else if (cell->object != before) {
+        dirty[cell->object].push_back(key);
+      }
     }
   }
 
-  // 26-connected components of candidate cells of one class, grown from the starts. A grown
-  // component that reaches a cell of an unaffected object makes that object affected too.
-  auto candidate = [&](std::uint64_t key, Candidate& out) {
-    const MapCell* cell = map.find(unpackVoxelKey(key));
-    if (cell == nullptr) return false;
-    const int top = cell->topSlot();
-    if (top < 0 || cell->p[top] < threshold) return false;
-    out = {unpackVoxelKey(key),
-           cell->classes[top],
-           cell->p[top],
-           cell->object,
-           cell->last_observed == sequence,
-           cell->observations};
-    return true;
-  };
-  VoxelIndexMap visited(starts.size() + 16);
-  std::vector<Candidate> cells;
-  std::vector<std::vector<std::uint32_t>> groups;
-  for (std::size_t s = 0; s < starts.size(); ++s) {
-    Candidate first;
+  // Loose cells: a 26-connected group of one class joins the instance of its class it touches
+  // most (the smaller id on a tie); one that touches none is a new object when it qualifies.
+  std::sort(loose.begin(), loose.end());
+  loose.erase(std::unique(loose.begin(), loose.end()), loose.end());
+  VoxelIndexMap loose_seen(loose.size() + 16);
+  for (std::uint64_t start : loose) {
+    const MapCell* first_cell = cellAt(start);
+    Member first;
     bool inserted = false;
-    if (!candidate(starts[s], first)) continue;
-    visited.findOrInsert(starts[s], 0, inserted);
+    if (first_cell == nullptr || first_cell->object != 0 || !member(start, *first_cell, first)) {
+      continue;
+    }
+    loose_seen.findOrInsert(start, 0, inserted);
     if (!inserted) continue;
-    std::vector<std::uint32_t> members{static_cast<std::uint32_t>(cells.size())};
-    cells.push_back(first);
-    affect(first.previous_object);
-    for (std::size_t q = 0; q < members.size(); ++q) {
-      const VoxelKey k = cells[members[q]].key;
-      const ClassId cls = cells[members[q]].cls;
-      for (int dx = -1; dx <= 1; ++dx) {
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dz = -1; dz <= 1; ++dz) {
-            if (dx == 0 && dy == 0 && dz == 0) continue;
-            const std::uint64_t n = packVoxelKey(VoxelKey{k.x + dx, k.y + dy, k.z + dz});
-            Candidate c;
-            if (visited.find(n) != VoxelIndexMap::kMissing || !candidate(n, c) || c.cls != cls) {
-              continue;
-            }
-            visited.findOrInsert(n, 0, inserted);
-            members.push_back(static_cast<std::uint32_t>(cells.size()));
-            cells.push_back(c);
-            affect(c.previous_object);
+    std::vector<Member> group{first};
+    std::vector<std::pair<std::uint32_t, std::size_t>> contacts;
+    float peak = first.p;
+    for (std::size_t q = 0; q < group.size(); ++q) {
+      const ClassId cls = group[q].cls;
+      forNeighbours(group[q].key, [&](std::uint64_t n) {
+        const MapCell* cell = cellAt(n);
+        Member m;
+        if (cell == nullptr || !member(n, *cell, m) || m.cls != cls) return;
+        if (cell->object != 0) {
+          auto it = std::find_if(contacts.begin(), contacts.end(),
+                                 [&](const auto& c) { return c.first == cell->object; });
+          if (it == contacts.end()) {
+            contacts.emplace_back(cell->object, 1);
+          } else {
+            ++it->second;
+          }
+          return;
+        }
+        bool fresh = false;
+        loose_seen.findOrInsert(n, 0, fresh);
+        if (!fresh) return;
+        group.push_back(m);
+        peak = std::max(peak, m.p);
+      });
+    }
+    std::uint32_t owner = 0;
+    std::size_t most = 0;
+    for (const auto& [id, n] : contacts) {
+      if (n > most || (n == most && id < owner)) {
+        owner = id;
+        most = n;
+      }
+    }
+    if (owner == 0) {
+      if (group.size() < min_voxels || peak < core) continue;
+      owner = next_id_++;
+    }
+    std::vector<std::uint64_t>& keys = dirty[owner];
+    for (const Member& m : group) {
+      map.setObject(unpackVoxelKey(m.key), owner);
+      keys.push_back(m.key);
+    }
+  }
+
+  // Each dirty instance: its cells now, their 26-connected groups of one class, and the groups
+  // that qualify (min_object_voxels cells, one at core_probability). An object keeps its id on
+  // its largest group of its class; a candidate's largest group takes a new object id and the
+  // rest of its cells with it; any other group that qualifies splits off under a new id.
+  std::unordered_map<std::uint32_t, const SemanticObject*> previous;
+  for (const SemanticObject& o : objects_) previous[o.id] = &o;
+  std::vector<std::uint32_t> owners;
+  owners.reserve(dirty.size());
+  for (const auto& [id, keys] : dirty) owners.push_back(id);
+  std::sort(owners.begin(), owners.end());
+  const float voxel = static_cast<float>(map.options().voxel_m);
+  std::vector<SemanticObject> made;
+  for (std::uint32_t x : owners) {
+    std::vector<std::uint64_t> keys = dirty[x];
+    const auto had = members_.find(x);
+    if (had != members_.end()) keys.insert(keys.end(), had->second.begin(), had->second.end());
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    std::vector<Member> cells;
+    std::size_t owned = 0;
+    for (std::uint64_t key : keys) {
+      const MapCell* cell = cellAt(key);
+      if (cell == nullptr || cell->object != x) continue;
+      keys[owned++] = key;
+      Member m;
+      if (member(key, *cell, m)) cells.push_back(m);
+    }
+    keys.resize(owned);
+    if (keys.empty()) {
+      members_.erase(x);
+      continue;
+    }
+    std::vector<std::vector<std::uint32_t>> groups = connectedGroups(cells);
+    auto qualifies = [&](const std::vector<std::uint32_t>& g) {
+      if (g.size() < min_voxels) return false;
+      for (std::uint32_t m : g) {
+        if (cells[m].p >= core) return true;
+      }
+      return false;
+    };
+    groups.erase(
+        std::remove_if(groups.begin(), groups.end(), [&](const auto& g) { return !qualifies(g); }),
+        groups.end());
+    const auto before = previous.find(x);
+    ClassId cls = kNoClass;
+    if (before != previous.end()) {
+      cls = map.findClass(before->second->class_name);
+    } else if (!groups.empty()) {
+      cls = cells[groups.front().front()].cls;
+    }
+    bool kept = false;
+    std::vector<std::uint64_t> moved;
+    for (const auto& g : groups) {
+      if (cells[g.front()].cls != cls) continue;  // cells its owner has yet to lose
+      std::uint32_t id = x;
+      const bool keeper = !kept;
+      kept = true;
+      if (!keeper || x >= kFirstCandidateId) {
+        id = next_id_++;
+        if (keeper) {
+          // A candidate becomes an object: every cell it owns goes with its largest group.
+          for (std::uint64_t key : keys) map.setObject(unpackVoxelKey(key), id);
+          members_[id] = keys;
+          keys.clear();
+        } else {
+          std::vector<std::uint64_t>& to = members_[id];
+          for (std::uint32_t m : g) {
+            map.setObject(unpackVoxelKey(cells[m].key), id);
+            to.push_back(cells[m].key);
+            moved.push_back(cells[m].key);
           }
         }
       }
+      const SemanticObject* was = (id == x && before != previous.end()) ? before->second : nullptr;
+      SemanticObject o;
+      o.id = id;
+      o.class_name = map.className(cls);
+      double weight = 0.0;
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      bool observed = false;
+      std::uint32_t most_observed = 0;
+      std::array<std::vector<std::pair<float, float>>, 3> axes;
+      for (std::uint32_t m : g) {
+        const Eigen::Vector3f c = map.centreOf(unpackVoxelKey(cells[m].key));
+        centroid += cells[m].p * c.cast<double>();
+        weight += cells[m].p;
+        for (int a = 0; a < 3; ++a) axes[a].emplace_back(c[a], cells[m].p);
+        observed = observed || cells[m].observed_now;
+        most_observed = std::max<std::uint32_t>(most_observed, cells[m].observations);
+      }
+      for (int a = 0; a < 3; ++a) {
+        const auto [low, high] = massQuantiles(axes[a]);
+        o.box.min[a] = low - 0.5f * voxel;
+        o.box.max[a] = high + 0.5f * voxel;
+      }
+      o.centroid = (centroid / weight).cast<float>();
+      o.voxels = g.size();
+      o.confidence = static_cast<float>(weight / static_cast<double>(g.size()));
+      // A new object has been observed as often as its most observed cell.
+      o.observations = was != nullptr ? was->observations + (observed ? 1 : 0) : most_observed;
+      o.first_seen = was != nullptr ? was->first_seen : stamp;
+      o.last_seen = observed ? stamp : (was != nullptr ? was->last_seen : stamp);
+      made.push_back(std::move(o));
     }
-    groups.push_back(std::move(members));
-  }
-
-  std::vector<std::vector<std::uint32_t>> components;
-  std::vector<VoxelKey> others;  // grouped cells that belong to no object
-  const auto core = static_cast<float>(map.options().core_probability);
-  for (auto& members : groups) {
-    float peak = 0.0f;
-    for (std::uint32_t m : members) peak = std::max(peak, cells[m].p);
-    if (static_cast<int>(members.size()) >= map.options().min_object_voxels && peak >= core) {
-      components.push_back(std::move(members));
+    if (!moved.empty()) {
+      std::sort(moved.begin(), moved.end());
+      keys.erase(std::remove_if(keys.begin(), keys.end(),
+                                [&](std::uint64_t k) {
+                                  return std::binary_search(moved.begin(), moved.end(), k);
+                                }),
+                 keys.end());
+    }
+    if (keys.empty()) {
+      members_.erase(x);
     } else {
-      for (std::uint32_t m : members) others.push_back(cells[m].key);
-    }
-  }
-  // Larger components first; ties by the smallest key of their first cell.
-  std::sort(components.begin(), components.end(), [&](const auto& a, const auto& b) {
-    if (a.size() != b.size()) return a.size() > b.size();
-    return cells[a.front()].key < cells[b.front()].key;
-  });
-
-  std::unordered_map<std::uint32_t, const SemanticObject*> previous;
-  for (const SemanticObject& o : objects_) {
-    if (affected.count(o.id) != 0) previous[o.id] = &o;
-  }
-  // Each previous id goes to the component (of its class) holding most of its cells; larger
-  // components win ties. A component that wins several ids keeps the one with most cells; the
-  // others have merged into it and end.
-  std::unordered_map<std::uint32_t, std::pair<std::size_t, std::size_t>> winner;  // id -> comp, n
-  for (std::size_t k = 0; k < components.size(); ++k) {
-    std::unordered_map<std::uint32_t, std::size_t> votes;
-    for (std::uint32_t m : components[k]) {
-      if (cells[m].previous_object != 0) ++votes[cells[m].previous_object];
-    }
-    const std::string& cls = map.className(cells[components[k].front()].cls);
-    for (const auto& [id, n] : votes) {
-      const auto it = previous.find(id);
-      if (it == previous.end() || it->second->class_name != cls) continue;
-      auto w = winner.find(id);
-      // Components are sorted by size, so an equal count from a later one never wins.
-      if (w == winner.end() || n > w->second.second) winner[id] = {k, n};
-    }
-  }
-  std::vector<std::uint32_t> id_of(components.size(), 0);
-  std::vector<std::size_t> id_votes(components.size(), 0);
-  for (const auto& [id, w] : winner) {
-    const auto [k, n] = w;
-    if (n > id_votes[k] || (n == id_votes[k] && id < id_of[k])) {
-      id_of[k] = id;
-      id_votes[k] = n;
+      members_[x] = std::move(keys);
     }
   }
 
-  // Cells of affected objects that no component holds any more leave their object.
-  for (std::uint32_t id : affected) {
-    const auto it = members_.find(id);
-    if (it == members_.end()) continue;
-    for (std::uint64_t key : it->second) {
-      if (visited.find(key) == VoxelIndexMap::kMissing) map.setObject(unpackVoxelKey(key), 0);
-    }
-    members_.erase(it);
-  }
   std::vector<SemanticObject> next;
   for (const SemanticObject& o : objects_) {
-    if (affected.count(o.id) == 0) next.push_back(o);
+    if (dirty.count(o.id) == 0) next.push_back(o);
   }
-  const float voxel = static_cast<float>(map.options().voxel_m);
-  for (std::size_t k = 0; k < components.size(); ++k) {
-    const auto& members = components[k];
-    const ClassId cls = cells[members.front()].cls;
-    std::uint32_t id = id_of[k];
-    SemanticObject o;
-    const SemanticObject* before = nullptr;
-    if (id != 0) {
-      before = previous[id];
-    } else {
-      id = next_id_++;
-    }
-    o.id = id;
-    o.class_name = map.className(cls);
-    double weight = 0.0;
-    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-    bool observed = false;
-    std::uint32_t most_observed = 0;
-    std::array<std::vector<std::pair<float, float>>, 3> axes;
-    std::vector<std::uint64_t>& keys = members_[id];
-    for (std::uint32_t m : members) {
-      const Eigen::Vector3f c = map.centreOf(cells[m].key);
-      centroid += cells[m].p * c.cast<double>();
-      weight += cells[m].p;
-      for (int a = 0; a < 3; ++a) axes[a].emplace_back(c[a], cells[m].p);
-      observed = observed || cells[m].observed_now;
-      most_observed = std::max<std::uint32_t>(most_observed, cells[m].observations);
-      map.setObject(cells[m].key, id);
-      keys.push_back(packVoxelKey(cells[m].key));
-    }
-    for (int a = 0; a < 3; ++a) {
-      const auto [low, high] = massQuantiles(axes[a]);
-      o.box.min[a] = low - 0.5f * voxel;
-      o.box.max[a] = high + 0.5f * voxel;
-    }
-    o.centroid = (centroid / weight).cast<float>();
-    o.voxels = members.size();
-    o.confidence = static_cast<float>(weight / static_cast<double>(members.size()));
-    // A new object has been observed as often as its most observed cell.
-    o.observations = before != nullptr ? before->observations + (observed ? 1 : 0) : most_observed;
-    o.first_seen = before != nullptr ? before->first_seen : stamp;
-    o.last_seen = observed ? stamp : (before != nullptr ? before->last_seen : stamp);
-    next.push_back(std::move(o));
-  }
-  for (const VoxelKey& key : others) map.setObject(key, 0);
+  for (SemanticObject& o : made) next.push_back(std::move(o));
   std::sort(next.begin(), next.end(),
             [](const SemanticObject& a, const SemanticObject& b) { return a.id < b.id; });
   objects_ = std::move(next);
@@ -295,7 +383,7 @@ PointQuery queryPoint(const SemanticMap& map, const Eigen::Vector3f& p_map) {
   const MapCell* cell = map.find(q.key);
   if (cell == nullptr) return q;
   q.occupied = true;
-  q.object = cell->object;
+  q.object = cell->object < kFirstCandidateId ? cell->object : 0;
   for (int s = 0; s < MapCell::kSlots; ++s) {
     if (cell->classes[s] != kNoClass)
       q.classes.emplace_back(map.className(cell->classes[s]), cell->p[s]);

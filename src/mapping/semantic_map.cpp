@@ -122,11 +122,33 @@ void cellsReached(const std::vector<Eigen::Vector3f>& points,
   }
 }
 
-// One cell's observation in a frame: per class, the best score x share of poses.
+// The id of the candidate instance detection `index` of frame `sequence` starts: drawn from the
+// two, so that a replayed session names its candidates as the first run did, without a counter
+// to keep. Two live candidates that drew one id would merge, one chance in 2^31 per candidate.
+std::uint32_t candidateId(std::uint32_t sequence, std::size_t index) {
+  std::uint64_t z = (static_cast<std::uint64_t>(sequence) << 24) ^ index;
+  z += 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return kFirstCandidateId | static_cast<std::uint32_t>(z & 0x7FFFFFFFu);
+}
+
+// One cell's observation in a frame: per class, the best score x share of poses; and the
+// instance of the detection that gave the best of all, which claims the cell.
 struct Observation {
   std::uint64_t key = 0;
   std::array<ClassId, MapCell::kSlots> classes{kNoClass, kNoClass, kNoClass, kNoClass};
   std::array<float, MapCell::kSlots> o{};
+  std::uint32_t claim = 0;
+  float claim_value = -1.0f;
+
+  void claimFor(std::uint32_t instance, float value) {
+    if (value > claim_value) {
+      claim = instance;
+      claim_value = value;
+    }
+  }
 
   void add(ClassId c, float value) {
     for (int s = 0; s < MapCell::kSlots; ++s) {
@@ -441,6 +463,11 @@ void SemanticMap::setObject(const VoxelKey& key, std::uint32_t object) {
   if (i < 0) return;
   MapCell& cell = entries_[static_cast<std::size_t>(i)].cell;
   if (cell.object == object) return;
+  if (object == 0) {
+    cell.evidence = 0;
+  } else if (cell.object == 0 || cell.evidence == 0) {
+    cell.evidence = 1;
+  }
   cell.object = object;
   touched_.push_back(packed);
 }
@@ -547,11 +574,40 @@ Result<FusionStats> SemanticMap::integrate(const FrameUpdate& frame) {
   std::vector<Observation> observations;
   HitGrid grid;
   std::vector<CellHits> reached;
-  for (const ObservedDetection& d : frame.detections) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> overlap;  // instance, pose hits
+  for (std::size_t j = 0; j < frame.detections.size(); ++j) {
+    const ObservedDetection& d = frame.detections[j];
     const ClassId c = classId(d.class_name);
     if (c == kNoClass) continue;  // past 65534 classes
     cellsReached(d.points_S, poses, inv_voxel, grid, reached);
     stats.observation_points += d.points_S.size() * poses.size();
+    // Association: the instance of class c holding most of the detection's pose hits.
+    overlap.clear();
+    std::uint32_t total_hits = 0;
+    for (const CellHits& h : reached) {
+      total_hits += h.hits;
+      const std::int64_t at = findIndex(h.key);
+      if (at < 0) continue;
+      const MapCell& cell = entries_[static_cast<std::size_t>(at)].cell;
+      if (cell.object == 0 || cell.topClass() != c) continue;
+      auto it = std::find_if(overlap.begin(), overlap.end(),
+                             [&](const auto& e) { return e.first == cell.object; });
+      if (it == overlap.end()) {
+        overlap.emplace_back(cell.object, h.hits);
+      } else {
+        it->second += h.hits;
+      }
+    }
+    std::uint32_t instance = 0, best = 0;
+    for (const auto& [id, hits] : overlap) {
+      if (hits > best || (hits == best && id < instance)) {
+        instance = id;
+        best = hits;
+      }
+    }
+    if (instance == 0 || static_cast<float>(best) < kInstanceOverlap * total_hits) {
+      instance = candidateId(frame.sequence, j);
+    }
     for (const CellHits& h : reached) {
       bool inserted = false;
       const auto next = static_cast<std::int32_t>(observations.size());
@@ -560,7 +616,10 @@ Result<FusionStats> SemanticMap::integrate(const FrameUpdate& frame) {
         observations.emplace_back();
         observations.back().key = h.key;
       }
-      observations[static_cast<std::size_t>(i)].add(c, d.score * h.hits * inv_n);
+      const float value = d.score * h.hits * inv_n;
+      Observation& obs = observations[static_cast<std::size_t>(i)];
+      obs.add(c, value);
+      obs.claimFor(instance, value);
     }
   }
   for (Observation& a : observations) {
@@ -573,6 +632,14 @@ Result<FusionStats> SemanticMap::integrate(const FrameUpdate& frame) {
     MapCell& cell = entries_[i].cell;
     noteChange(a.key, cell.object);
     blend(cell, k, a.classes, a.o, prune);
+    if (a.claim == cell.object) {
+      if (cell.evidence < kMaxEvidence) ++cell.evidence;
+    } else if (cell.object == 0 || cell.evidence <= 1) {
+      cell.object = a.claim;
+      cell.evidence = 1;
+    } else {
+      --cell.evidence;
+    }
     cell.last_observed = frame.sequence;
     if (cell.observations < 0xFFFF) ++cell.observations;
     // A weak first observation may stay below prune_below.

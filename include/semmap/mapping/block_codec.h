@@ -25,4 +25,9 @@ std::string encodeBlock(const SemanticMap& map, std::uint64_t block);
 /// [0, 1]).
 Status decodeBlock(std::uint64_t block, std::string_view bytes, SemanticMap& map);
 
+/// A block stored before cells carried their owner's evidence, in today's layout: each owned
+/// cell gets an evidence of 1, an unowned one 0. For the stores' migrations; fails on bytes that
+/// are not such a block.
+Result<std::string> blockWithEvidence(std::string_view bytes);
+
 }  // namespace semmap

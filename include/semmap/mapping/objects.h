@@ -1,10 +1,16 @@
 #pragma once
-// Object instances of a session map: the cells whose most likely class reaches the map's
-// min_probability, grouped per class into 26-connected components; a component is an object when
-// it has min_object_voxels cells and one of them reaches core_probability. Ids stay stable from
-// frame to frame: each previous id goes to the component of its class that holds most of the
-// cells that carried it (the larger component on a tie); a component that gets several keeps the
-// one with most cells (the others merged into it), and one that gets none gets a new id.
+// Object instances of a session map. Fusion gives every cell an owner (see semantic_map.h: a
+// detection is associated with the instance its cells overlap, or starts a candidate); an object
+// is a 26-connected group of one owner's cells whose most likely class is the owner's and reaches
+// min_probability, with min_object_voxels cells and one at core_probability. So two objects of
+// one class that touch stay two, as long as they were seen as two detections.
+//  - An object keeps its id on its largest such group; another group of it that qualifies splits
+//    off under a new id. A candidate whose group qualifies becomes an object under a new id,
+//    with every cell it owned. Ids come from one counter and are never reused.
+//  - Cells with no owner (set by hand, imported, or stored before cells had owners) are grouped
+//    as before instances: a 26-connected group of one class joins the owner of its class it
+//    touches most (the smaller id on a tie); one that touches none is a new object when it
+//    qualifies.
 
 #include <cstdint>
 #include <optional>

@@ -16,6 +16,20 @@
 //  - cells out of the image, beyond the depth range, without depth, or behind the measured
 //    surface (occluded) keep their value.
 // Cells whose every probability fell below prune_below are removed.
+//
+// Instances (semmap's rule; the object-level mappers such as Voxblox++ do the like): every cell
+// has one owner, the instance it belongs to, and an evidence counter for it. Each detection of a
+// frame is associated with the instance of its class that holds the largest share of the
+// detection's pose hits (the cells it reaches, weighted by how many of the N poses reach them),
+// counted over the cells whose most likely class is the detection's; when that share is below
+// kInstanceOverlap, the detection starts a new candidate instance. Within a frame a cell reached
+// by several detections is claimed by the one of highest score x pose share. A claim by the
+// owner raises its evidence (up to kMaxEvidence); a claim by another instance lowers it, and
+// takes the cell over when it would fall to zero. So two adjacent objects seen as two detections
+// keep their cells where they touch, and objects merge only when detections span both for as
+// many frames as the evidence of the cells they take. Candidates become objects (and get an
+// object id) in ObjectTracker, under the same rule as ever: min_object_voxels cells, one at
+// core_probability, which one frame never reaches.
 
 #include <array>
 #include <cstdint>
@@ -62,15 +76,25 @@ Status validate(const FusionOptions& options);
 using ClassId = std::uint16_t;
 inline constexpr ClassId kNoClass = 0xFFFF;
 
+/// Owner ids from here on are candidate instances, not (yet) objects; ids below are objects'.
+inline constexpr std::uint32_t kFirstCandidateId = 0x80000000u;
+/// The share of a detection's pose hits in an instance's cells that associates it with it.
+inline constexpr float kInstanceOverlap = 0.3f;
+/// The evidence a cell's owner can hold: the frames another instance needs to take the cell.
+inline constexpr std::uint8_t kMaxEvidence = 15;
+
 /// One cell: up to kSlots classes with their probabilities. When a cell would hold more, the
 /// least likely class is dropped.
 struct MapCell {
   static constexpr int kSlots = 4;
   std::array<ClassId, kSlots> classes{kNoClass, kNoClass, kNoClass, kNoClass};
   std::array<float, kSlots> p{};
-  std::uint32_t object = 0;         ///< id of the object it belongs to, 0 = none
+  /// The instance it belongs to: 0 = none, an object's id, or from kFirstCandidateId on a
+  /// candidate's.
+  std::uint32_t object = 0;
   std::uint32_t last_observed = 0;  ///< sequence number of the last frame that observed it
   std::uint16_t observations = 0;   ///< frames that observed it (saturates at 65535)
+  std::uint8_t evidence = 0;        ///< the owner's net claims, in [0, kMaxEvidence]
 
   /// Slot of the most likely class, or -1 when the cell holds none.
   int topSlot() const;
@@ -166,7 +190,8 @@ class SemanticMap {
   /// Sets class `c`'s probability in the cell at `key` (creating it), e.g. when importing; p is
   /// clamped to [0, 1]. Does nothing for a class the map does not have or a NaN p.
   void setProbability(const VoxelKey& key, ClassId c, float p);
-  /// Sets the object id of an existing cell (objects are kept by ObjectTracker).
+  /// Sets the owner of an existing cell (objects are kept by ObjectTracker), keeping its
+  /// evidence, or setting it to 1 when the cell had no owner.
   void setObject(const VoxelKey& key, std::uint32_t object);
   /// Removes every cell.
   void clear();

@@ -27,16 +27,20 @@ void fill(SemanticMap& map, ClassId c, float p, VoxelKey lo, VoxelKey hi) {
 
 }  // namespace
 
-TEST(ObjectTracker, SeparateGroupsOfOneClassAreTwoObjectsTouchingOnesOne) {
+TEST(ObjectTracker, SeparateGroupsOfOneClassAreTwoObjectsAndStayTwoWhenTheyTouch) {
   SemanticMap map(fiveCm());
   const ClassId bottle = map.classId("bottle");
   fill(map, bottle, 0.8f, {0, 0, 0}, {1, 1, 3});
   fill(map, bottle, 0.8f, {3, 0, 0}, {4, 1, 3});  // one empty cell in between
   ObjectTracker tracker;
   ASSERT_EQ(tracker.update(map, 1, 0.0).size(), 2u);
-  fill(map, bottle, 0.8f, {2, 0, 3}, {2, 0, 3});  // a bridge: 26-connected now
-  ASSERT_EQ(tracker.update(map, 2, 0.1).size(), 1u);
-  EXPECT_EQ(tracker.objects()[0].voxels, 2u * 2 * 4 * 2 + 1);
+  // A bridge makes them 26-connected: objects that touch stay apart (before instances they
+  // merged); the bridge joins the one it touches most, the first on a tie.
+  fill(map, bottle, 0.8f, {2, 0, 3}, {2, 0, 3});
+  ASSERT_EQ(tracker.update(map, 2, 0.1).size(), 2u);
+  EXPECT_EQ(tracker.objects()[0].voxels, 2u * 2 * 4 + 1);
+  EXPECT_EQ(tracker.objects()[1].voxels, 2u * 2 * 4);
+  EXPECT_EQ(map.find({2, 0, 3})->object, tracker.objects()[0].id);
 }
 
 TEST(ObjectTracker, ClassesDoNotMerge) {
@@ -112,12 +116,15 @@ TEST(ObjectTracker, IdsStayStableWhileObjectsGrowAppearAndVanish) {
   EXPECT_EQ(tracker.find(a)->first_seen, 1.0);
   EXPECT_EQ(tracker.find(c)->first_seen, 2.0);
 
-  // A and B merge through a bridge: the larger (A, 45 cells) keeps its id, B's disappears.
+  // A bridge between A and B joins one of them (A, on the tie of their contacts); both keep
+  // their ids (before instances they merged into A).
   fill(map, chair, 0.8f, {5, 1, 1}, {9, 1, 1});
   tracker.update(map, 3, 3.0);
-  EXPECT_EQ(map.find({10, 0, 0})->object, a);
-  EXPECT_EQ(tracker.find(b), nullptr);
-  EXPECT_EQ(tracker.objects().size(), 2u);
+  EXPECT_EQ(map.find({10, 0, 0})->object, b);
+  EXPECT_EQ(map.find({7, 1, 1})->object, a);
+  ASSERT_NE(tracker.find(b), nullptr);
+  EXPECT_EQ(tracker.find(a)->voxels, 45u + 5u);
+  EXPECT_EQ(tracker.objects().size(), 3u);
 }
 
 TEST(ObjectTracker, RestoredObjectsKeepTheirIds) {

@@ -340,7 +340,9 @@ TEST(SemanticMapFusion, OneFrameGivesOneMinusKTimesScore) {
   const MapCell& cell = *map.find(key);
   EXPECT_EQ(cell.last_observed, 1u);
   EXPECT_EQ(cell.observations, 1u);
-  EXPECT_EQ(cell.object, 0u);
+  // Owned by the candidate instance the detection started, until ObjectTracker makes it one.
+  EXPECT_GE(cell.object, kFirstCandidateId);
+  EXPECT_EQ(cell.evidence, 1u);
 }
 
 TEST(SemanticMapFusion, TwoFramesFollowTheRecursion) {

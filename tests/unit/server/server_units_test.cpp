@@ -80,6 +80,10 @@ std::string keyText(std::uint64_t packed) {
     return ::testing::AssertionFailure()
            << "observations " << a.observations << " vs " << b.observations;
   }
+  if (a.evidence != b.evidence) {
+    return ::testing::AssertionFailure()
+           << "evidence " << int{a.evidence} << " vs " << int{b.evidence};
+  }
   return ::testing::AssertionSuccess();
 }
 
@@ -153,11 +157,12 @@ void put(std::string& out, T v) {
   out.append(b, sizeof(T));
 }
 
-// One stored cell: u16 offset, u8 slot mask, per slot (u16 class, f32 p), u32 object,
-// u32 last_observed, u16 observations.
-std::string cellBytes(std::uint16_t offset, const std::vector<std::pair<std::uint16_t, float>>& cs,
-                      std::uint32_t object, std::uint32_t last_observed,
-                      std::uint16_t observations) {
+// A cell as blocks held it before cells had evidence: u16 offset, u8 slot mask, per slot (u16
+// class, f32 p), u32 object, u32 last_observed, u16 observations.
+std::string oldCellBytes(std::uint16_t offset,
+                         const std::vector<std::pair<std::uint16_t, float>>& cs,
+                         std::uint32_t object, std::uint32_t last_observed,
+                         std::uint16_t observations) {
   std::string out;
   put(out, offset);
   // The slot mask of classes in slots 0 .. n - 1 (5 classes give 31, which no cell can have).
@@ -169,6 +174,15 @@ std::string cellBytes(std::uint16_t offset, const std::vector<std::pair<std::uin
   put(out, object);
   put(out, last_observed);
   put(out, observations);
+  return out;
+}
+
+// One stored cell: the same, then u8 evidence.
+std::string cellBytes(std::uint16_t offset, const std::vector<std::pair<std::uint16_t, float>>& cs,
+                      std::uint32_t object, std::uint32_t last_observed, std::uint16_t observations,
+                      std::uint8_t evidence = 0) {
+  std::string out = oldCellBytes(offset, cs, object, last_observed, observations);
+  put(out, evidence);
   return out;
 }
 
@@ -313,7 +327,31 @@ TEST(Blocks, LayoutIsTheDocumentedOne) {
   map.restoreCell(key, c);
   const std::uint64_t b = blockOf(key);
   EXPECT_EQ(encodeBlock(map, b),
-            cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3));
+            cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3, 1));
+}
+
+TEST(Blocks, BlocksStoredBeforeEvidenceGetOneForEachOwnedCell) {
+  SemanticMap map;
+  const ClassId chair = map.classId("chair");
+  const ClassId cup = map.classId("cup");
+  const std::string old = oldCellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3) +
+                          oldCellBytes(offsetOf(0, 0, 0), {{cup, 0.125f}}, 0, 4, 1);
+  auto upgraded = blockWithEvidence(old);
+  ASSERT_TRUE(upgraded.ok()) << upgraded.error().message;
+  EXPECT_EQ(*upgraded, cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3, 1) +
+                           cellBytes(offsetOf(0, 0, 0), {{cup, 0.125f}}, 0, 4, 1, 0));
+  ASSERT_TRUE(decodeBlock(blockOf(VoxelKey{0, 0, 0}), *upgraded, map).ok());
+  EXPECT_EQ(map.find(VoxelKey{1, 2, 3})->evidence, 1);
+  EXPECT_EQ(map.find(VoxelKey{1, 2, 3})->object, 7u);
+  EXPECT_EQ(blockWithEvidence("").value(), "");
+  // Every truncation, and a stray byte, are refused.
+  for (std::size_t n = 1; n < old.size(); ++n) {
+    if (n == oldCellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3).size()) {
+      continue;  // a whole first cell
+    }
+    EXPECT_FALSE(blockWithEvidence(old.substr(0, n)).ok()) << n << " bytes";
+  }
+  EXPECT_FALSE(blockWithEvidence(old + std::string(1, '\0')).ok());
 }
 
 TEST(Blocks, SlotsKeepTheirPositions) {
@@ -360,7 +398,7 @@ TEST(Blocks, DecodeRejectsCorruptBytesAndChangesNothing) {
 
   // A sound first cell (over an existing one), so that a decoder that applied cells as it read
   // them would show.
-  const std::string good = cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3);
+  const std::string good = cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3, 1);
   {
     SemanticMap probe = target;
     ASSERT_TRUE(decodeBlock(block, good, probe).ok());
@@ -387,6 +425,9 @@ TEST(Blocks, DecodeRejectsCorruptBytesAndChangesNothing) {
       {"p inf", good + cellBytes(offsetOf(0, 0, 0), {{chair, inf}}, 0, 0, 0)},
       {"p -0.25", good + cellBytes(offsetOf(0, 0, 0), {{chair, -0.25f}}, 0, 0, 0)},
       {"one stray byte", good + std::string(1, '\0')},
+      {"evidence 16", good + cellBytes(offsetOf(0, 0, 0), {{chair, 0.5f}}, 7, 0, 0, 16)},
+      {"evidence without an owner",
+       good + cellBytes(offsetOf(0, 0, 0), {{chair, 0.5f}}, 0, 0, 0, 1)},
   };
   for (const auto& [what, bytes] : bad) {
     const Status s = decodeBlock(block, bytes, target);
