@@ -1268,7 +1268,7 @@ TEST_P(StoreTest, TheSchemaBeforeSettingRowsMigrates) {
     ASSERT_TRUE(store->commitFrame("a", frame(1), SemanticMap(), {}, {}, 1).ok());
   }
   // Back to the earlier schema, with the specification as that release wrote it.
-  const int before = currentVersion() - 1;
+  const int before = postgres() ? 1 : 2;
   const std::string spec = toJson(*custom).dump();
   for (const std::string& sql :
        {std::string("DROP TABLE regions"), std::string("DROP TABLE session_settings"),
@@ -1299,6 +1299,69 @@ TEST_P(StoreTest, TheSchemaBeforeSettingRowsMigrates) {
   auto back = store->regions("a");
   ASSERT_TRUE(back.ok());
   EXPECT_EQ(back->size(), 1u);
+}
+
+// A database of the schema before instances (blocks without the owner's evidence) migrates to
+// today's: every block is rewritten, each owned cell with an evidence of 1, and the map reads back
+// as it was otherwise.
+TEST_P(StoreTest, BlocksStoredBeforeInstancesMigrate) {
+  FusionOptions opts;
+  SemanticMap map(opts);
+  const ClassId chair = map.classId("chair");
+  const ClassId cup = map.classId("cup");
+  map.setProbability(VoxelKey{1, 2, 3}, chair, 0.5f);
+  map.setProbability(VoxelKey{0, 0, 0}, cup, 0.25f);
+  map.setProbability(VoxelKey{9, 0, 0}, chair, 0.75f);
+  map.setObject(VoxelKey{1, 2, 3}, 7);
+  map.setObject(VoxelKey{9, 0, 0}, 7);
+  {
+    auto store = open();
+    ASSERT_NE(store, nullptr);
+    ASSERT_TRUE(store->createSession(row("a", "lab 3", 1.0)).ok());
+    ASSERT_TRUE(store->commitFrame("a", frame(1), map, map.takeTouched(), {}, 8).ok());
+  }
+  // The blocks as the release before instances wrote them.
+  const std::string first = oldCellBytes(offsetOf(0, 0, 0), {{cup, 0.25f}}, 0, 0, 0) +
+                            oldCellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}}, 7, 0, 0);
+  const std::string second = oldCellBytes(offsetOf(1, 0, 0), {{chair, 0.75f}}, 7, 0, 0);
+  auto hex = [](const std::string& bytes) {
+    static const char* digits = "0123456789abcdef";
+    std::string out;
+    for (unsigned char c : bytes) {
+      out += digits[c >> 4];
+      out += digits[c & 15];
+    }
+    return out;
+  };
+  auto literal = [&](const std::string& bytes) {
+    return postgres() ? "decode('" + hex(bytes) + "', 'hex')" : "X'" + hex(bytes) + "'";
+  };
+  const int before = currentVersion() - 1;
+  for (const std::string& sql :
+       {"UPDATE blocks SET cells = " + literal(first) + " WHERE session = 'a' AND block = " +
+            std::to_string(static_cast<std::int64_t>(blockOf(VoxelKey{0, 0, 0}))),
+        "UPDATE blocks SET cells = " + literal(second) + " WHERE session = 'a' AND block = " +
+            std::to_string(static_cast<std::int64_t>(blockOf(VoxelKey{9, 0, 0}))),
+        postgres() ? "DELETE FROM semmap_schema WHERE version > " + std::to_string(before)
+                   : "PRAGMA user_version = " + std::to_string(before)}) {
+    ASSERT_TRUE(execSql(sql)) << sql;
+  }
+  {
+    // Read by today's code before migrating, the old blocks are corrupt.
+    SemanticMap probe(opts);
+    probe.classId("chair");
+    probe.classId("cup");
+    EXPECT_FALSE(decodeBlock(blockOf(VoxelKey{0, 0, 0}), first, probe).ok());
+  }
+  auto store = open();
+  ASSERT_NE(store, nullptr);
+  EXPECT_EQ(schemaVersion(), currentVersion());
+  SemanticMap loaded(opts);
+  ASSERT_TRUE(store->loadMap("a", loaded).ok());
+  EXPECT_TRUE(sameMaps(map, loaded));
+  EXPECT_EQ(loaded.find(VoxelKey{1, 2, 3})->evidence, 1);
+  EXPECT_EQ(loaded.find(VoxelKey{9, 0, 0})->evidence, 1);
+  EXPECT_EQ(loaded.find(VoxelKey{0, 0, 0})->evidence, 0);
 }
 
 // The store's setting rows: every setting written and read back, each in a key of its own, and
