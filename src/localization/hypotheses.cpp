@@ -142,7 +142,9 @@ const std::vector<Eigen::Vector3f>* ObjectCells::find(std::uint32_t id) const {
 ObjectCells objectCells(const SemanticMap& map) {
   std::map<std::uint32_t, std::vector<Eigen::Vector3f>> by_id;
   map.forEach([&](const VoxelKey& key, const MapCell& cell) {
-    if (cell.object != 0) by_id[cell.object].push_back(map.centreOf(key));
+    if (const std::uint32_t id = map.objectOf(cell); id != 0) {
+      by_id[id].push_back(map.centreOf(key));
+    }
   });
   ObjectCells out;
   for (auto& [id, centres] : by_id) {
@@ -186,7 +188,7 @@ HypothesisScore scoreHypothesis(const SemanticMap& map, const std::vector<Semant
         for (int dy = -r; dy <= r && found == 0; ++dy) {
           for (int dz = -r; dz <= r && found == 0; ++dz) {
             const MapCell* c = map.find(VoxelKey{k.x + dx, k.y + dy, k.z + dz});
-            if (c != nullptr && c->object != 0 && c->topClass() == cls) found = c->object;
+            if (c != nullptr && c->topClass() == cls) found = map.objectOf(*c);
           }
         }
       }

@@ -383,7 +383,7 @@ PointQuery queryPoint(const SemanticMap& map, const Eigen::Vector3f& p_map) {
   const MapCell* cell = map.find(q.key);
   if (cell == nullptr) return q;
   q.occupied = true;
-  q.object = cell->object < kFirstCandidateId ? cell->object : 0;
+  q.object = map.objectOf(*cell);
   for (int s = 0; s < MapCell::kSlots; ++s) {
     if (cell->classes[s] != kNoClass)
       q.classes.emplace_back(map.className(cell->classes[s]), cell->p[s]);

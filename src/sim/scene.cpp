@@ -157,6 +157,48 @@ Scene demoScene() {
   return s;
 }
 
+Scene instancesScene() {
+  Scene s;
+  s.half_x_m = 2.5;
+  s.half_y_m = 2.5;
+  using V = Eigen::Vector3d;
+  using P = Eigen::Vector2d;
+  auto& objs = s.objects;
+  // Chairs 0.44 m wide, 0.44 m apart: seats and backs touch their neighbours'.
+  auto chair = [](std::uint32_t id, double x) {
+    return object(
+        id, "chair", P(x, 1.3), 0.0,
+        {box(V(0, 0, 0.0), V(0.22, 0.22, 0.025)), box(V(0, 0.20, 0.25), V(0.22, 0.02, 0.25)),
+         box(V(0.19, 0.19, -0.22), V(0.02, 0.02, 0.2)),
+         box(V(-0.19, 0.19, -0.22), V(0.02, 0.02, 0.2)),
+         box(V(0.19, -0.19, -0.22), V(0.02, 0.02, 0.2)),
+         box(V(-0.19, -0.19, -0.22), V(0.02, 0.02, 0.2))});
+  };
+  for (int i = 0; i < 4; ++i)
+    objs.push_back(chair(static_cast<std::uint32_t>(i + 1), -0.66 + 0.44 * i));
+  // Bottles of radius 4 cm, centres 10 cm apart: a 2 cm gap.
+  for (int i = 0; i < 2; ++i) {
+    objs.push_back(
+        object(static_cast<std::uint32_t>(5 + i), "bottle", P(1.3 + 0.10 * i, 0.5), 0.0,
+               {cylinder(V(0, 0, -0.05), 0.04, 0.10), cylinder(V(0, 0, 0.08), 0.015, 0.04)}));
+  }
+  // A table 0.75 m high, its top 0.9 x 0.6 m, and a cup standing on it.
+  objs.push_back(object(
+      7, "dining table", P(-1.4, 0.4), 0.0,
+      {box(V(0, 0, 0.35), V(0.45, 0.30, 0.025)), box(V(0.41, 0.26, -0.025), V(0.03, 0.03, 0.35)),
+       box(V(-0.41, 0.26, -0.025), V(0.03, 0.03, 0.35)),
+       box(V(0.41, -0.26, -0.025), V(0.03, 0.03, 0.35)),
+       box(V(-0.41, -0.26, -0.025), V(0.03, 0.03, 0.35))}));
+  SceneObject cup = object(8, "cup", P(-1.3, 0.35), 0.0, {cylinder(V::Zero(), 0.05, 0.06)});
+  cup.centre_W.z() += 0.75;
+  objs.push_back(cup);
+  // A tv on its stand, its back 1 cm from the far wall.
+  objs.push_back(
+      object(9, "tv", P(0.3, s.half_y_m - 0.05), 0.0,
+             {box(V(0, 0, 0.35), V(0.45, 0.04, 0.28)), box(V(0, 0, -0.25), V(0.06, 0.04, 0.32))}));
+  return s;
+}
+
 Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye_W, const Eigen::Vector3d& target_W) {
   const Eigen::Vector3d z = (target_W - eye_W).normalized();
   Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ());
@@ -185,6 +227,10 @@ std::vector<Eigen::Isometry3d> orbit(const Eigen::Vector3d& centre_W, double rad
 
 std::vector<Eigen::Isometry3d> demoTrajectory(int n) {
   return orbit(Eigen::Vector3d(0.0, 1.2, 0.3), 3.0, 1.3, -M_PI / 2 - 0.5, -M_PI / 2 + 0.5, n);
+}
+
+std::vector<Eigen::Isometry3d> instancesTrajectory(int n) {
+  return orbit(Eigen::Vector3d(0.0, 1.2, 0.4), 3.2, 1.6, -M_PI / 2 - 0.6, -M_PI / 2 + 0.6, n);
 }
 
 RenderedFrame renderFrame(const Scene& scene, const Eigen::Isometry3d& T_world_camera,

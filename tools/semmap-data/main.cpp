@@ -1,5 +1,6 @@
 // semmap-data: makes the data semmap is tested and demonstrated on.
-//   semmap-data synth --out DIR [--frames N] [--dilate PX] [--shift U,V] [--holes N] [--seed S]
+//   semmap-data synth --out DIR [--scene demo|instances] [--frames N] [--dilate PX]
+//                     [--shift U,V] [--holes N] [--seed S]
 //   semmap-data degrade --masks IN --out DIR [--dilate PX] [--shift U,V] [--holes N] [--seed S]
 //   semmap-data bigmap --out FILE.ot [--cells N] [--classes K] [--voxel-m M]
 #include <algorithm>
@@ -18,13 +19,15 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: semmap-data synth --out DIR [--frames N] [--dilate PX] [--shift U,V] [--holes N]\n"
-    "                         [--seed S] [--no-noise]\n"
+    "usage: semmap-data synth --out DIR [--scene demo|instances] [--frames N] [--dilate PX]\n"
+    "                         [--shift U,V] [--holes N] [--seed S] [--no-noise]\n"
     "       semmap-data degrade --masks IN --out DIR [--dilate PX] [--shift U,V] [--holes N]\n"
     "                           [--seed S]\n"
     "       semmap-data bigmap --out FILE.ot [--cells N] [--classes K] [--voxel-m M]\n"
-    "synth renders the built-in demo scene from a camera moving on an arc and writes it in the\n"
-    "TUM layout of the cabinet data, with exact per-pixel labels in gt_ids/ and degraded masks.\n"
+    "synth renders the built-in demo scene (or the scene of instances: touching chairs, bottles\n"
+    "2 cm apart, a cup on a table, a tv against a wall) from a camera moving on an arc and\n"
+    "writes it in the TUM layout of the cabinet data, with exact per-pixel labels in gt_ids/ and\n"
+    "degraded masks.\n"
     "degrade writes a more degraded copy of a mask folder (NNNN_mask.png + masks.json).\n"
     "bigmap writes a map of N cells (default 1000000) as an OctoMap ColorOcTree: K classes\n"
     "(default 8, at most 8) as solid blocks side by side on the floor, to load the exports\n"
@@ -100,7 +103,7 @@ int bigMap(const std::vector<std::string>& args) {
 // synth and degrade: a rendered sequence, or a folder of masks degraded further.
 int sequenceOrMasks(const std::vector<std::string>& args) {
   const std::string& cmd = args[0];
-  std::string out, masks;
+  std::string out, masks, scene_name = "demo";
   long frames = 24;
   bool noise = true;
   std::uint64_t seed = 1;
@@ -137,6 +140,10 @@ int sequenceOrMasks(const std::vector<std::string>& args) {
       }
       g.shift_u_px = static_cast<int>(u);
       g.shift_v_px = static_cast<int>(w);
+    } else if (a == "--scene" && cmd == "synth") {
+      if (!nextValue(args, i, scene_name) || (scene_name != "demo" && scene_name != "instances")) {
+        return fail("--scene must be demo or instances");
+      }
     } else if (a == "--no-noise") {
       noise = false;
     } else {
@@ -151,11 +158,14 @@ int sequenceOrMasks(const std::vector<std::string>& args) {
     std::cout << "wrote degraded masks to " << out << "\n";
     return 0;
   }
-  const semmap::sim::Scene scene = semmap::sim::demoScene();
+  const bool instances = scene_name == "instances";
+  const semmap::sim::Scene scene =
+      instances ? semmap::sim::instancesScene() : semmap::sim::demoScene();
   semmap::sim::RenderOptions render;
   render.depth_noise = noise;
   if (!noise) render.flying_pixel_share = 0.0;
-  const auto poses = semmap::sim::demoTrajectory(static_cast<int>(frames));
+  const auto poses = instances ? semmap::sim::instancesTrajectory(static_cast<int>(frames))
+                               : semmap::sim::demoTrajectory(static_cast<int>(frames));
   if (semmap::Status s = semmap::sim::writeSequence(out, scene, poses, render, g, seed); !s) {
     return fail(s.error().message);
   }

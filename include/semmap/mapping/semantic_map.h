@@ -184,6 +184,16 @@ class SemanticMap {
     return voxelCentre(key, static_cast<float>(options_.voxel_m));
   }
 
+  /// The object a cell is part of: its owner when that is an object (not a candidate) and the
+  /// cell's most likely class reaches min_probability; else 0. The cells below it only carry
+  /// their owner's claim for the next frames.
+  std::uint32_t objectOf(const MapCell& cell) const {
+    return cell.object < kFirstCandidateId &&
+                   cell.topProbability() >= static_cast<float>(options_.min_probability)
+               ? cell.object
+               : 0;
+  }
+
   /// Calls f(key, cell) for every cell, in storage order.
   void forEach(const std::function<void(const VoxelKey&, const MapCell&)>& f) const;
 

@@ -49,6 +49,11 @@ struct Scene {
 /// whose middle is a hole), on a floor in front of walls.
 Scene demoScene();
 
+/// The scene of instances: objects of one class that touch or nearly touch, which grouping by
+/// class alone would merge. Four chairs side by side in a touching row (ids 1-4), two bottles
+/// 2 cm apart (5, 6), a dining table (7) with a cup on it (8), a tv against the far wall (9).
+Scene instancesScene();
+
 /// Recomputes each object's bounding half-extents from its parts.
 void updateBounds(SceneObject& object);
 
@@ -84,6 +89,10 @@ std::vector<Eigen::Isometry3d> orbit(const Eigen::Vector3d& centre_W, double rad
 /// The demo's camera path: `n` poses on an arc 3 m from the middle of demoScene(), 1.3 m above
 /// the floor, spanning one radian in front of the objects.
 std::vector<Eigen::Isometry3d> demoTrajectory(int n);
+
+/// The camera path of instancesScene(): `n` poses on an arc 3.2 m from its middle, 1.6 m above
+/// the floor, spanning 1.2 radians in front of the objects.
+std::vector<Eigen::Isometry3d> instancesTrajectory(int n);
 
 /// How masks are degraded, in the order applied: shift, dilation, holes.
 struct MaskDegradation {
