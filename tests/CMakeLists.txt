@@ -135,7 +135,7 @@ target_compile_definitions(semmap_service_unit_tests PRIVATE
   SEMMAP_V1_STORE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/v1-store")
 
 semmap_add_test(semmap_integration_tests LABEL integration
-  SOURCES integration/cabinet_test.cpp
+  SOURCES integration/cabinet_test.cpp integration/instances_scene_test.cpp
   LIBS semmap_eval semmap_sim nlohmann_json::nlohmann_json)
 
 # The service over HTTP: in this process, and as the real semmapd process.
