@@ -80,6 +80,10 @@ std::string keyText(std::uint64_t packed) {
     return ::testing::AssertionFailure()
            << "observations " << a.observations << " vs " << b.observations;
   }
+  if (a.evidence != b.evidence) {
+    return ::testing::AssertionFailure()
+           << "evidence " << int{a.evidence} << " vs " << int{b.evidence};
+  }
   return ::testing::AssertionSuccess();
 }
 
@@ -153,11 +157,12 @@ void put(std::string& out, T v) {
   out.append(b, sizeof(T));
 }
 
-// One stored cell: u16 offset, u8 slot mask, per slot (u16 class, f32 p), u32 object,
-// u32 last_observed, u16 observations.
-std::string cellBytes(std::uint16_t offset, const std::vector<std::pair<std::uint16_t, float>>& cs,
-                      std::uint32_t object, std::uint32_t last_observed,
-                      std::uint16_t observations) {
+// A cell as blocks held it before cells had evidence: u16 offset, u8 slot mask, per slot (u16
+// class, f32 p), u32 object, u32 last_observed, u16 observations.
+std::string oldCellBytes(std::uint16_t offset,
+                         const std::vector<std::pair<std::uint16_t, float>>& cs,
+                         std::uint32_t object, std::uint32_t last_observed,
+                         std::uint16_t observations) {
   std::string out;
   put(out, offset);
   // The slot mask of classes in slots 0 .. n - 1 (5 classes give 31, which no cell can have).
@@ -169,6 +174,15 @@ std::string cellBytes(std::uint16_t offset, const std::vector<std::pair<std::uin
   put(out, object);
   put(out, last_observed);
   put(out, observations);
+  return out;
+}
+
+// One stored cell: the same, then u8 evidence.
+std::string cellBytes(std::uint16_t offset, const std::vector<std::pair<std::uint16_t, float>>& cs,
+                      std::uint32_t object, std::uint32_t last_observed, std::uint16_t observations,
+                      std::uint8_t evidence = 0) {
+  std::string out = oldCellBytes(offset, cs, object, last_observed, observations);
+  put(out, evidence);
   return out;
 }
 
@@ -313,7 +327,31 @@ TEST(Blocks, LayoutIsTheDocumentedOne) {
   map.restoreCell(key, c);
   const std::uint64_t b = blockOf(key);
   EXPECT_EQ(encodeBlock(map, b),
-            cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3));
+            cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3, 1));
+}
+
+TEST(Blocks, BlocksStoredBeforeEvidenceGetOneForEachOwnedCell) {
+  SemanticMap map;
+  const ClassId chair = map.classId("chair");
+  const ClassId cup = map.classId("cup");
+  const std::string old = oldCellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3) +
+                          oldCellBytes(offsetOf(0, 0, 0), {{cup, 0.125f}}, 0, 4, 1);
+  auto upgraded = blockWithEvidence(old);
+  ASSERT_TRUE(upgraded.ok()) << upgraded.error().message;
+  EXPECT_EQ(*upgraded, cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3, 1) +
+                           cellBytes(offsetOf(0, 0, 0), {{cup, 0.125f}}, 0, 4, 1, 0));
+  ASSERT_TRUE(decodeBlock(blockOf(VoxelKey{0, 0, 0}), *upgraded, map).ok());
+  EXPECT_EQ(map.find(VoxelKey{1, 2, 3})->evidence, 1);
+  EXPECT_EQ(map.find(VoxelKey{1, 2, 3})->object, 7u);
+  EXPECT_EQ(blockWithEvidence("").value(), "");
+  // Every truncation, and a stray byte, are refused.
+  for (std::size_t n = 1; n < old.size(); ++n) {
+    if (n == oldCellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3).size()) {
+      continue;  // a whole first cell
+    }
+    EXPECT_FALSE(blockWithEvidence(old.substr(0, n)).ok()) << n << " bytes";
+  }
+  EXPECT_FALSE(blockWithEvidence(old + std::string(1, '\0')).ok());
 }
 
 TEST(Blocks, SlotsKeepTheirPositions) {
@@ -360,7 +398,7 @@ TEST(Blocks, DecodeRejectsCorruptBytesAndChangesNothing) {
 
   // A sound first cell (over an existing one), so that a decoder that applied cells as it read
   // them would show.
-  const std::string good = cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3);
+  const std::string good = cellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}, {cup, 0.25f}}, 7, 9, 3, 1);
   {
     SemanticMap probe = target;
     ASSERT_TRUE(decodeBlock(block, good, probe).ok());
@@ -387,6 +425,9 @@ TEST(Blocks, DecodeRejectsCorruptBytesAndChangesNothing) {
       {"p inf", good + cellBytes(offsetOf(0, 0, 0), {{chair, inf}}, 0, 0, 0)},
       {"p -0.25", good + cellBytes(offsetOf(0, 0, 0), {{chair, -0.25f}}, 0, 0, 0)},
       {"one stray byte", good + std::string(1, '\0')},
+      {"evidence 16", good + cellBytes(offsetOf(0, 0, 0), {{chair, 0.5f}}, 7, 0, 0, 16)},
+      {"evidence without an owner",
+       good + cellBytes(offsetOf(0, 0, 0), {{chair, 0.5f}}, 0, 0, 0, 1)},
   };
   for (const auto& [what, bytes] : bad) {
     const Status s = decodeBlock(block, bytes, target);
@@ -1227,9 +1268,8 @@ TEST_P(StoreTest, TheSchemaBeforeSettingRowsMigrates) {
     ASSERT_TRUE(store->commitFrame("a", frame(1), SemanticMap(), {}, {}, 1).ok());
   }
   // Back to the earlier schema, with the specification as that release wrote it.
-  // PostgreSQL's version 1; SQLite's version before the last (PostgreSQL's later versions, the
-  // replicas' tables, go too).
-  const int before = postgres() ? 1 : currentVersion() - 1;
+  // PostgreSQL's version 1, SQLite's 2 (PostgreSQL's later tables, the replicas', go too).
+  const int before = postgres() ? 1 : 2;
   const std::string spec = toJson(*custom).dump();
   std::vector<std::string> downgrade = {
       "DROP TABLE regions", "DROP TABLE session_settings",
@@ -1264,6 +1304,69 @@ TEST_P(StoreTest, TheSchemaBeforeSettingRowsMigrates) {
   auto back = store->regions("a");
   ASSERT_TRUE(back.ok());
   EXPECT_EQ(back->size(), 1u);
+}
+
+// A database of the schema before instances (blocks without the owner's evidence) migrates to
+// today's: every block is rewritten, each owned cell with an evidence of 1, and the map reads back
+// as it was otherwise.
+TEST_P(StoreTest, BlocksStoredBeforeInstancesMigrate) {
+  FusionOptions opts;
+  SemanticMap map(opts);
+  const ClassId chair = map.classId("chair");
+  const ClassId cup = map.classId("cup");
+  map.setProbability(VoxelKey{1, 2, 3}, chair, 0.5f);
+  map.setProbability(VoxelKey{0, 0, 0}, cup, 0.25f);
+  map.setProbability(VoxelKey{9, 0, 0}, chair, 0.75f);
+  map.setObject(VoxelKey{1, 2, 3}, 7);
+  map.setObject(VoxelKey{9, 0, 0}, 7);
+  {
+    auto store = open();
+    ASSERT_NE(store, nullptr);
+    ASSERT_TRUE(store->createSession(row("a", "lab 3", 1.0)).ok());
+    ASSERT_TRUE(store->commitFrame("a", frame(1), map, map.takeTouched(), {}, 8).ok());
+  }
+  // The blocks as the release before instances wrote them.
+  const std::string first = oldCellBytes(offsetOf(0, 0, 0), {{cup, 0.25f}}, 0, 0, 0) +
+                            oldCellBytes(offsetOf(1, 2, 3), {{chair, 0.5f}}, 7, 0, 0);
+  const std::string second = oldCellBytes(offsetOf(1, 0, 0), {{chair, 0.75f}}, 7, 0, 0);
+  auto hex = [](const std::string& bytes) {
+    static const char* digits = "0123456789abcdef";
+    std::string out;
+    for (unsigned char c : bytes) {
+      out += digits[c >> 4];
+      out += digits[c & 15];
+    }
+    return out;
+  };
+  auto literal = [&](const std::string& bytes) {
+    return postgres() ? "decode('" + hex(bytes) + "', 'hex')" : "X'" + hex(bytes) + "'";
+  };
+  const int before = currentVersion() - 1;
+  for (const std::string& sql :
+       {"UPDATE blocks SET cells = " + literal(first) + " WHERE session = 'a' AND block = " +
+            std::to_string(static_cast<std::int64_t>(blockOf(VoxelKey{0, 0, 0}))),
+        "UPDATE blocks SET cells = " + literal(second) + " WHERE session = 'a' AND block = " +
+            std::to_string(static_cast<std::int64_t>(blockOf(VoxelKey{9, 0, 0}))),
+        postgres() ? "DELETE FROM semmap_schema WHERE version > " + std::to_string(before)
+                   : "PRAGMA user_version = " + std::to_string(before)}) {
+    ASSERT_TRUE(execSql(sql)) << sql;
+  }
+  {
+    // Read by today's code before migrating, the old blocks are corrupt.
+    SemanticMap probe(opts);
+    probe.classId("chair");
+    probe.classId("cup");
+    EXPECT_FALSE(decodeBlock(blockOf(VoxelKey{0, 0, 0}), first, probe).ok());
+  }
+  auto store = open();
+  ASSERT_NE(store, nullptr);
+  EXPECT_EQ(schemaVersion(), currentVersion());
+  SemanticMap loaded(opts);
+  ASSERT_TRUE(store->loadMap("a", loaded).ok());
+  EXPECT_TRUE(sameMaps(map, loaded));
+  EXPECT_EQ(loaded.find(VoxelKey{1, 2, 3})->evidence, 1);
+  EXPECT_EQ(loaded.find(VoxelKey{9, 0, 0})->evidence, 1);
+  EXPECT_EQ(loaded.find(VoxelKey{0, 0, 0})->evidence, 0);
 }
 
 // The store's setting rows: every setting written and read back, each in a key of its own, and
