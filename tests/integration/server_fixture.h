@@ -55,9 +55,11 @@ class InProcessServer {
     service_.reset();
     std::filesystem::remove_all(dir_);
   }
+  // A localization takes tens of seconds on the sanitized build, and more on a loaded machine:
+  // the clients of the tests wait up to 5 minutes for an answer.
   httplib::Client client() const {
     httplib::Client c("127.0.0.1", port_);
-    c.set_read_timeout(60, 0);
+    c.set_read_timeout(300, 0);
     return c;
   }
   int port() const { return port_; }
@@ -149,14 +151,14 @@ class Daemon {
 
   httplib::Client client() const {
     httplib::Client c("127.0.0.1", port_);
-    c.set_read_timeout(60, 0);
+    c.set_read_timeout(300, 0);
     c.set_connection_timeout(5, 0);
     return c;
   }
   /// A client that can be replaced after a restart.
   std::unique_ptr<httplib::Client> newClient() const {
     auto c = std::make_unique<httplib::Client>("127.0.0.1", port_);
-    c->set_read_timeout(60, 0);
+    c->set_read_timeout(300, 0);
     c->set_connection_timeout(5, 0);
     return c;
   }

@@ -155,8 +155,9 @@ export function setGrid(t, url, session, dir) {
  * off by `offset` ("METRES,DEGREES"): resolves to the API's answer (the CLI's --json output).
  */
 export async function localize(t, url, session, dir, frame, offset) {
-  const out = await cli(t, url, ['--json', '--session', session, 'localize', dir, '--frame',
-                                 String(frame), '--prior-offset', offset]);
+  // A localization takes tens of seconds on the sanitized build, more on a loaded machine.
+  const out = await cli(t, url, ['--json', '--timeout', '600', '--session', session, 'localize',
+                                 dir, '--frame', String(frame), '--prior-offset', offset]);
   return JSON.parse(out);
 }
 

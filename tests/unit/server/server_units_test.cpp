@@ -1689,7 +1689,7 @@ TEST_F(ConfigTest, HelpAndUsage) {
       EXPECT_FALSE(contains(r.error().message, "unknown option")) << name;
     }
   }
-  EXPECT_EQ(named, 18);
+  EXPECT_EQ(named, 23);
 }
 
 // ---------------------------------------------------------------------------------------------
