@@ -1782,7 +1782,7 @@ components:
         box:
           allOf:
             - {$ref: '#/components/schemas/Box'}
-          description: the seen extent, per axis the 5 % and 95 % quantiles of the probability mass, each cell's mass spread over its width (a face may lie inside a cell)
+          description: in whole cells, between the 1 % and 99 % quantiles of the probability mass per axis
         confidence: {type: number, description: 'mean probability of the class over its cells'}
         voxels: {type: integer}
         observations: {type: integer, description: 'frames in which an observation reached it'}

@@ -20,36 +20,30 @@ struct Member {
   std::uint16_t observations = 0;
 };
 
-// The object's box leaves out the outermost 5 % of its probability mass on each side of each
-// axis: the blur that the N sampled poses spread around every surface (and the fringe of depth
-// noise and dilated masks) would otherwise set the box. Measured on the cabinet (README, "Map
-// evaluation"): 1 % left the faces 6 to 16 cm out under declared noise, 10 % cut into the
-// object with true poses.
-constexpr double kBoxTailMass = 0.05;
+// The object's box leaves out the outermost 1 % of its probability mass on each side of each
+// axis: the fringe that pose noise spreads around a surface would otherwise set the box.
+constexpr double kBoxTailMass = 0.01;
 
-// The [tail, 1 - tail] quantiles of coordinates weighted by probability, each cell's mass
-// spread evenly over its width (so a face can fall inside a cell).
-std::pair<float, float> massQuantiles(std::vector<std::pair<float, float>>& coord_p, float width,
-                                      double tail) {
+// The [tail, 1 - tail] quantiles of coordinates weighted by probability.
+std::pair<float, float> massQuantiles(std::vector<std::pair<float, float>>& coord_p) {
   std::sort(coord_p.begin(), coord_p.end());
   double total = 0.0;
   for (const auto& [c, p] : coord_p) total += p;
-  auto at = [&](double mass) {
-    double cumulative = 0.0;
-    std::size_t i = 0;
-    while (i < coord_p.size()) {
-      const float c = coord_p[i].first;
-      double here = 0.0;
-      for (; i < coord_p.size() && coord_p[i].first == c; ++i) here += coord_p[i].second;
-      if (cumulative + here >= mass && here > 0.0) {
-        const double share = std::clamp((mass - cumulative) / here, 0.0, 1.0);
-        return c - 0.5f * width + static_cast<float>(share) * width;
-      }
-      cumulative += here;
+  float low = coord_p.front().first, high = coord_p.back().first;
+  double cumulative = 0.0;
+  bool low_set = false;
+  for (const auto& [c, p] : coord_p) {
+    cumulative += p;
+    if (!low_set && cumulative > kBoxTailMass * total) {
+      low = c;
+      low_set = true;
     }
-    return coord_p.back().first + 0.5f * width;
-  };
-  return {at(tail * total), at((1.0 - tail) * total)};
+    if (cumulative >= (1.0 - kBoxTailMass) * total) {
+      high = c;
+      break;
+    }
+  }
+  return {low, high};
 }
 
 template <class F>
@@ -294,9 +288,9 @@ const std::vector<SemanticObject>& ObjectTracker::update(SemanticMap& map, std::
         most_observed = std::max<std::uint32_t>(most_observed, cells[m].observations);
       }
       for (int a = 0; a < 3; ++a) {
-        const auto [low, high] = massQuantiles(axes[a], voxel, kBoxTailMass);
-        o.box.min[a] = low;
-        o.box.max[a] = high;
+        const auto [low, high] = massQuantiles(axes[a]);
+        o.box.min[a] = low - 0.5f * voxel;
+        o.box.max[a] = high + 0.5f * voxel;
       }
       o.centroid = (centroid / weight).cast<float>();
       o.voxels = g.size();

@@ -29,9 +29,8 @@ struct SemanticObject {
   std::uint32_t id = 0;
   std::string class_name;
   Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  ///< probability-weighted, map frame
-  /// Map frame, the seen extent: per axis, the 5 % and 95 % quantiles of the object's
-  /// probability mass (each cell's mass spread over its width, so a face may lie inside a
-  /// cell), so that the blur of the sampled poses around each surface does not set it.
+  /// Map frame, in whole cells: per axis, the cells between the 1 % and 99 % quantiles of the
+  /// object's probability mass, so that the fringe pose noise spreads does not set it.
   Aabb box;
   float confidence = 0.0f;  ///< mean probability of the class over the object's cells
   std::size_t voxels = 0;
