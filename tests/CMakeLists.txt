@@ -123,7 +123,8 @@ semmap_add_test(semmap_localization_tests LABEL unit
     unit/localization/hypotheses_test.cpp
     unit/localization/refine_test.cpp
     unit/localization/localize_test.cpp
-  LIBS semmap_localization semmap_sim)
+    unit/localization/direct_kdtree_test.cpp
+  LIBS semmap_localization semmap_sim semmap_pcl)
 
 semmap_add_test(semmap_service_unit_tests PG LABEL unit
   SOURCES unit/server/server_units_test.cpp unit/server/lease_test.cpp
@@ -226,6 +227,7 @@ target_compile_definitions(semmap_dataset_tests PRIVATE SEMMAP_EVAL_PATH="$<TARG
 add_dependencies(semmap_dataset_tests semmap-eval)
 # The recording module's private image codecs are tested against OpenCV's.
 target_include_directories(semmap_dataset_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/recording)
+target_include_directories(semmap_localization_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/localization)
 
 # The module order holds for includes as CMake holds it for links (cmake/SemmapLayers.cmake).
 add_test(NAME layers.includes

@@ -250,7 +250,13 @@ Result<LocalizeAnswer> localize(const SemanticMap& map, const std::vector<Semant
     for (const LocalizeMatch& m : initial.matches) {
       const std::vector<Eigen::Vector3f>* c = cells.find(m.object);
       if (c == nullptr) continue;
-      if (used.insert(m.object).second) target.insert(target.end(), c->begin(), c->end());
+      // Every object of the match's class: a view may span two instances of one class.
+      for (const SemanticObject& o : objects) {
+        if (o.class_name != m.class_name || !used.insert(o.id).second) continue;
+        if (const std::vector<Eigen::Vector3f>* oc = cells.find(o.id)) {
+          target.insert(target.end(), oc->begin(), oc->end());
+        }
+      }
       for (const LocalizeDetection& d : detections) {
         if (d.instance != m.instance) continue;
         spans.emplace_back(source.size(), d.points_P.size());

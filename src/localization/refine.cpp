@@ -1,17 +1,22 @@
 #include "semmap/localization/refine.h"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <tuple>
+#include <unordered_map>
+#include <vector>
 
 #include <pcl/features/normal_3d.h>
-#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/gicp.h>
 #include <pcl/registration/icp.h>
 #include <pcl/registration/transformation_estimation_2D.h>
 #include <Eigen/Eigenvalues>
+
+#include "direct_kdtree.h"
+#include "semmap/core/types.h"
 
 namespace semmap {
 namespace {
@@ -33,7 +38,8 @@ Cloud::Ptr toCloud(const std::vector<Eigen::Vector3f>& points, const Eigen::Isom
 std::pair<Eigen::Isometry3d, bool> icpPass(const std::vector<Eigen::Vector3f>& points_P,
                                            const std::vector<Eigen::Vector3f>& cells_map,
                                            const Eigen::Isometry3d& T_map_P, PoseDof dof,
-                                           double max_distance_m, int iterations, bool gicp) {
+                                           double max_distance_m, int iterations,
+                                           double convergence_m, bool gicp) {
   // Both clouds about P's origin, so that ICP's rotations turn about it: dropping a planar
   // pass's roll and pitch then leaves its translation meaningful.
   const Eigen::Isometry3d T_O_map(Eigen::Translation3d(-T_map_P.translation()));
@@ -50,10 +56,14 @@ std::pair<Eigen::Isometry3d, bool> icpPass(const std::vector<Eigen::Vector3f>& p
   }
   icp->setMaxCorrespondenceDistance(max_distance_m);
   icp->setMaximumIterations(iterations);
-  icp->setTransformationEpsilon(1e-10);
-  icp->setEuclideanFitnessEpsilon(1e-10);
+  // PCL compares the squared translation of an iteration, and the cosine of its rotation.
+  icp->setTransformationEpsilon(convergence_m * convergence_m);
+  icp->setTransformationRotationEpsilon(std::cos(0.01 * M_PI / 180.0));
+  icp->setEuclideanFitnessEpsilon(1e-12);
   icp->setInputSource(source);
   icp->setInputTarget(target);
+  icp->setSearchMethodSource(std::make_shared<DirectKdTree>());
+  icp->setSearchMethodTarget(std::make_shared<DirectKdTree>());
   Cloud aligned;
   icp->align(aligned);
   const Eigen::Matrix4d delta = icp->getFinalTransformation().cast<double>();
@@ -78,6 +88,25 @@ std::pair<Eigen::Isometry3d, bool> icpPass(const std::vector<Eigen::Vector3f>& p
   return {T, icp->hasConverged()};
 }
 
+// One point per cube of edge `edge_m`, the mean of the points in it, in first-seen order.
+std::vector<Eigen::Vector3f> thinned(const std::vector<Eigen::Vector3f>& points, double edge_m) {
+  std::unordered_map<VoxelKey, std::size_t> slot;
+  std::vector<Eigen::Vector3f> sum;
+  std::vector<int> count;
+  const auto edge = static_cast<float>(edge_m);
+  for (const Eigen::Vector3f& p : points) {
+    const auto [it, fresh] = slot.try_emplace(voxelKeyOf(p, edge), sum.size());
+    if (fresh) {
+      sum.push_back(Eigen::Vector3f::Zero());
+      count.push_back(0);
+    }
+    sum[it->second] += p;
+    ++count[it->second];
+  }
+  for (std::size_t i = 0; i < sum.size(); ++i) sum[i] /= static_cast<float>(count[i]);
+  return sum;
+}
+
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d S;
   S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
@@ -98,7 +127,8 @@ Result<Refinement> refinePose(const std::vector<Eigen::Vector3f>& points_P,
                          std::to_string(cells_map.size()));
   }
   if (!(options.fine_distance_m > 0.0) || !(options.coarse_distance_m > 0.0) ||
-      options.iterations < 1 || options.normal_neighbours < 3 || options.passes < 1 ||
+      options.iterations < 1 || !(options.convergence_m > 0.0) ||
+      !(options.coarse_voxel_m >= 0.0) || options.normal_neighbours < 3 || options.passes < 1 ||
       options.passes > 10) {
     return makeError(ErrorCode::kInvalidArgument, "refine options out of range");
   }
@@ -107,16 +137,21 @@ Result<Refinement> refinePose(const std::vector<Eigen::Vector3f>& points_P,
   Refinement out;
   Eigen::Isometry3d T = T_map_P_initial;
   bool converged = false;
+  const std::vector<Eigen::Vector3f> coarse =
+      options.coarse_voxel_m > 0.0 ? thinned(points_P, options.coarse_voxel_m) : points_P;
+  const std::vector<Eigen::Vector3f>& early = coarse.size() >= kMinPoints ? coarse : points_P;
   if (dof == PoseDof::kPlanar && options.planar_gicp_start) {
-    T = icpPass(points_P, cells_map, T, dof, options.coarse_distance_m, options.iterations, true)
+    T = icpPass(early, cells_map, T, dof, options.coarse_distance_m, options.iterations,
+                options.convergence_m, true)
             .first;
   }
   for (int pass = 0; pass < options.passes; ++pass) {
     const double f = options.passes == 1 ? 1.0 : static_cast<double>(pass) / (options.passes - 1);
     const double distance_m = options.coarse_distance_m *
                               std::pow(options.fine_distance_m / options.coarse_distance_m, f);
-    std::tie(T, converged) =
-        icpPass(points_P, cells_map, T, dof, distance_m, options.iterations, false);
+    const bool last = pass + 1 == options.passes;
+    std::tie(T, converged) = icpPass(last ? points_P : early, cells_map, T, dof, distance_m,
+                                     options.iterations, options.convergence_m, false);
   }
   out.T_map_P = T;
   out.converged = converged;
@@ -124,14 +159,14 @@ Result<Refinement> refinePose(const std::vector<Eigen::Vector3f>& points_P,
   // The covariance: point-to-plane residuals r_i = n_i . (q_i - t_i) about the optimum, with
   // the perturbation of NoiseAt::kRobotPose (translation in map axes, rotation about P's origin).
   pcl::NormalEstimation<Point, pcl::Normal> ne;
-  pcl::search::KdTree<Point>::Ptr tree(new pcl::search::KdTree<Point>);
+  const auto tree = std::make_shared<DirectKdTree>();
   ne.setInputCloud(target);
   ne.setSearchMethod(tree);
   ne.setKSearch(options.normal_neighbours);
   pcl::PointCloud<pcl::Normal> normals;
   ne.compute(normals);
 
-  pcl::KdTreeFLANN<Point> kd;
+  DirectKdTree kd;
   kd.setInputCloud(target);
   const Eigen::Vector3d centre = out.T_map_P.translation();
   Covariance6d H = Covariance6d::Zero();

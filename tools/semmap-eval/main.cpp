@@ -117,6 +117,9 @@ constexpr const char* kLocalizeUsage =
     "  --icp-iterations N  ICP iterations per pass (default 40)\n"
     "  --icp-passes N      ICP passes from the coarse to the fine distance (default 3)\n"
     "  --icp-fine-m M      the last pass's correspondence distance (default 0.1)\n"
+    "  --icp-convergence-m M  a pass ends when an iteration moves less (default 0.0001)\n"
+    "  --icp-coarse-voxel-m M  passes before the last align one point per cube of this edge\n"
+    "                      (default 0: every point)\n"
     "  --max-frames N      localize at most N frames\n"
     "  --per-frame         a row per frame\n"
     "  --json              one JSON object on stdout\n";
@@ -465,6 +468,12 @@ int runLocalize(const std::vector<std::string>& args) {
     } else if (a == "--icp-fine-m") {
       if (!number(options.localize.refine.fine_distance_m))
         return fail("--icp-fine-m needs metres");
+    } else if (a == "--icp-convergence-m") {
+      if (!number(options.localize.refine.convergence_m))
+        return fail("--icp-convergence-m needs metres");
+    } else if (a == "--icp-coarse-voxel-m") {
+      if (!number(options.localize.refine.coarse_voxel_m))
+        return fail("--icp-coarse-voxel-m needs metres");
     } else if (a == "--seed") {
       if (!number(x) || x < 0) return fail("--seed needs a number");
       options.seed = static_cast<std::uint64_t>(x);

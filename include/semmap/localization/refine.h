@@ -23,7 +23,15 @@ struct RefineOptions {
   double coarse_distance_m = 0.4;  ///< correspondences farther apart are ignored, first pass
   double fine_distance_m = 0.1;    ///< the same, last pass and covariance
   int passes = 3;       ///< distances shrink geometrically from coarse to fine, in [1, 10]
-  int iterations = 40;  ///< per pass
+  int iterations = 40;  ///< at most, per pass
+  /// A pass ends early when an iteration moves the points less than this (m) and turns them
+  /// less than 0.01 degree.
+  double convergence_m = 1e-4;
+  /// When positive, the start and every pass but the last align one point per cube of this
+  /// edge (m), the mean of its points; the last pass and the covariance use every point. 0
+  /// (the default): every pass uses every point. 0.05 halves a call on the demo scene but
+  /// turned two to four of the recorded cabinet's answers wrong (README, Relocalization).
+  double coarse_voxel_m = 0.0;
   /// Planar: start with a generalized ICP pass in 6 DoF, projected back to x, y, yaw, which
   /// slides less along flat faces than point-to-point ICP from far away.
   bool planar_gicp_start = true;
