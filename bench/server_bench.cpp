@@ -168,7 +168,8 @@ int main(int argc, char** argv) {
   const int width = intrinsics["width"];
   const int height = intrinsics["height"];
 
-  // Baseline: the same frames decoded and ingested in process.
+  // Baseline: the same frames decoded (as the service does for a session that keeps no raw
+  // frames) and ingested in process.
   double inprocess_fps = 0.0;
   {
     auto session = MappingSession::create(SessionConfig{});
@@ -179,13 +180,39 @@ int main(int argc, char** argv) {
       const auto& m = frames[static_cast<std::size_t>(n) % frames.size()];
       json meta = json::parse(m.meta);
       meta["stamp"] = 0.1 * n;
-      auto in = server::decodeFrame({meta.dump(), m.colour, m.depth, "", m.masks}, limits);
+      auto in = server::decodeFrame({meta.dump(), m.colour, m.depth, "", m.masks}, limits,
+                                    server::ColourDecode::kWhenSegmenting);
       if (!in.ok() || !(*session)->ingest(in->input).ok()) {
         std::cerr << "in-process ingest failed\n";
         return 1;
       }
     }
     inprocess_fps = total_frames / seconds(Clock::now() - start);
+  }
+
+  // The decode stage alone, in process: the colour decoded (a session that keeps raw frames)
+  // against checked from its PNG header only (frames bringing their instances), interleaved.
+  double decode_full_ms = 0.0;
+  double decode_header_ms = 0.0;
+  {
+    server::FrameLimits limits;
+    limits.temp_dir = "/tmp";
+    for (int n = 0; n < total_frames; ++n) {
+      const auto& m = frames[static_cast<std::size_t>(n) % frames.size()];
+      const proto::FrameParts parts{m.meta, m.colour, m.depth, "", m.masks};
+      for (const auto mode :
+           {server::ColourDecode::kAlways, server::ColourDecode::kWhenSegmenting}) {
+        const auto t0 = Clock::now();
+        auto in = server::decodeFrame(parts, limits, mode);
+        const double ms = 1000.0 * seconds(Clock::now() - t0);
+        if (!in.ok()) {
+          std::cerr << "in-process decode failed: " << in.error().message << "\n";
+          return 1;
+        }
+        (mode == server::ColourDecode::kAlways ? decode_full_ms : decode_header_ms) +=
+            ms / total_frames;
+      }
+    }
   }
 
   // The service on loopback, as semmapd runs it, on one store ("" is SQLite in tmp/db).
@@ -330,6 +357,8 @@ int main(int argc, char** argv) {
               {"detections_per_frame", static_cast<double>(detections) / frames.size()},
               {"sync", sync},
               {"frame_nice", nice},
+              {"in_process_decode_ms",
+               {{"colour_decoded", decode_full_ms}, {"colour_header_only", decode_header_ms}}},
               {"ingest", runs[0]["ingest"]},
               {"nearest", runs[0]["nearest"]}};
   if (runs.size() > 1)
@@ -343,6 +372,10 @@ int main(int argc, char** argv) {
               sync.c_str(), nice);
   std::printf("ingest, %d frames, one client:\n", total_frames);
   std::printf("  in process (decode + ingest)  %7.1f frames/s\n", inprocess_fps);
+  std::printf(
+      "  in process decode             %.2f ms with the colour decoded, %.2f ms with its "
+      "header only\n",
+      decode_full_ms, decode_header_ms);
   for (const json& run : runs) {
     const json& in = run["ingest"];
     const json& q = run["nearest"];

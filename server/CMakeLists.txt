@@ -22,7 +22,7 @@ target_include_directories(semmap_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(semmap_app
   PUBLIC semmap_store semmap_proto semmap_mapping semmap_sim semmap_localization Threads::Threads
          nlohmann_json::nlohmann_json
-  PRIVATE semmap_options)
+  PRIVATE semmap_options PNG::PNG)
 
 add_library(semmap_http
   http/server.cpp http/status.cpp http/request.cpp http/routes_service.cpp

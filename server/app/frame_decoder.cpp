@@ -5,8 +5,10 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 
+#include <png.h>
 #include <nlohmann/json.hpp>
 
 #include "semmap/core/image_size.h"
@@ -46,6 +48,69 @@ Status checkImage(const std::string& bytes, const char* part, const FrameLimits&
   return {};
 }
 
+// libpng reports errors by longjmp from its error callback; the message is kept here.
+struct PngHeaderError {
+  char message[200] = "";
+};
+
+void pngHeaderFail(png_structp png, png_const_charp message) {
+  auto* error = static_cast<PngHeaderError*>(png_get_error_ptr(png));
+  std::snprintf(error->message, sizeof error->message, "%s", message);
+  png_longjmp(png, 1);
+}
+
+void pngHeaderWarn(png_structp, png_const_charp) {}
+
+struct PngHeaderSource {
+  const std::string* bytes;
+  std::size_t offset = 0;
+};
+
+void pngHeaderRead(png_structp png, png_bytep out, png_size_t n) {
+  auto* src = static_cast<PngHeaderSource*>(png_get_io_ptr(png));
+  if (src->bytes->size() - src->offset < n) png_error(png, "the PNG is truncated");
+  std::memcpy(out, src->bytes->data() + src->offset, n);
+  src->offset += n;
+}
+
+bool isPng(const std::string& bytes) {
+  return bytes.size() >= 8 &&
+         png_sig_cmp(reinterpret_cast<png_const_bytep>(bytes.data()), 0, 8) == 0;
+}
+
+// A PNG colour image checked without decoding its pixels: libpng reads the signature and the
+// chunks up to the image data, checking IHDR (its CRC, a width and height above 0, a valid
+// combination of bit depth and colour type); the size must be the depth image's. Every valid
+// combination is accepted, as the decoder turns each into 8-bit RGB.
+Status checkPngColourHeader(const std::string& bytes, int width, int height) {
+  PngHeaderError error;
+  png_structp png =
+      png_create_read_struct(PNG_LIBPNG_VER_STRING, &error, pngHeaderFail, pngHeaderWarn);
+  if (png == nullptr) return makeError(ErrorCode::kInternal, "cannot start libpng");
+  png_infop info = png_create_info_struct(png);
+  if (info == nullptr) {
+    png_destroy_read_struct(&png, nullptr, nullptr);
+    return makeError(ErrorCode::kInternal, "cannot start libpng");
+  }
+  PngHeaderSource source{&bytes, 0};
+  png_uint_32 w = 0;
+  png_uint_32 h = 0;
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    return bad(std::string("color: not a readable PNG: ") + error.message);
+  }
+  png_set_read_fn(png, &source, pngHeaderRead);
+  png_read_info(png, info);
+  w = png_get_image_width(png, info);
+  h = png_get_image_height(png, info);
+  png_destroy_read_struct(&png, &info, nullptr);
+  if (w != static_cast<png_uint_32>(width) || h != static_cast<png_uint_32>(height)) {
+    return bad("color image is " + std::to_string(w) + "x" + std::to_string(h) +
+               " but the depth image is " + std::to_string(width) + "x" + std::to_string(height));
+  }
+  return {};
+}
+
 Result<OrganizedCloud> readPostedPcd(const std::string& bytes, const FrameLimits& limits) {
   // The declared size against the limit and the part's length, before anything is written or
   // allocated for it.
@@ -76,7 +141,8 @@ Result<OrganizedCloud> readPostedPcd(const std::string& bytes, const FrameLimits
 
 Result<OrganizedCloud> decodeCloud(const CloudParts& parts,
                                    const std::optional<PinholeIntrinsics>& intrinsics,
-                                   double depth_scale, const FrameLimits& limits) {
+                                   double depth_scale, const FrameLimits& limits,
+                                   bool decode_colour) {
   if (parts.depth.empty() == parts.cloud.empty()) {
     return bad("a frame needs exactly one of the parts \"depth\" and \"cloud\"");
   }
@@ -100,7 +166,11 @@ Result<OrganizedCloud> decodeCloud(const CloudParts& parts,
       return makeError(ErrorCode::kTooLarge, "the depth image is beyond the server's size limit");
     }
     std::optional<ColourImage> colour;
-    if (!parts.colour.empty()) {
+    if (!parts.colour.empty() && !decode_colour && isPng(parts.colour)) {
+      if (Status s = checkPngColourHeader(parts.colour, depth->width, depth->height); !s.ok()) {
+        return s.error();
+      }
+    } else if (!parts.colour.empty()) {
       auto c = decodeColourImage(parts.colour);
       if (!c.ok()) return bad("color: " + c.error().message);
       colour = std::move(*c);
@@ -136,7 +206,8 @@ Result<InstanceMask> decodeInstances(const json& instances, const std::string& m
   return mask;
 }
 
-Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& limits) {
+Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& limits,
+                                 ColourDecode colour) {
   if (parts.meta.empty()) return bad("the \"meta\" part (JSON) is required");
   const json meta = parseRequestJson(parts.meta);
   if (meta.is_discarded()) {
@@ -221,8 +292,9 @@ Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& lim
                                                " instances, more than the server's limit of " +
                                                std::to_string(limits.max_instances));
   }
+  const bool decode_colour = colour == ColourDecode::kAlways || !meta.contains("instances");
   auto cloud = decodeCloud({parts.colour, parts.depth, parts.cloud, parts.masks}, in.intrinsics,
-                           depth_scale, limits);
+                           depth_scale, limits, decode_colour);
   if (!cloud.ok()) return cloud.error();
   in.cloud = std::move(*cloud);
   auto mask = decodeInstances(instances, parts.masks, in.cloud.width, in.cloud.height, limits);

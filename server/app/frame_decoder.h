@@ -55,10 +55,14 @@ struct CloudParts {
 
 /// The frame's cloud in the sensor frame, from its depth image and intrinsics (depth_scale units
 /// per metre) or from its PCD, with the colour when given; every image's size is checked from
-/// its header against the intrinsics and the limits before anything is decoded.
+/// its header against the intrinsics and the limits before anything is decoded. Without
+/// `decode_colour` a PNG colour part is only checked from its header (signature, IHDR: size,
+/// bit depth and colour type, read by libpng) and the cloud has no colours; colour parts in
+/// other formats are still decoded, as they have no header the server reads.
 Result<OrganizedCloud> decodeCloud(const CloudParts& parts,
                                    const std::optional<PinholeIntrinsics>& intrinsics,
-                                   double depth_scale, const FrameLimits& limits);
+                                   double depth_scale, const FrameLimits& limits,
+                                   bool decode_colour = true);
 
 /// The instance mask of a w x h frame: `instances` is the JSON list of meta.instances (COCO RLE
 /// masks, or ids of the `masks` PNG, or boxes).
@@ -70,6 +74,12 @@ Result<InstanceMask> decodeInstances(const nlohmann::json& instances, const std:
 /// masks naming unlisted instances, boxes outside the image or of instances that also have a
 /// mask, non-finite or non-unit transforms, a covariance that is not 36 finite numbers
 /// (positive semi-definiteness is checked by the session).
-Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& limits);
+///
+/// The colour is only needed by a 2D segmenter, which runs on frames without "instances", and
+/// by a replay of kept raw frames, which must decode it then: with kWhenSegmenting a frame that
+/// brings its instances has its PNG colour part checked from the header alone (see decodeCloud).
+enum class ColourDecode { kAlways, kWhenSegmenting };
+Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& limits,
+                                 ColourDecode colour = ColourDecode::kAlways);
 
 }  // namespace semmap::server

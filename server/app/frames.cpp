@@ -81,7 +81,10 @@ Status Service::admitFrame() {
 
 Status Service::decodeStage(FrameJob& job) {
   // In parallel with the frames ahead of this one.
-  auto decoded = decodeFrame(job.parts, options_.limits);
+  // The colour is decoded only for the session's 2D segmenter or for raw frames kept to replay.
+  auto decoded = decodeFrame(
+      job.parts, options_.limits,
+      job.session.settings.keep_raw_frames ? ColourDecode::kAlways : ColourDecode::kWhenSegmenting);
   job.answer.times_ms["decode"] = msSince(job.start);
   if (!decoded.ok()) return decoded.error();
   job.decoded = std::move(*decoded);
