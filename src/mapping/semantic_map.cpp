@@ -372,10 +372,110 @@ std::uint32_t SemanticMap::findOrInsert(std::uint64_t key) {
   }
   index_[s] = static_cast<std::uint32_t>(entries_.size());
   entries_.push_back(Entry{key, MapCell{}});
+  noteBlockCell(key, true);
   return index_[s];
 }
 
+namespace {
+
+constexpr std::uint64_t kFieldMask = (std::uint64_t{1} << 21) - 1;
+
+// The block of a packed key (each 21-bit field divided by 8), and the cell's bit in it.
+std::uint64_t blockKeyOf(std::uint64_t key) {
+  return (((key >> 42) & kFieldMask) >> 3) << 42 | (((key >> 21) & kFieldMask) >> 3) << 21 |
+         ((key & kFieldMask) >> 3);
+}
+
+unsigned blockBitOf(std::uint64_t key) {
+  return static_cast<unsigned>(((key >> 42) & 7) << 6 | ((key >> 21) & 7) << 3 | (key & 7));
+}
+
+std::uint64_t cellKeyOf(std::uint64_t block, unsigned bit) {
+  return (((block >> 42) & kFieldMask) << 3 | (bit >> 6)) << 42 |
+         (((block >> 21) & kFieldMask) << 3 | ((bit >> 3) & 7)) << 21 |
+         ((block & kFieldMask) << 3 | (bit & 7));
+}
+
+}  // namespace
+
+void SemanticMap::noteBlockCell(std::uint64_t key, bool present) {
+  const std::uint64_t block = blockKeyOf(key);
+  const unsigned bit = blockBitOf(key);
+  const auto found = block_index_.find(block);
+  if (present) {
+    std::uint32_t b = 0;
+    if (found == block_index_.end()) {
+      b = static_cast<std::uint32_t>(blocks_.size());
+      blocks_.push_back(Block{block, {}});
+      block_index_.emplace(block, b);
+    } else {
+      b = found->second;
+    }
+    blocks_[b].bits[bit >> 6] |= std::uint64_t{1} << (bit & 63);
+    return;
+  }
+  if (found == block_index_.end()) return;
+  const std::uint32_t b = found->second;
+  Block& here = blocks_[b];
+  here.bits[bit >> 6] &= ~(std::uint64_t{1} << (bit & 63));
+  if (std::any_of(here.bits.begin(), here.bits.end(), [](std::uint64_t w) { return w != 0; })) {
+    return;
+  }
+  // The block is empty: the last one moves into its place.
+  block_index_.erase(found);
+  const auto last = static_cast<std::uint32_t>(blocks_.size() - 1);
+  if (b != last) {
+    blocks_[b] = blocks_[last];
+    block_index_[blocks_[b].key] = b;
+  }
+  blocks_.pop_back();
+}
+
+// The indices of the cells, in decreasing order, of every block whose cell centres may reach
+// the view: in front of the camera between 0.05 m and max_view_depth_m, and projecting into
+// the image. The sphere around a block's cell centres is tested against the planes bounding
+// that view, with a margin of a voxel (and of the float rounding of far coordinates), so that
+// no cell the rule would judge seen is left out; the rest cost nothing.
+void SemanticMap::viewCandidates(const Eigen::Isometry3d& T_map_sensor, const PinholeIntrinsics& K,
+                                 std::vector<std::uint32_t>& out) const {
+  out.clear();
+  const double voxel = options_.voxel_m;
+  const Eigen::Isometry3d T_S_M = T_map_sensor.inverse();
+  const Eigen::Vector3d o_M = T_map_sensor.translation();
+  const double radius = 3.5 * std::sqrt(3.0) * voxel;
+  const double far = options_.max_view_depth_m;
+  // The image's side planes through the optical centre: n . p >= 0 inside.
+  const std::array<Eigen::Vector3d, 4> planes = {
+      Eigen::Vector3d(K.fx, 0.0, K.cx).normalized(),
+      Eigen::Vector3d(-K.fx, 0.0, K.width - K.cx).normalized(),
+      Eigen::Vector3d(0.0, K.fy, K.cy).normalized(),
+      Eigen::Vector3d(0.0, -K.fy, K.height - K.cy).normalized()};
+  constexpr double kOffset = static_cast<double>(std::int64_t{1} << 17);  // blocks per field
+  for (const Block& b : blocks_) {
+    const Eigen::Vector3d c_M(
+        (static_cast<double>((b.key >> 42) & kFieldMask) - kOffset) * 8.0 * voxel + 4.0 * voxel,
+        (static_cast<double>((b.key >> 21) & kFieldMask) - kOffset) * 8.0 * voxel + 4.0 * voxel,
+        (static_cast<double>(b.key & kFieldMask) - kOffset) * 8.0 * voxel + 4.0 * voxel);
+    const double r =
+        radius + voxel + 1e-5 * (c_M.cwiseAbs().maxCoeff() + o_M.cwiseAbs().maxCoeff());
+    const Eigen::Vector3d c_S = T_S_M * c_M;
+    if (c_S.z() + r < 0.05 || c_S.z() - r > far) continue;
+    bool outside = false;
+    for (const Eigen::Vector3d& n : planes) outside = outside || n.dot(c_S) < -r;
+    if (outside) continue;
+    for (unsigned w = 0; w < 8; ++w) {
+      for (std::uint64_t bits = b.bits[w]; bits != 0; bits &= bits - 1) {
+        const auto bit = static_cast<unsigned>(w * 64 + __builtin_ctzll(bits));
+        const std::int64_t i = findIndex(cellKeyOf(b.key, bit));
+        if (i >= 0) out.push_back(static_cast<std::uint32_t>(i));
+      }
+    }
+  }
+  std::sort(out.begin(), out.end(), std::greater<>());
+}
+
 void SemanticMap::eraseAt(std::uint32_t index) {
+  noteBlockCell(entries_[index].key, false);
   const std::size_t mask = index_.size() - 1;
   // Remove the slot pointing at `index`, then shift later slots of the probe chain back.
   std::size_t hole = slotOf(entries_[index].key);
@@ -474,6 +574,8 @@ void SemanticMap::setObject(const VoxelKey& key, std::uint32_t object) {
 
 void SemanticMap::clear() {
   entries_.clear();
+  blocks_.clear();
+  block_index_.clear();
   rehash(1024);
   changes_.clear();
   all_changed_ = true;
@@ -495,7 +597,13 @@ void SemanticMap::restoreCell(const VoxelKey& key, const MapCell& cell) {
 }
 
 std::size_t SemanticMap::memoryBytes() const {
-  return entries_.capacity() * sizeof(Entry) + index_.capacity() * sizeof(std::uint32_t);
+  // The block index's hash table: a node (key, value and the next pointer) per block and a
+  // bucket pointer.
+  const std::size_t block_table =
+      block_index_.size() * (sizeof(std::pair<const std::uint64_t, std::uint32_t>) + 8) +
+      block_index_.bucket_count() * sizeof(void*);
+  return entries_.capacity() * sizeof(Entry) + index_.capacity() * sizeof(std::uint32_t) +
+         blocks_.capacity() * sizeof(Block) + block_table;
 }
 
 Result<FusionStats> SemanticMap::integrate(const FrameUpdate& frame) {
@@ -659,7 +767,18 @@ Result<FusionStats> SemanticMap::integrate(const FrameUpdate& frame) {
     const auto max_depth = static_cast<float>(options_.max_view_depth_m);
     const std::array<ClassId, MapCell::kSlots> none{kNoClass, kNoClass, kNoClass, kNoClass};
     const std::array<float, MapCell::kSlots> zero{};
-    for (std::size_t i = entries_.size(); i-- > 0;) {
+    // Of the cells in the blocks that may be in view (or every cell), in decreasing index
+    // order either way: a cell removed is replaced by the last one, which was judged already.
+    std::vector<std::uint32_t> candidates;
+    if (block_visibility_) {
+      viewCandidates(frame.T_map_sensor, *frame.intrinsics, candidates);
+    } else {
+      candidates.resize(entries_.size());
+      for (std::size_t i = 0; i < candidates.size(); ++i) {
+        candidates[i] = static_cast<std::uint32_t>(candidates.size() - 1 - i);
+      }
+    }
+    for (const std::uint32_t i : candidates) {
       MapCell& cell = entries_[i].cell;
       if (cell.last_observed == frame.sequence) continue;
       const Eigen::Vector3f c_M = voxelCentre(unpackVoxelKey(entries_[i].key), voxel);
@@ -670,7 +789,7 @@ Result<FusionStats> SemanticMap::integrate(const FrameUpdate& frame) {
       blend(cell, k, none, zero, prune);
       ++stats.decayed_cells;
       if (empty(cell)) {
-        eraseAt(static_cast<std::uint32_t>(i));
+        eraseAt(i);
         ++stats.pruned_cells;
       }
     }

@@ -37,6 +37,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -225,8 +226,13 @@ class SemanticMap {
   /// Sets the sequence number of the last fused frame, when a saved map is restored.
   void restoreSequence(std::uint32_t sequence) { last_sequence_ = sequence; }
 
-  /// Bytes held by the cells and the hash index.
+  /// Bytes held by the cells, the hash index and the block index.
   std::size_t memoryBytes() const;
+
+  /// Whether the visibility rule judges only the cells of the 8 x 8 x 8 blocks that may lie in
+  /// the camera's view (the default) or every cell of the map, as it once did: the same cells
+  /// decay either way, in the same order; tests compare the two.
+  void setBlockVisibility(bool on) { block_visibility_ = on; }
 
  private:
   struct Entry {
@@ -239,6 +245,9 @@ class SemanticMap {
   void rehash(std::size_t capacity);
   void noteChange(std::uint64_t key, std::uint32_t object);
   std::size_t slotOf(std::uint64_t key) const;
+  void noteBlockCell(std::uint64_t key, bool present);
+  void viewCandidates(const Eigen::Isometry3d& T_map_sensor, const PinholeIntrinsics& K,
+                      std::vector<std::uint32_t>& out) const;
 
   FusionOptions options_;
   ClassRegistry registry_;
@@ -251,6 +260,15 @@ class SemanticMap {
   bool all_changed_ = true;  // a new map: nothing has been grouped yet
   std::vector<std::uint64_t> touched_;
   bool all_touched_ = false;
+  // Which cells each 8 x 8 x 8 block of the map holds, so that the visibility rule passes over
+  // the blocks out of view without touching their cells.
+  struct Block {
+    std::uint64_t key;                  // the packed key with every field divided by 8
+    std::array<std::uint64_t, 8> bits;  // bit (x % 8) * 64 + (y % 8) * 8 + z % 8
+  };
+  std::vector<Block> blocks_;
+  std::unordered_map<std::uint64_t, std::uint32_t> block_index_;  // block key -> blocks_ index
+  bool block_visibility_ = true;
 };
 
 }  // namespace semmap

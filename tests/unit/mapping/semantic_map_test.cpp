@@ -1276,3 +1276,109 @@ TEST_F(SemanticMapRejects, PosesAndPointsBeyondTheKeysRangeOrTooManyPoses) {
     EXPECT_EQ(map_.lastSequence(), 5u) << what;
   }
 }
+
+namespace {
+
+// Every cell in storage order, with every field: the visibility rule's two paths must leave
+// the same map, stored the same way.
+std::vector<std::pair<std::uint64_t, MapCell>> storageOf(const SemanticMap& map) {
+  std::vector<std::pair<std::uint64_t, MapCell>> out;
+  map.forEach([&](const VoxelKey& k, const MapCell& c) { out.emplace_back(packVoxelKey(k), c); });
+  return out;
+}
+
+bool sameCells(const MapCell& a, const MapCell& b) {
+  return a.classes == b.classes && a.p == b.p && a.object == b.object && a.evidence == b.evidence &&
+         a.last_observed == b.last_observed && a.observations == b.observations;
+}
+
+}  // namespace
+
+TEST(SemanticMapVisibility, BlockTestDecaysExactlyTheCellsThePerCellScanDoes) {
+  // A wide camera (about 80 degrees) moving and turning through a map of cells scattered
+  // around it, near and far, in front and behind, many at the edges of its view; a wall with
+  // holes and slopes; a detection each frame, so that cells are added and pruned on the way.
+  FusionOptions o = testOptions();
+  o.max_view_depth_m = 3.0;
+  SemanticMap blocks(o);
+  SemanticMap cells(o);
+  cells.setBlockVisibility(false);
+  const ClassId cup = blocks.classId("cup");
+  ASSERT_EQ(cells.classId("cup"), cup);
+  std::mt19937 rng(15);
+  std::uniform_int_distribution<int> coordinate(-90, 90);  // +-4.5 m
+  std::uniform_real_distribution<float> probability(0.021f, 0.9f);
+  std::map<std::uint64_t, float> initial;
+  for (int n = 0; n < 20000; ++n) {
+    const VoxelKey k{coordinate(rng), coordinate(rng), coordinate(rng) / 3};
+    const float p = probability(rng);
+    blocks.setProbability(k, cup, p);
+    cells.setProbability(k, cup, p);
+    initial[packVoxelKey(k)] = p;
+  }
+  ASSERT_EQ(storageOf(blocks).size(), storageOf(cells).size());
+  constexpr int kW = 64;
+  constexpr int kH = 48;
+  PinholeIntrinsics K;
+  K.width = kW;
+  K.height = kH;
+  K.fx = 40.0;
+  K.fy = 40.0;
+  K.cx = 31.5;
+  K.cy = 23.5;
+  std::size_t decayed = 0;
+  std::size_t pruned = 0;
+  for (std::uint32_t seq = 1; seq <= 40; ++seq) {
+    OrganizedCloud cloud;
+    cloud.width = kW;
+    cloud.height = kH;
+    cloud.points_C.resize(static_cast<std::size_t>(kW) * kH);
+    std::uniform_real_distribution<float> wall(1.0f, 3.5f);
+    const float base = wall(rng);
+    for (int v = 0; v < kH; ++v) {
+      for (int u = 0; u < kW; ++u) {
+        const bool hole = (u * 7 + v * 3 + static_cast<int>(seq)) % 11 == 0;
+        const float z = hole ? std::numeric_limits<float>::quiet_NaN() : base + 0.02f * (u - v);
+        cloud.points_C[static_cast<std::size_t>(v) * kW + u] =
+            Eigen::Vector3f(static_cast<float>((u - K.cx) / K.fx) * z,
+                            static_cast<float>((v - K.cy) / K.fy) * z, z);
+      }
+    }
+    FrameUpdate f = frameWith(seq);
+    f.T_map_sensor = translation(0.1 * std::sin(0.3 * seq), 0.05 * seq - 1.0, 0.02 * seq);
+    f.T_map_sensor.rotate(Eigen::AngleAxisd(0.4 * seq, Eigen::Vector3d::UnitY()) *
+                          Eigen::AngleAxisd(0.3 * std::sin(0.2 * seq), Eigen::Vector3d::UnitX()));
+    ObservedDetection d{"cup", 0.3f, {}};
+    for (int i = 0; i < 30; ++i) {
+      d.points_S.emplace_back(0.05f * (i % 6), 0.05f * (i / 6), 1.5f);
+    }
+    f.detections.push_back(d);
+    f.cloud = &cloud;
+    f.intrinsics = K;
+    auto a = blocks.integrate(f);
+    auto b = cells.integrate(f);
+    ASSERT_TRUE(a.ok()) << a.error().message;
+    ASSERT_TRUE(b.ok()) << b.error().message;
+    EXPECT_EQ(a->decayed_cells, b->decayed_cells) << "frame " << seq;
+    EXPECT_EQ(a->pruned_cells, b->pruned_cells) << "frame " << seq;
+    EXPECT_EQ(a->cells, b->cells) << "frame " << seq;
+    decayed += b->decayed_cells;
+    pruned += b->pruned_cells;
+    const auto sa = storageOf(blocks);
+    const auto sb = storageOf(cells);
+    ASSERT_EQ(sa.size(), sb.size()) << "frame " << seq;
+    for (std::size_t i = 0; i < sa.size(); ++i) {
+      ASSERT_EQ(sa[i].first, sb[i].first) << "frame " << seq << ", cell " << i;
+      ASSERT_TRUE(sameCells(sa[i].second, sb[i].second)) << "frame " << seq << ", cell " << i;
+    }
+  }
+  // Not vacuous: cells decayed and were pruned, and most of the map was never in view.
+  EXPECT_GT(decayed, 1000u);
+  EXPECT_GT(pruned, 100u);
+  std::size_t untouched = 0;
+  cells.forEach([&](const VoxelKey& k, const MapCell& c) {
+    const auto it = initial.find(packVoxelKey(k));
+    untouched += it != initial.end() && c.probabilityOf(cup) == it->second;
+  });
+  EXPECT_GT(untouched, 5000u);
+}
