@@ -14,6 +14,94 @@ namespace semmap {
 
 namespace {
 
+// The detection's voxels by an id of each: on a dense grid over the box of the detection's own
+// voxels (padded by the farthest neighbour looked up), the id is the voxel's grid cell and a
+// look-up reads one array entry; when that box is too large for a grid, the id is the packed
+// key in a hash table. Ids of neighbours are the id plus offset(dx, dy, dz) either way. The
+// grid is kept per thread between detections, all -1 but for the cells of the one in hand.
+class VoxelLookup {
+ public:
+  static constexpr std::int32_t kMissing = VoxelIndexMap::kMissing;
+
+  VoxelLookup(const std::vector<VoxelKey>& keys, int pad) : hash_(1) {
+    if (keys.empty()) return;
+    Eigen::Vector3i lo(keys[0].x, keys[0].y, keys[0].z);
+    Eigen::Vector3i hi = lo;
+    for (const VoxelKey& k : keys) {
+      const Eigen::Vector3i v(k.x, k.y, k.z);
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
+    lo_ = lo - Eigen::Vector3i::Constant(pad);
+    const Eigen::Vector3i dims = hi - lo + Eigen::Vector3i::Constant(2 * pad + 1);
+    const double cells = static_cast<double>(dims.x()) * dims.y() * dims.z();
+    if (cells > kMaxGridCells) {
+      hash_ = VoxelIndexMap(keys.size() / 8);
+      return;
+    }
+    dense_ = true;
+    dims_ = dims;
+    sz_ = dims.z();
+    syz_ = static_cast<std::int64_t>(dims.y()) * dims.z();
+    std::vector<std::int32_t>& grid = grid_();
+    if (grid.size() < static_cast<std::size_t>(cells)) {
+      grid.resize(static_cast<std::size_t>(cells), kMissing);
+    }
+    cells_ = grid.data();
+  }
+  VoxelLookup(const VoxelLookup&) = delete;
+  VoxelLookup& operator=(const VoxelLookup&) = delete;
+  ~VoxelLookup() {
+    for (std::uint64_t id : touched_) cells_[id] = kMissing;
+  }
+
+  std::uint64_t id(const VoxelKey& k) const {
+    if (!dense_) return packVoxelKey(k);
+    return static_cast<std::uint64_t>(
+        (k.x - lo_.x()) * syz_ + static_cast<std::int64_t>(k.y - lo_.y()) * sz_ + (k.z - lo_.z()));
+  }
+  std::uint64_t offset(int dx, int dy, int dz) const {
+    if (!dense_) return packedOffset(dx, dy, dz);
+    return static_cast<std::uint64_t>(dx * syz_ + static_cast<std::int64_t>(dy) * sz_ + dz);
+  }
+
+  std::int32_t findOrInsert(std::uint64_t id, std::int32_t next, bool& inserted) {
+    if (!dense_) return hash_.findOrInsert(id, next, inserted);
+    std::int32_t& cell = cells_[id];
+    inserted = cell == kMissing;
+    if (inserted) {
+      cell = next;
+      touched_.push_back(id);
+    }
+    return cell;
+  }
+  /// For the id of an inserted voxel or of a neighbour within the padding.
+  std::int32_t find(std::uint64_t id) const { return dense_ ? cells_[id] : hash_.find(id); }
+  /// For any key.
+  std::int32_t findKey(const VoxelKey& k) const {
+    if (!dense_) return hash_.find(packVoxelKey(k));
+    const Eigen::Vector3i c = Eigen::Vector3i(k.x, k.y, k.z) - lo_;
+    if ((c.array() < 0).any() || (c.array() >= dims_.array()).any()) return kMissing;
+    return cells_[id(k)];
+  }
+
+ private:
+  static constexpr double kMaxGridCells = 1 << 21;
+  static std::vector<std::int32_t>& grid_() {
+    thread_local std::vector<std::int32_t> grid;
+    return grid;
+  }
+
+  bool dense_ = false;
+  Eigen::Vector3i lo_ = Eigen::Vector3i::Zero();
+  Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
+  std::int64_t sz_ = 0;
+  std::int64_t syz_ = 0;
+  std::int32_t* cells_ = nullptr;
+  std::vector<std::uint64_t> touched_;
+  VoxelIndexMap hash_;
+};
+
 class ExpansionSegmenter final : public Segmenter {
  public:
   explicit ExpansionSegmenter(const SegmenterOptions& o) : options_(o) {}
@@ -48,7 +136,7 @@ class ExpansionSegmenter final : public Segmenter {
     const float kr = static_cast<float>(options_.voxel_m);
     const float ball_r2 = static_cast<float>((options_.voxel_m / 2.0) * (options_.voxel_m / 2.0));
     std::vector<std::int32_t> pixels;
-    std::vector<std::uint64_t> point_key;
+    std::vector<VoxelKey> point_key;
     pixels.reserve(det.pixels.size());
     point_key.reserve(det.pixels.size());
     std::vector<std::uint8_t> point_conducts;
@@ -71,12 +159,15 @@ class ExpansionSegmenter final : public Segmenter {
       }
       pixels.push_back(i);
       point_conducts.push_back(conducts ? 1 : 0);
-      point_key.push_back(packVoxelKey(key));
+      point_key.push_back(key);
     }
     // 2. Bin the points: dense voxel indices with their counts of conducting points (those off
     //    the support plane).
-    VoxelIndexMap index(pixels.size() / 8);
+    //    Looked up by their ids on a grid padded by the farthest neighbour step 5 visits.
+    const int reach = std::max(1, options_.expansion.contact_voxels);
+    VoxelLookup index(point_key, reach);
     std::vector<std::uint64_t> voxel_key;
+    std::vector<std::uint64_t> voxel_id;
     std::vector<std::int32_t> voxel_count;
     std::vector<std::uint8_t> voxel_support;  // holds at least one point on the support plane
     std::vector<std::int32_t> point_voxel(pixels.size());
@@ -86,14 +177,16 @@ class ExpansionSegmenter final : public Segmenter {
     std::int32_t last_voxel = VoxelIndexMap::kMissing;
     for (std::size_t k = 0; k < pixels.size(); ++k) {
       bool inserted = false;
-      const auto v = point_key[k] == last_key
-                         ? last_voxel
-                         : index.findOrInsert(
-                               point_key[k], static_cast<std::int32_t>(voxel_key.size()), inserted);
-      last_key = point_key[k];
+      const std::uint64_t id = index.id(point_key[k]);
+      const auto v =
+          id == last_key
+              ? last_voxel
+              : index.findOrInsert(id, static_cast<std::int32_t>(voxel_key.size()), inserted);
+      last_key = id;
       last_voxel = v;
       if (inserted) {
-        voxel_key.push_back(point_key[k]);
+        voxel_key.push_back(packVoxelKey(point_key[k]));
+        voxel_id.push_back(id);
         voxel_count.push_back(0);
         voxel_support.push_back(0);
       }
@@ -122,7 +215,7 @@ class ExpansionSegmenter final : public Segmenter {
       for (int dy = -1; dy <= 1; ++dy) {
         for (int dz = -1; dz <= 1; ++dz) {
           if (dx > 0 || (dx == 0 && (dy > 0 || (dy == 0 && dz > 0))))
-            forward.push_back(packedOffset(dx, dy, dz));
+            forward.push_back(index.offset(dx, dy, dz));
         }
       }
     }
@@ -131,7 +224,7 @@ class ExpansionSegmenter final : public Segmenter {
       if (voxel_count[v] < min_points) continue;
       any_conducting = true;
       for (std::uint64_t off : forward) {
-        const std::int32_t n = index.find(voxel_key[v] + off);
+        const std::int32_t n = index.find(voxel_id[v] + off);
         if (n == VoxelIndexMap::kMissing || voxel_count[static_cast<std::size_t>(n)] < min_points)
           continue;
         const std::int32_t a = root(static_cast<std::int32_t>(v));
@@ -181,7 +274,7 @@ class ExpansionSegmenter final : public Segmenter {
     if (options_.expansion.seed == ExpansionOptions::Seed::kCentrePixel &&
         filter.usable(centre_pixel)) {
       const Eigen::Vector3f p = cloud.points_C[static_cast<std::size_t>(centre_pixel)] - anchor;
-      const std::int32_t seed_voxel = index.find(packVoxelKey(voxelKeyOf(p, kr)));
+      const std::int32_t seed_voxel = index.findKey(voxelKeyOf(p, kr));
       if (seed_voxel != VoxelIndexMap::kMissing &&
           component[static_cast<std::size_t>(seed_voxel)] >= 0) {
         chosen = component[static_cast<std::size_t>(seed_voxel)];
@@ -199,7 +292,6 @@ class ExpansionSegmenter final : public Segmenter {
     //    which the floor and the object's base cannot be told apart.
     if (!paper) {
       const std::int32_t kLeaf = -2;
-      const int reach = std::max(1, options_.expansion.contact_voxels);
       for (std::size_t v = 0; v < nv; ++v) {
         if (component[v] != -1) continue;
         const int r = voxel_support[v] ? reach : 1;
@@ -207,7 +299,7 @@ class ExpansionSegmenter final : public Segmenter {
         for (int dx = -r; dx <= r && !near; ++dx) {
           for (int dy = -r; dy <= r && !near; ++dy) {
             for (int dz = -r; dz <= r && !near; ++dz) {
-              const std::int32_t n = index.find(voxel_key[v] + packedOffset(dx, dy, dz));
+              const std::int32_t n = index.find(voxel_id[v] + index.offset(dx, dy, dz));
               near =
                   n != VoxelIndexMap::kMissing && component[static_cast<std::size_t>(n)] == chosen;
             }

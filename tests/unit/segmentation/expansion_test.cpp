@@ -271,3 +271,24 @@ TEST(Expansion, MatchesTheReferenceOnASyntheticFrame) {
   EXPECT_GE(same * 10, compared * 8);
   EXPECT_GE(iou_sum / compared, 0.98);
 }
+
+TEST(Expansion, FindsTheSameObjectWhenItsPointsSpanTooLargeABoxForAGrid) {
+  // The detection's voxels are indexed on a grid over their own box; points 150 m behind the
+  // object make that box too large (about 360 x 360 x 3 000 cells), and a hash table takes over.
+  // The object, its points and its voxels, in their order, must be what the grid gives without
+  // the far points.
+  const auto cloudWith = [](float far_m) {
+    return makeCloud(120, 100, [far_m](int u, int v) {
+      return (u >= 40 && u < 80 && v >= 30 && v < 70) ? 1.5f : far_m;
+    });
+  };
+  const InstanceMask mask =
+      makeMask(120, 100, [](int u, int v) { return u >= 30 && u < 90 && v >= 20 && v < 80; });
+  const Detection3D hashed = run("expansion", cloudWith(150.0f), mask);
+  const Detection3D grid = run("expansion", cloudWith(kNan), mask);
+  ASSERT_FALSE(grid.dropped());
+  EXPECT_EQ(grid.points_C.size(), 40u * 40u);
+  EXPECT_EQ(hashed.pixels, grid.pixels);
+  EXPECT_EQ(hashed.voxels, grid.voxels);
+  EXPECT_EQ(countFar(hashed, 2.0f), 0u);
+}
