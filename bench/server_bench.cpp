@@ -3,7 +3,8 @@
 //
 //  1. ingest: frames/s from one client posting 640x480 frames (PNG decoding, 3D segmentation,
 //     fusion with N = 10, objects, the store's commit), against decode + MappingSession::ingest
-//     in process; the commit's latency (the answers' times_ms.store);
+//     in process; the commit's latency (the answers' times_ms.store); then four sessions fed
+//     by four clients at once, the same frames each: the aggregate rate against one client's;
 //  2. nearest: latency of GET /nearest at a fixed request rate, alone and while another client
 //     ingests as fast as it can.
 // On SQLite, and with --store postgresql://... on PostgreSQL too, in the same run, side by side.
@@ -270,6 +271,51 @@ int main(int argc, char** argv) {
       commit_ms = stats(commits);
     }
 
+    // 1b. Four sessions, each fed by its own client at once, the same frames each: the
+    //     aggregate rate against the one client's above.
+    constexpr int kSessions = 4;
+    double four_fps = 0.0;
+    Stats four_frame_ms;
+    {
+      std::vector<std::string> ids;
+      {
+        auto c = client(port);
+        for (int s = 0; s < kSessions; ++s) {
+          ids.push_back(createSession(*c, "four-" + std::to_string(s) + suffix));
+          created.push_back(ids.back());
+        }
+      }
+      std::vector<std::vector<double>> latencies(kSessions);
+      std::atomic<int> failed{0};
+      std::vector<std::thread> clients;
+      const auto start = Clock::now();
+      for (int s = 0; s < kSessions; ++s) {
+        clients.emplace_back([&, s] {
+          auto c = client(port);
+          for (int n = 0; n < total_frames; ++n) {
+            const auto t0 = Clock::now();
+            auto r =
+                c->Post(("/v1/sessions/" + ids[static_cast<std::size_t>(s)] + "/frames").c_str(),
+                        form(frames[static_cast<std::size_t>(n) % frames.size()], n));
+            if (!r || r->status != 201) {
+              ++failed;
+              return;
+            }
+            latencies[static_cast<std::size_t>(s)].push_back(1000.0 * seconds(Clock::now() - t0));
+          }
+        });
+      }
+      for (std::thread& t : clients) t.join();
+      if (failed > 0) {
+        std::cerr << "a frame of the four sessions failed\n";
+        std::exit(1);
+      }
+      four_fps = kSessions * total_frames / seconds(Clock::now() - start);
+      std::vector<double> all;
+      for (const auto& l : latencies) all.insert(all.end(), l.begin(), l.end());
+      four_frame_ms = stats(all);
+    }
+
     // 2. Nearest at a fixed rate, alone, then while another client ingests.
     auto nearest = [&](const std::string& id, bool with_ingest, std::size_t& ingested) {
       std::atomic<bool> stop{false};
@@ -340,6 +386,13 @@ int main(int argc, char** argv) {
           {"frame_ms", {{"p50", frame_ms.p50}, {"p99", frame_ms.p99}, {"max", frame_ms.max}}},
           {"commit_ms", {{"p50", commit_ms.p50}, {"p99", commit_ms.p99}, {"max", commit_ms.max}}},
           {"server_stage_mean_ms", stage_ms}}},
+        {"four_sessions",
+         {{"clients", kSessions},
+          {"frames_each", total_frames},
+          {"aggregate_frames_per_s", four_fps},
+          {"over_one_client", four_fps / http_fps},
+          {"frame_ms",
+           {{"p50", four_frame_ms.p50}, {"p99", four_frame_ms.p99}, {"max", four_frame_ms.max}}}}},
         {"nearest",
          {{"rate_per_s", rate},
           {"queries", queries},
@@ -360,9 +413,12 @@ int main(int argc, char** argv) {
               {"in_process_decode_ms",
                {{"colour_decoded", decode_full_ms}, {"colour_header_only", decode_header_ms}}},
               {"ingest", runs[0]["ingest"]},
-              {"nearest", runs[0]["nearest"]}};
+              {"nearest", runs[0]["nearest"]},
+              {"four_sessions", runs[0]["four_sessions"]}};
   if (runs.size() > 1)
-    out["postgresql"] = {{"ingest", runs[1]["ingest"]}, {"nearest", runs[1]["nearest"]}};
+    out["postgresql"] = {{"ingest", runs[1]["ingest"]},
+                         {"nearest", runs[1]["nearest"]},
+                         {"four_sessions", runs[1]["four_sessions"]}};
   if (as_json) {
     std::cout << out.dump(2) << "\n";
     return 0;
@@ -395,6 +451,12 @@ int main(int argc, char** argv) {
       std::printf(" %s %.1f", stage.c_str(), ms.get<double>());
     }
     std::printf("\n");
+    const json& four = run["four_sessions"];
+    std::printf(
+        "  four sessions, four clients   %7.1f frames/s in all (%.2fx of one client), "
+        "frame latency p50 %.1f ms, p99 %.1f ms\n",
+        four["aggregate_frames_per_s"].get<double>(), four["over_one_client"].get<double>(),
+        four["frame_ms"]["p50"].get<double>(), four["frame_ms"]["p99"].get<double>());
     std::printf("  nearest, %d queries at %d/s:\n", queries, rate);
     std::printf("    alone                       p50 %.3f ms, p99 %.3f ms, max %.3f ms\n",
                 q["alone_ms"]["p50"].get<double>(), q["alone_ms"]["p99"].get<double>(),
