@@ -77,7 +77,8 @@ Result<InstanceMask> decodeInstances(const nlohmann::json& instances, const std:
 ///
 /// The colour is only needed by a 2D segmenter, which runs on frames without "instances", and
 /// by a replay of kept raw frames, which must decode it then: with kWhenSegmenting a frame that
-/// brings its instances has its PNG colour part checked from the header alone (see decodeCloud).
+/// brings its instances has its PNG colour part checked from the header alone (see decodeCloud):
+/// damage inside the image data of a colour part that nothing reads is then not detected.
 enum class ColourDecode { kAlways, kWhenSegmenting };
 Result<DecodedFrame> decodeFrame(const FrameParts& parts, const FrameLimits& limits,
                                  ColourDecode colour = ColourDecode::kAlways);

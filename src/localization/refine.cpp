@@ -45,20 +45,28 @@ std::pair<Eigen::Isometry3d, bool> icpPass(const std::vector<Eigen::Vector3f>& p
   const Eigen::Isometry3d T_O_map(Eigen::Translation3d(-T_map_P.translation()));
   Cloud::Ptr source = toCloud(points_P, (T_O_map * T_map_P).cast<float>());
   Cloud::Ptr target = toCloud(cells_map, T_O_map.cast<float>());
+  constexpr double kConvergenceRad = 0.01 * M_PI / 180.0;
   std::unique_ptr<pcl::IterativeClosestPoint<Point, Point>> icp;
   if (dof == PoseDof::kPlanar && !gicp) {
     icp = std::make_unique<pcl::IterativeClosestPoint<Point, Point>>();
     // x, y and yaw only: the map's z = 0 is the floor, as the estimator expects.
     icp->setTransformationEstimation(
         std::make_shared<pcl::registration::TransformationEstimation2D<Point, Point>>());
+    // ICP compares an iteration's squared translation, and the cosine of its rotation.
+    icp->setTransformationEpsilon(convergence_m * convergence_m);
+    icp->setTransformationRotationEpsilon(std::cos(kConvergenceRad));
   } else {
-    icp = std::make_unique<pcl::GeneralizedIterativeClosestPoint<Point, Point>>();
+    auto g = std::make_unique<pcl::GeneralizedIterativeClosestPoint<Point, Point>>();
+    // GICP compares each translation element with the epsilon and the rotation with its own.
+    g->setTransformationEpsilon(convergence_m);
+    g->setRotationEpsilon(kConvergenceRad);
+    // Its covariances need this many neighbours in each cloud (PCL's default is 20).
+    const std::size_t fewest = std::min(source->size(), target->size());
+    g->setCorrespondenceRandomness(static_cast<int>(std::min<std::size_t>(20, fewest)));
+    icp = std::move(g);
   }
   icp->setMaxCorrespondenceDistance(max_distance_m);
   icp->setMaximumIterations(iterations);
-  // PCL compares the squared translation of an iteration, and the cosine of its rotation.
-  icp->setTransformationEpsilon(convergence_m * convergence_m);
-  icp->setTransformationRotationEpsilon(std::cos(0.01 * M_PI / 180.0));
   icp->setEuclideanFitnessEpsilon(1e-12);
   icp->setInputSource(source);
   icp->setInputTarget(target);

@@ -75,7 +75,7 @@ TEST(FrameDecoderColour, FrameWithoutInstancesHasItsColourDecoded) {
   EXPECT_EQ(decoded->input.cloud.colours.size(), static_cast<std::size_t>(kW * kH));
 }
 
-TEST(FrameDecoderColour, HeaderOnlyStillRefusesAWrongSizeOrMalformedColour) {
+TEST(FrameDecoderColour, HeaderOnlyStillRefusesAWrongSizeOrAMalformedHeader) {
   for (const auto mode : {ColourDecode::kAlways, ColourDecode::kWhenSegmenting}) {
     SCOPED_TRACE(mode == ColourDecode::kAlways ? "decoded" : "header only");
     auto wrong_size = decodeFrame(frame(true, colourPng(kW + 1, kH)), limits(), mode);
