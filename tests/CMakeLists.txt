@@ -130,7 +130,7 @@ semmap_add_test(semmap_service_unit_tests PG LABEL unit
   SOURCES unit/server/server_units_test.cpp unit/server/lease_test.cpp
     unit/server/frame_decoder_test.cpp
   LIBS semmap_service semmap_client nlohmann_json::nlohmann_json)
-target_link_libraries(semmap_service_unit_tests PRIVATE PkgConfig::SQLITE3)
+target_link_libraries(semmap_service_unit_tests PRIVATE PkgConfig::SQLITE3 PNG::PNG)
 # A database written by the service before its store kept rows of its own (schema 1), with the
 # answers that service gave for it.
 target_compile_definitions(semmap_service_unit_tests PRIVATE

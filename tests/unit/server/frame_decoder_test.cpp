@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 #include <nlohmann/json.hpp>
 
 #include "app/frame_decoder.h"
@@ -82,12 +83,23 @@ TEST(FrameDecoderColour, HeaderOnlyStillRefusesAWrongSizeOrAMalformedHeader) {
     ASSERT_FALSE(wrong_size.ok());
     EXPECT_EQ(wrong_size.error().code, ErrorCode::kInvalidArgument);
 
-    // The right size in IHDR, but a bit depth of 3, which no RGB PNG has (CRC left as it was).
+    // The right size in IHDR, but a bit depth of 3, which no RGB PNG has, under a CRC that
+    // matches it, so that the depth check itself refuses it.
     std::string bad_depth = colourPng(kW, kH);
     bad_depth[24] = 3;
+    const auto* ihdr = reinterpret_cast<const Bytef*>(bad_depth.data() + 12);  // type + 13 bytes
+    const uLong crc = crc32(crc32(0L, Z_NULL, 0), ihdr, 17);
+    for (int i = 0; i < 4; ++i) bad_depth[29 + i] = static_cast<char>((crc >> (24 - 8 * i)) & 0xff);
     auto bad = decodeFrame(frame(true, bad_depth), limits(), mode);
     ASSERT_FALSE(bad.ok());
     EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+
+    // The same bytes with the stale CRC are refused too.
+    std::string bad_crc = colourPng(kW, kH);
+    bad_crc[24] = 3;
+    auto stale = decodeFrame(frame(true, bad_crc), limits(), mode);
+    ASSERT_FALSE(stale.ok());
+    EXPECT_EQ(stale.error().code, ErrorCode::kInvalidArgument);
 
     // Cut inside IHDR: the size is readable (bytes 16 to 23), the rest of the header is not.
     auto truncated = decodeFrame(frame(true, colourPng(kW, kH).substr(0, 26)), limits(), mode);
