@@ -46,6 +46,7 @@ target_link_libraries(semmap_segmentation
 
 add_library(semmap_mapping
   mapping/semantic_map.cpp
+  mapping/semantic_map_cells.cpp
   mapping/objects.cpp
   mapping/map_io.cpp
   mapping/session.cpp
